@@ -1,0 +1,5 @@
+add_subdirectory(service)
+add_subdirectory(mesh)
+add_subdirectory(render)
+add_subdirectory(lfd)
+add_subdirectory(index)

@@ -1,0 +1,1 @@
+# lightbone_index: see the headers

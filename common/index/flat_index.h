@@ -1,0 +1,81 @@
+// File: flat_index.h
+//
+// The in-memory descriptor index of one shard. Descriptors live in one contiguous array
+// (kDescriptorBytes per model, slot order), ids in a parallel array, so a scan reads
+// memory front to back: the layout the SIMD cascade of a later stage builds on. Search
+// scores every model (exhaustive), spread over threads, and keeps a bounded top-k heap.
+// Thread-safe: searches share a reader lock; Add/Remove take the writer lock.
+#ifndef LIGHTBONE_COMMON_INDEX_FLAT_INDEX_H_
+#define LIGHTBONE_COMMON_INDEX_FLAT_INDEX_H_
+
+#include <cstdint>
+#include <shared_mutex>
+#include <string>
+#include <vector>
+
+#include "absl/container/flat_hash_map.h"
+#include "absl/container/flat_hash_set.h"
+#include "absl/status/status.h"
+#include "common/lfd/layout.h"
+
+namespace lightbone::index {
+
+struct SearchHit {
+  std::string id;
+  uint32_t distance = 0;
+};
+
+struct SearchOptions {
+  size_t k = 10;
+  absl::flat_hash_set<std::string> exclude_ids;
+  int threads = 0;  // 0: hardware concurrency
+};
+
+// Interface for the ways of searching a shard (faiss's Index is the model): the flat
+// exhaustive scan now, the early-jump-out cascade later.
+class ShardIndex {
+ public:
+  virtual ~ShardIndex() = default;
+  // Inserts or replaces `id`'s descriptor (kDescriptorBytes bytes).
+  virtual void Add(const std::string& id, const uint8_t* descriptor) = 0;
+  // False when `id` was not indexed.
+  virtual bool Remove(const std::string& id) = 0;
+  virtual size_t size() const = 0;
+  virtual size_t MemoryBytes() const = 0;
+  // Ascending distance, ties by ascending id; at most options.k hits.
+  virtual std::vector<SearchHit> SearchModel(const uint8_t* query,
+                                             const SearchOptions& options) const = 0;
+  // `count` sketch records (kImageStride bytes each).
+  virtual std::vector<SearchHit> SearchSketch(const uint8_t* sketch, int count,
+                                              const SearchOptions& options) const = 0;
+};
+
+class FlatIndex final : public ShardIndex {
+ public:
+  void Add(const std::string& id, const uint8_t* descriptor) override;
+  bool Remove(const std::string& id) override;
+  size_t size() const override;
+  size_t MemoryBytes() const override;
+  std::vector<SearchHit> SearchModel(const uint8_t* query,
+                                     const SearchOptions& options) const override;
+  std::vector<SearchHit> SearchSketch(const uint8_t* sketch, int count,
+                                      const SearchOptions& options) const override;
+
+ private:
+  template <typename Score>
+  std::vector<SearchHit> Scan(const SearchOptions& options, Score score) const;
+
+  mutable std::shared_mutex mu_;
+  std::vector<uint8_t> descriptors_;  // size() * kDescriptorBytes, slot order
+  std::vector<std::string> ids_;      // slot -> id
+  absl::flat_hash_map<std::string, size_t> slots_;  // id -> slot
+};
+
+// Merges ranked lists (each ascending) into the global top k: ascending distance, ties
+// by ascending id, duplicates of an id kept once (its smallest distance). Pure; used by
+// the index's threads and by the gateway across shards.
+std::vector<SearchHit> MergeTopK(std::vector<std::vector<SearchHit>> lists, size_t k);
+
+}  // namespace lightbone::index
+
+#endif  // LIGHTBONE_COMMON_INDEX_FLAT_INDEX_H_

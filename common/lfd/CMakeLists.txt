@@ -1,0 +1,1 @@
+# lightbone_lfd: see the headers

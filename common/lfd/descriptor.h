@@ -1,0 +1,39 @@
+// File: descriptor.h
+//
+// Extraction of LightField descriptors from meshes and of sketch features from drawings.
+#ifndef LIGHTBONE_COMMON_LFD_DESCRIPTOR_H_
+#define LIGHTBONE_COMMON_LFD_DESCRIPTOR_H_
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "common/lfd/layout.h"
+#include "common/mesh/mesh.h"
+#include "common/render/renderer.h"
+
+namespace lightbone::lfd {
+
+// kDescriptorBytes bytes, layout in layout.h.
+using DescriptorBytes = std::vector<uint8_t>;
+
+// The LightField descriptor of `mesh` (sec. 2.5): normalized to the unit sphere, rendered
+// into 100 silhouettes of 256 x 256, one record per silhouette. InvalidArgument for an
+// invalid mesh (mesh::Validate) or one without extent.
+absl::StatusOr<DescriptorBytes> ExtractDescriptor(const mesh::TriangleMesh& mesh,
+                                                  render::Renderer* renderer);
+
+// Features of 2D drawings for sketch queries (sec. 3.3): each image (PNG, JPEG, ... as
+// OpenCV decodes) is binarized (the minority tone is the drawing), outlines are filled,
+// the shape is cropped and scaled into a 256 x 256 silhouette, and described like a
+// rendered one. One record per image. InvalidArgument for undecodable or blank images.
+absl::StatusOr<std::vector<uint8_t>> ExtractSketch(const std::vector<std::string>& images);
+
+// The silhouette a drawing becomes (exposed for tests and the CLI's debugging output):
+// kImageSize x kImageSize, 255 inside.
+absl::StatusOr<std::vector<uint8_t>> SketchToSilhouette(const std::string& image_bytes);
+
+}  // namespace lightbone::lfd
+
+#endif  // LIGHTBONE_COMMON_LFD_DESCRIPTOR_H_

@@ -1,0 +1,34 @@
+// File: features.h
+//
+// Per-silhouette image features (Chen et al. 2003, sec. 2.4, after Zhang & Lu): Zernike
+// moment magnitudes of the region and Fourier coefficients of the centroid-distance
+// signature of the contour, and their 8-bit quantization into one 48-byte record.
+#ifndef LIGHTBONE_COMMON_LFD_FEATURES_H_
+#define LIGHTBONE_COMMON_LFD_FEATURES_H_
+
+#include <array>
+#include <cstdint>
+
+#include "common/lfd/layout.h"
+
+namespace lightbone::lfd {
+
+// Magnitudes |A_nm| of the Zernike moments of order n <= 10, m >= 0, n - m even, except
+// (1,1), of the binary image (nonzero = inside; size x size, row-major), over the disc
+// centered at the shape's centroid with radius its farthest pixel: invariant to
+// translation, rotation and scale of the shape. All zero for an empty image.
+std::array<float, kZernike> ZernikeMagnitudes(const uint8_t* image, int size);
+
+// |F_k| / |F_0|, k = 1..10, of the centroid distance along the outer contour (traced after
+// joining disconnected parts: dilation then thinning of the added pixels, or bridges
+// between the parts as a last resort), resampled to a fixed number of points: invariant
+// to translation, rotation, scale and the contour's start point. Zero for an empty image.
+std::array<float, kFourier> FourierCoefficients(const uint8_t* image, int size);
+
+// Both feature sets of one silhouette, quantized to 8 bits, into `record`
+// (kImageStride bytes, layout in layout.h).
+void ImageRecord(const uint8_t* image, int size, uint8_t* record);
+
+}  // namespace lightbone::lfd
+
+#endif  // LIGHTBONE_COMMON_LFD_FEATURES_H_

@@ -1,0 +1,38 @@
+// File: layout.h
+//
+// The byte layout of a LightField descriptor, shared by extraction (common/lfd), the
+// index (common/index) and the wire (Descriptor.data). No dependencies: include freely.
+//
+// A model descriptor is kLightFields light fields x kViews silhouettes, light-field
+// major; each silhouette is one kImageStride-byte record:
+//   bytes [0, 35)   Zernike moment magnitudes, orders n <= 10 except the (1,1) moment
+//                   (identically zero about the centroid), 8-bit quantized
+//   bytes [35, 45)  Fourier coefficients 1..10 of the centroid-distance signature, 8-bit
+//   bytes [45, 48)  zero padding, so records are 16-byte multiples for SIMD
+#ifndef LIGHTBONE_COMMON_LFD_LAYOUT_H_
+#define LIGHTBONE_COMMON_LFD_LAYOUT_H_
+
+#include <cstddef>
+#include <cstdint>
+
+namespace lightbone::lfd {
+
+inline constexpr int kLightFields = 10;   // camera systems per model (sec. 2.3)
+inline constexpr int kViews = 10;         // silhouettes per light field (20 dodecahedron
+                                          // vertices, opposite ones give one silhouette)
+inline constexpr int kRotations = 60;     // rotations of the dodecahedron onto itself
+inline constexpr int kZernike = 35;
+inline constexpr int kFourier = 10;
+inline constexpr int kCoefficients = kZernike + kFourier;  // 45
+inline constexpr int kImageStride = 48;
+inline constexpr int kImages = kLightFields * kViews;       // 100
+inline constexpr size_t kDescriptorBytes = size_t{kImages} * kImageStride;  // 4800
+inline constexpr int kImageSize = 256;    // silhouette edge in pixels (sec. 2.2)
+
+// Version of the features and layout above; stored with every descriptor. Bump it when
+// anything that changes the bytes changes (cameras, moments, quantization).
+inline constexpr uint32_t kDescriptorVersion = 1;
+
+}  // namespace lightbone::lfd
+
+#endif  // LIGHTBONE_COMMON_LFD_LAYOUT_H_

@@ -1,0 +1,29 @@
+// File: match.h
+//
+// Distances between descriptors (Chen et al. 2003, sec. 3.1): L1 between silhouette
+// records, the minimum over the 60 rotations of the sum over corresponding views
+// (eq. 1), minimized again over all pairs of light fields (eq. 2).
+#ifndef LIGHTBONE_COMMON_LFD_MATCH_H_
+#define LIGHTBONE_COMMON_LFD_MATCH_H_
+
+#include <cstdint>
+
+#include "common/lfd/layout.h"
+
+namespace lightbone::lfd {
+
+// L1 distance between two kImageStride-byte records.
+uint32_t ImageDistance(const uint8_t* a, const uint8_t* b);
+
+// D_B of eq. 2 between two descriptors of kDescriptorBytes: min over the 10 x 10 light
+// field pairs and 60 rotations (6,000 alignments) of the sum of 10 image distances.
+// Symmetric; 0 for identical descriptors.
+uint32_t ModelDistance(const uint8_t* a, const uint8_t* b);
+
+// Distance of `count` sketch records to a model: the sum over the sketches of the
+// smallest image distance to any of the model's kImages silhouettes.
+uint32_t SketchDistance(const uint8_t* sketch, int count, const uint8_t* model);
+
+}  // namespace lightbone::lfd
+
+#endif  // LIGHTBONE_COMMON_LFD_MATCH_H_

@@ -1,0 +1,1 @@
+# lightbone_mesh: see the headers

@@ -1,0 +1,1 @@
+# lightbone_render: see the headers

@@ -1,0 +1,3 @@
+add_subdirectory(descriptor)
+add_subdirectory(shard)
+add_subdirectory(gateway)

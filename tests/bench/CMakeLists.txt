@@ -1,0 +1,3 @@
+add_subdirectory(lfd)
+add_subdirectory(index)
+add_subdirectory(system)

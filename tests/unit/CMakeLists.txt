@@ -1,0 +1,8 @@
+add_subdirectory(mesh)
+add_subdirectory(render)
+add_subdirectory(lfd)
+add_subdirectory(index)
+add_subdirectory(shard)
+add_subdirectory(descriptor)
+add_subdirectory(gateway)
+add_subdirectory(cli)
