@@ -16,14 +16,10 @@
 #include "absl/container/flat_hash_map.h"
 #include "absl/container/flat_hash_set.h"
 #include "absl/status/status.h"
+#include "common/index/topk.h"
 #include "common/lfd/layout.h"
 
 namespace lightbone::index {
-
-struct SearchHit {
-  std::string id;
-  uint32_t distance = 0;
-};
 
 struct SearchOptions {
   size_t k = 10;
@@ -70,11 +66,6 @@ class FlatIndex final : public ShardIndex {
   std::vector<std::string> ids_;      // slot -> id
   absl::flat_hash_map<std::string, size_t> slots_;  // id -> slot
 };
-
-// Merges ranked lists (each ascending) into the global top k: ascending distance, ties
-// by ascending id, duplicates of an id kept once (its smallest distance). Pure; used by
-// the index's threads and by the gateway across shards.
-std::vector<SearchHit> MergeTopK(std::vector<std::vector<SearchHit>> lists, size_t k);
 
 }  // namespace lightbone::index
 
