@@ -1,1 +1,2 @@
-# tests for render
+lightbone_add_test(NAME render_test SRCS renderer_test.cc
+  DEPS lightbone_render lightbone_mesh lightbone_test_util opencv_imgcodecs opencv_imgproc)

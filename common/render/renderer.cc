@@ -1,0 +1,354 @@
+// File: renderer.cc
+//
+// OSMesa (Mesa's llvmpipe software rasterizer) behind the Renderer contract.
+//
+// Silhouettes: the mesh is uploaded once per call into a vertex and an index buffer
+// object; the views are drawn as tiles (up to kMaxTilesPerSide x kMaxTilesPerSide
+// viewports of size x size) of one large framebuffer, so a whole batch of views costs one
+// clear and one glFinish; each tile is then copied out of OSMesa's color buffer (which
+// is our own memory) row by row, flipped so that row 0 is the top. No lighting, depth
+// test, blending or culling: every covered pixel is white.
+//
+// Camera for direction d (pointing from the object to the camera): orthographic,
+// x/y volume [-1,1]^2; the image's up vector is world +Y projected perpendicular to d
+// (world +Z when d is within ~8 degrees of +-Y), and its right vector is up x d. So the
+// image for -d is the left-right mirror of the image for d. Depth is not tested, so the
+// depth range is made generous ([-4,4]) so that no part of a mesh that slightly leaves
+// the unit sphere is clipped away in z.
+#define GL_GLEXT_PROTOTYPES 1
+#include "common/render/renderer.h"
+
+#include <GL/gl.h>
+#include <GL/glext.h>
+#include <GL/osmesa.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "opencv2/core.hpp"
+#include "opencv2/imgcodecs.hpp"
+#include "opencv2/imgproc.hpp"
+
+namespace lightbone::render {
+namespace {
+
+constexpr int kMaxTilesPerSide = 10;
+constexpr int kMinSilhouetteSize = 8;
+constexpr int kMaxSilhouetteSize = 2048;
+
+using mesh::Vec3;
+
+Vec3 Cross(const Vec3& a, const Vec3& b) {
+  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+float Dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+Vec3 Normalized(const Vec3& a) {
+  const float n = std::sqrt(Dot(a, a));
+  return {a[0] / n, a[1] / n, a[2] / n};
+}
+
+// Column-major modelview matrix for an orthographic camera along `d` (unit): eye x =
+// right, eye y = up, eye z = d (the camera looks down -z toward the origin).
+void ViewMatrix(const Vec3& d, float m[16]) {
+  const Vec3 world_up = std::fabs(d[1]) > 0.99f ? Vec3{0, 0, 1} : Vec3{0, 1, 0};
+  const Vec3 right = Normalized(Cross(world_up, d));
+  const Vec3 up = Cross(d, right);
+  const Vec3 rows[3] = {right, up, d};
+  std::memset(m, 0, 16 * sizeof(float));
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) m[c * 4 + r] = rows[r][c];
+  }
+  m[15] = 1;
+}
+
+}  // namespace
+
+struct Renderer::Impl {
+  OSMesaContext ctx = nullptr;
+  std::vector<uint8_t> color;  // RGBA framebuffer handed to OSMesa
+  int fb_width = 0;
+  int fb_height = 0;
+  GLuint buffers[2] = {0, 0};  // vertex, index
+
+  ~Impl() {
+    if (ctx != nullptr) {
+      if (buffers[0] != 0 && MakeCurrent(1, 1)) glDeleteBuffers(2, buffers);
+      OSMesaDestroyContext(ctx);
+    }
+  }
+
+  // Binds the context to a framebuffer of at least w x h (exactly w x h: OSMesa uses
+  // the whole buffer as the window).
+  bool MakeCurrent(int w, int h) {
+    if (w != fb_width || h != fb_height || OSMesaGetCurrentContext() != ctx) {
+      color.assign(size_t(w) * h * 4, 0);
+      if (!OSMesaMakeCurrent(ctx, color.data(), GL_UNSIGNED_BYTE, w, h)) return false;
+      // Row 0 of our buffer is the top of the image.
+      OSMesaPixelStore(OSMESA_Y_UP, 0);
+      fb_width = w;
+      fb_height = h;
+      if (buffers[0] == 0) glGenBuffers(2, buffers);
+    }
+    return true;
+  }
+};
+
+absl::StatusOr<std::unique_ptr<Renderer>> Renderer::Create() {
+  auto impl = std::make_unique<Impl>();
+  impl->ctx = OSMesaCreateContextExt(OSMESA_RGBA, 24, 0, 0, nullptr);
+  if (impl->ctx == nullptr) {
+    return absl::UnavailableError("OSMesa could not create an RGBA context");
+  }
+  if (!impl->MakeCurrent(16, 16)) {
+    return absl::UnavailableError("OSMesa could not bind a framebuffer");
+  }
+  return std::unique_ptr<Renderer>(new Renderer(std::move(impl)));
+}
+
+Renderer::Renderer(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Renderer::~Renderer() = default;
+
+absl::Status Renderer::RenderSilhouettes(const mesh::TriangleMesh& mesh,
+                                         const std::vector<mesh::Vec3>& view_dirs, int size,
+                                         std::vector<uint8_t>* out) {
+  if (size < kMinSilhouetteSize || size > kMaxSilhouetteSize) {
+    return absl::InvalidArgumentError(absl::StrCat("silhouette size ", size, " outside [",
+                                                   kMinSilhouetteSize, ", ",
+                                                   kMaxSilhouetteSize, "]"));
+  }
+  if (absl::Status s = mesh::Validate(mesh); !s.ok()) return s;
+  std::vector<Vec3> dirs;
+  dirs.reserve(view_dirs.size());
+  for (size_t i = 0; i < view_dirs.size(); ++i) {
+    const Vec3& d = view_dirs[i];
+    const float n = std::sqrt(Dot(d, d));
+    if (!std::isfinite(n) || n < 1e-6f) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("view direction ", i, " is zero or not finite"));
+    }
+    dirs.push_back({d[0] / n, d[1] / n, d[2] / n});
+  }
+  out->assign(dirs.size() * size_t(size) * size, 0);
+  if (dirs.empty()) return absl::OkStatus();
+
+  const int per_side = std::max(1, std::min(kMaxTilesPerSide, kMaxSilhouetteSize / size));
+  const int per_batch = per_side * per_side;
+  const int batch_views = std::min<int>(per_batch, dirs.size());
+  const int cols = std::min(per_side, batch_views);
+  const int rows = (batch_views + cols - 1) / cols;
+  const int fb_w = cols * size;
+  const int fb_h = rows * size;
+  if (!impl_->MakeCurrent(fb_w, fb_h)) {
+    return absl::InternalError(absl::StrCat("OSMesa could not bind a ", fb_w, "x", fb_h,
+                                            " framebuffer"));
+  }
+
+  glDisable(GL_LIGHTING);
+  glDisable(GL_DEPTH_TEST);
+  glDisable(GL_BLEND);
+  glDisable(GL_CULL_FACE);
+  glDisable(GL_DITHER);
+  glShadeModel(GL_FLAT);
+  glPolygonMode(GL_FRONT_AND_BACK, GL_FILL);
+  glEnable(GL_SCISSOR_TEST);
+  glClearColor(0, 0, 0, 0);
+  glColor4f(1, 1, 1, 1);
+  glMatrixMode(GL_PROJECTION);
+  glLoadIdentity();
+  glOrtho(-1, 1, -1, 1, -4, 4);
+  glMatrixMode(GL_MODELVIEW);
+
+  glBindBuffer(GL_ARRAY_BUFFER, impl_->buffers[0]);
+  glBufferData(GL_ARRAY_BUFFER, mesh.vertices.size() * sizeof(Vec3), mesh.vertices.data(),
+               GL_STATIC_DRAW);
+  glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, impl_->buffers[1]);
+  glBufferData(GL_ELEMENT_ARRAY_BUFFER, mesh.faces.size() * sizeof(mesh::Face),
+               mesh.faces.data(), GL_STATIC_DRAW);
+  glEnableClientState(GL_VERTEX_ARRAY);
+  glVertexPointer(3, GL_FLOAT, 0, nullptr);
+  const GLsizei index_count = static_cast<GLsizei>(mesh.faces.size() * 3);
+
+  const size_t image_bytes = size_t(size) * size;
+  for (size_t first = 0; first < dirs.size(); first += per_batch) {
+    const size_t count = std::min<size_t>(per_batch, dirs.size() - first);
+    glScissor(0, 0, fb_w, fb_h);
+    glClear(GL_COLOR_BUFFER_BIT);
+    for (size_t i = 0; i < count; ++i) {
+      // Tile (tx, ty) in image coordinates (ty = 0 is the top row of tiles); GL's
+      // viewport origin is the bottom-left corner.
+      const int tx = int(i) % cols;
+      const int ty = int(i) / cols;
+      const int gl_y = fb_h - (ty + 1) * size;
+      glViewport(tx * size, gl_y, size, size);
+      glScissor(tx * size, gl_y, size, size);
+      float m[16];
+      ViewMatrix(dirs[first + i], m);
+      glLoadMatrixf(m);
+      glDrawElements(GL_TRIANGLES, index_count, GL_UNSIGNED_INT, nullptr);
+    }
+    glFinish();
+    // With OSMESA_Y_UP = 0 the buffer's first row is the image's top row.
+    const uint8_t* fb = impl_->color.data();
+    for (size_t i = 0; i < count; ++i) {
+      const int tx = int(i) % cols;
+      const int ty = int(i) / cols;
+      uint8_t* dst = out->data() + (first + i) * image_bytes;
+      for (int y = 0; y < size; ++y) {
+        const uint8_t* src = fb + (size_t(ty * size + y) * fb_w + size_t(tx) * size) * 4;
+        uint8_t* row = dst + size_t(y) * size;
+        for (int x = 0; x < size; ++x) row[x] = src[4 * x];
+      }
+    }
+  }
+  glDisableClientState(GL_VERTEX_ARRAY);
+  glBindBuffer(GL_ARRAY_BUFFER, 0);
+  glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, 0);
+  // Free the mesh's copy inside the driver.
+  glBindBuffer(GL_ARRAY_BUFFER, impl_->buffers[0]);
+  glBufferData(GL_ARRAY_BUFFER, 0, nullptr, GL_STATIC_DRAW);
+  glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, impl_->buffers[1]);
+  glBufferData(GL_ELEMENT_ARRAY_BUFFER, 0, nullptr, GL_STATIC_DRAW);
+  glBindBuffer(GL_ARRAY_BUFFER, 0);
+  glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, 0);
+  glDisable(GL_SCISSOR_TEST);
+  if (GLenum err = glGetError(); err != GL_NO_ERROR) {
+    return absl::InternalError(absl::StrCat("OpenGL error 0x", absl::Hex(err),
+                                            " while rendering silhouettes"));
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<std::string> Renderer::RenderThumbnailPng(const mesh::TriangleMesh& mesh,
+                                                         int size) {
+  if (size < 16 || size > 1024) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("thumbnail size ", size, " outside [16, 1024]"));
+  }
+  if (absl::Status s = mesh::Validate(mesh); !s.ok()) return s;
+  const mesh::Bounds b = mesh::ComputeBounds(mesh);
+  const Vec3 center{0.5f * (b.min[0] + b.max[0]), 0.5f * (b.min[1] + b.max[1]),
+                    0.5f * (b.min[2] + b.max[2])};
+  float radius = 0;
+  for (int k = 0; k < 3; ++k) radius = std::max(radius, b.max[k] - center[k]);
+  radius *= std::sqrt(3.0f);  // half the bounding-box diagonal bounds any view
+  if (!(radius > 0)) radius = 1;
+
+  // Unindexed triangles with flat face normals (so no averaging across creases).
+  std::vector<float> pos;
+  std::vector<float> nrm;
+  pos.reserve(mesh.faces.size() * 9);
+  nrm.reserve(mesh.faces.size() * 9);
+  for (const mesh::Face& f : mesh.faces) {
+    Vec3 p[3];
+    for (int c = 0; c < 3; ++c) {
+      for (int k = 0; k < 3; ++k) p[c][k] = (mesh.vertices[f[c]][k] - center[k]) / radius;
+    }
+    Vec3 n = Cross({p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]},
+                   {p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]});
+    const float len = std::sqrt(Dot(n, n));
+    if (!(len > 0)) continue;  // degenerate: invisible anyway
+    n = {n[0] / len, n[1] / len, n[2] / len};
+    for (int c = 0; c < 3; ++c) {
+      pos.insert(pos.end(), p[c].begin(), p[c].end());
+      nrm.insert(nrm.end(), n.begin(), n.end());
+    }
+  }
+
+  if (!impl_->MakeCurrent(size, size)) {
+    return absl::InternalError("OSMesa could not bind the thumbnail framebuffer");
+  }
+  glViewport(0, 0, size, size);
+  glDisable(GL_SCISSOR_TEST);
+  glDisable(GL_BLEND);
+  glDisable(GL_CULL_FACE);
+  glEnable(GL_DEPTH_TEST);
+  glDepthFunc(GL_LESS);
+  glShadeModel(GL_FLAT);
+  glClearColor(1, 1, 1, 1);
+  glClearDepth(1);
+  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+  glMatrixMode(GL_PROJECTION);
+  glLoadIdentity();
+  glOrtho(-1.02, 1.02, -1.02, 1.02, -2, 2);
+  glMatrixMode(GL_MODELVIEW);
+  // 3/4 view from above: azimuth 45 degrees, elevation about 30 degrees, world +Y up.
+  const Vec3 view_dir = Normalized({0.62f, 0.5f, 0.62f});
+  float m[16];
+  ViewMatrix(view_dir, m);
+  glLoadIdentity();
+
+  // Lights are given in eye coordinates (identity modelview): a key light from the
+  // upper left front and a weaker fill from the right.
+  glEnable(GL_LIGHTING);
+  glEnable(GL_NORMALIZE);
+  glLightModeli(GL_LIGHT_MODEL_TWO_SIDE, GL_TRUE);
+  const GLfloat ambient[] = {0.25f, 0.25f, 0.25f, 1};
+  glLightModelfv(GL_LIGHT_MODEL_AMBIENT, ambient);
+  const GLfloat key_pos[] = {-0.4f, 0.6f, 1.0f, 0};
+  const GLfloat key_col[] = {0.75f, 0.75f, 0.75f, 1};
+  const GLfloat fill_pos[] = {0.8f, -0.2f, 0.6f, 0};
+  const GLfloat fill_col[] = {0.3f, 0.3f, 0.3f, 1};
+  const GLfloat black[] = {0, 0, 0, 1};
+  glEnable(GL_LIGHT0);
+  glLightfv(GL_LIGHT0, GL_POSITION, key_pos);
+  glLightfv(GL_LIGHT0, GL_DIFFUSE, key_col);
+  glLightfv(GL_LIGHT0, GL_SPECULAR, black);
+  glLightfv(GL_LIGHT0, GL_AMBIENT, black);
+  glEnable(GL_LIGHT1);
+  glLightfv(GL_LIGHT1, GL_POSITION, fill_pos);
+  glLightfv(GL_LIGHT1, GL_DIFFUSE, fill_col);
+  glLightfv(GL_LIGHT1, GL_SPECULAR, black);
+  glLightfv(GL_LIGHT1, GL_AMBIENT, black);
+  const GLfloat grey[] = {0.8f, 0.8f, 0.8f, 1};
+  glMaterialfv(GL_FRONT_AND_BACK, GL_AMBIENT_AND_DIFFUSE, grey);
+  glMaterialfv(GL_FRONT_AND_BACK, GL_SPECULAR, black);
+  glLoadMatrixf(m);
+
+  if (!pos.empty()) {
+    glEnableClientState(GL_VERTEX_ARRAY);
+    glEnableClientState(GL_NORMAL_ARRAY);
+    glVertexPointer(3, GL_FLOAT, 0, pos.data());
+    glNormalPointer(GL_FLOAT, 0, nrm.data());
+    glDrawArrays(GL_TRIANGLES, 0, static_cast<GLsizei>(pos.size() / 3));
+    glDisableClientState(GL_NORMAL_ARRAY);
+    glDisableClientState(GL_VERTEX_ARRAY);
+  }
+  glFinish();
+  glDisable(GL_LIGHTING);
+  glDisable(GL_LIGHT0);
+  glDisable(GL_LIGHT1);
+  glDisable(GL_NORMALIZE);
+  glDisable(GL_DEPTH_TEST);
+  if (GLenum err = glGetError(); err != GL_NO_ERROR) {
+    return absl::InternalError(absl::StrCat("OpenGL error 0x", absl::Hex(err),
+                                            " while rendering the thumbnail"));
+  }
+
+  cv::Mat rgba(size, size, CV_8UC4, impl_->color.data());
+  cv::Mat bgr;
+  cv::cvtColor(rgba, bgr, cv::COLOR_RGBA2BGR);
+  std::vector<uint8_t> png;
+  try {
+    if (!cv::imencode(".png", bgr, png)) {
+      return absl::InternalError("PNG encoding of the thumbnail failed");
+    }
+  } catch (const cv::Exception& e) {
+    return absl::InternalError(absl::StrCat("PNG encoding failed: ", e.what()));
+  }
+  return std::string(png.begin(), png.end());
+}
+
+absl::StatusOr<Renderer*> ThreadRenderer() {
+  thread_local std::unique_ptr<Renderer> renderer;
+  if (renderer == nullptr) {
+    absl::StatusOr<std::unique_ptr<Renderer>> r = Renderer::Create();
+    if (!r.ok()) return r.status();
+    renderer = std::move(r).value();
+  }
+  return renderer.get();
+}
+
+}  // namespace lightbone::render
