@@ -25,6 +25,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <vector>
 
 #include "absl/strings/str_cat.h"
@@ -228,13 +229,30 @@ absl::StatusOr<std::string> Renderer::RenderThumbnailPng(const mesh::TriangleMes
         absl::StrCat("thumbnail size ", size, " outside [16, 1024]"));
   }
   if (absl::Status s = mesh::Validate(mesh); !s.ok()) return s;
-  const mesh::Bounds b = mesh::ComputeBounds(mesh);
-  const Vec3 center{0.5f * (b.min[0] + b.max[0]), 0.5f * (b.min[1] + b.max[1]),
-                    0.5f * (b.min[2] + b.max[2])};
-  float radius = 0;
-  for (int k = 0; k < 3; ++k) radius = std::max(radius, b.max[k] - center[k]);
-  radius *= std::sqrt(3.0f);  // half the bounding-box diagonal bounds any view
-  if (!(radius > 0)) radius = 1;
+  // 3/4 view from above: azimuth 45 degrees, elevation about 30 degrees, world +Y up.
+  const Vec3 view_dir = Normalized({0.62f, 0.5f, 0.62f});
+  float m[16];
+  ViewMatrix(view_dir, m);
+  // Frame the mesh's own extent in that view: its projected bounding rectangle, made
+  // square, with a small margin; depth from its extent along the view direction.
+  constexpr float kInf = std::numeric_limits<float>::infinity();
+  float lo[3] = {kInf, kInf, kInf};
+  float hi[3] = {-kInf, -kInf, -kInf};
+  for (const mesh::Face& f : mesh.faces) {
+    for (uint32_t i : f) {
+      const Vec3& p = mesh.vertices[i];
+      for (int r = 0; r < 3; ++r) {
+        const float e = m[r] * p[0] + m[4 + r] * p[1] + m[8 + r] * p[2];
+        lo[r] = std::min(lo[r], e);
+        hi[r] = std::max(hi[r], e);
+      }
+    }
+  }
+  const float cx = 0.5f * (lo[0] + hi[0]);
+  const float cy = 0.5f * (lo[1] + hi[1]);
+  float half = 0.5f * std::max(hi[0] - lo[0], hi[1] - lo[1]) * 1.06f;
+  if (!(half > 0)) half = 1;
+  const float depth = std::max(hi[2] - lo[2], half) + 1;
 
   // Unindexed triangles with flat face normals (so no averaging across creases).
   std::vector<float> pos;
@@ -242,17 +260,16 @@ absl::StatusOr<std::string> Renderer::RenderThumbnailPng(const mesh::TriangleMes
   pos.reserve(mesh.faces.size() * 9);
   nrm.reserve(mesh.faces.size() * 9);
   for (const mesh::Face& f : mesh.faces) {
-    Vec3 p[3];
-    for (int c = 0; c < 3; ++c) {
-      for (int k = 0; k < 3; ++k) p[c][k] = (mesh.vertices[f[c]][k] - center[k]) / radius;
-    }
-    Vec3 n = Cross({p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]},
-                   {p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]});
+    const Vec3& p0 = mesh.vertices[f[0]];
+    const Vec3& p1 = mesh.vertices[f[1]];
+    const Vec3& p2 = mesh.vertices[f[2]];
+    Vec3 n = Cross({p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]},
+                   {p2[0] - p0[0], p2[1] - p0[1], p2[2] - p0[2]});
     const float len = std::sqrt(Dot(n, n));
     if (!(len > 0)) continue;  // degenerate: invisible anyway
     n = {n[0] / len, n[1] / len, n[2] / len};
-    for (int c = 0; c < 3; ++c) {
-      pos.insert(pos.end(), p[c].begin(), p[c].end());
+    for (const Vec3* p : {&p0, &p1, &p2}) {
+      pos.insert(pos.end(), p->begin(), p->end());
       nrm.insert(nrm.end(), n.begin(), n.end());
     }
   }
@@ -272,12 +289,9 @@ absl::StatusOr<std::string> Renderer::RenderThumbnailPng(const mesh::TriangleMes
   glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
   glMatrixMode(GL_PROJECTION);
   glLoadIdentity();
-  glOrtho(-1.02, 1.02, -1.02, 1.02, -2, 2);
+  const float zc = 0.5f * (lo[2] + hi[2]);
+  glOrtho(cx - half, cx + half, cy - half, cy + half, -zc - depth, -zc + depth);
   glMatrixMode(GL_MODELVIEW);
-  // 3/4 view from above: azimuth 45 degrees, elevation about 30 degrees, world +Y up.
-  const Vec3 view_dir = Normalized({0.62f, 0.5f, 0.62f});
-  float m[16];
-  ViewMatrix(view_dir, m);
   glLoadIdentity();
 
   // Lights are given in eye coordinates (identity modelview): a key light from the
