@@ -24,6 +24,19 @@ uint32_t ModelDistance(const uint8_t* a, const uint8_t* b);
 // smallest image distance to any of the model's kImages silhouettes.
 uint32_t SketchDistance(const uint8_t* sketch, int count, const uint8_t* model);
 
+// Alternative implementations, exposed for tests and benchmarks; all return exactly what
+// ModelDistance returns.
+namespace internal {
+uint32_t ImageDistanceScalar(const uint8_t* a, const uint8_t* b);
+// Plain loops over the 6,000 alignments, no SIMD, no table.
+uint32_t ModelDistanceScalar(const uint8_t* a, const uint8_t* b);
+// The table path with SSE2 only, and with AVX2 (falls back to SSE2 without AVX2).
+uint32_t ModelDistanceSse2(const uint8_t* a, const uint8_t* b);
+uint32_t ModelDistanceAvx2(const uint8_t* a, const uint8_t* b);
+// Whether the CPU has AVX2 (and LIGHTBONE_LFD_NO_AVX2 is not set).
+bool HasAvx2();
+}  // namespace internal
+
 }  // namespace lightbone::lfd
 
 #endif  // LIGHTBONE_COMMON_LFD_MATCH_H_
