@@ -16,6 +16,8 @@ PACKAGES=(
   nlohmann-json3-dev libcli11-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
+  # integration tests: JSON assertions, YAML and shell checks of deploy/
+  jq python3-yaml shellcheck
   # sample data (sweethome3d-furniture / libcgal-demo are downloaded, not installed)
   unzip ca-certificates
 )

@@ -1,0 +1,73 @@
+#!/usr/bin/env bash
+# Lightbone in one command: installs the Debian packages, builds (unless already built),
+# fetches the sample data, starts a 2-shard stack on loopback, ingests the Scopia
+# furniture catalogue (~400 models) and runs a few searches. Safe to re-run: a running
+# stack is reused and models already stored are skipped.
+#   deploy/local/demo.sh [--data DIR] [--base-port P]     (options go to stack.sh)
+set -euo pipefail
+
+REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
+BUILD="${LIGHTBONE_BUILD:-$REPO/build}"
+DATA="${LIGHTBONE_DATA:-$REPO/data}"
+STACK_ARGS=("$@")
+for a in "$@"; do
+  case "$a" in -h|--help) sed -n '2,7p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;; esac
+done
+
+step() { echo; echo "==> $*"; }
+
+step "dependencies (deploy/install-deps.sh)"
+bash "$REPO/deploy/install-deps.sh"
+
+step "build ($BUILD)"
+if [ -x "$BUILD/bin/lightbone" ] && [ -x "$BUILD/bin/lightbone-gateway" ] &&
+   [ -x "$BUILD/bin/lightbone-shard" ] && [ -x "$BUILD/bin/lightbone-descriptor" ]; then
+  echo "already built (rebuild with: cmake --build $BUILD -j2)"
+else
+  export CCACHE_BASEDIR="$REPO"
+  cmake -S "$REPO" -B "$BUILD" -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
+  cmake --build "$BUILD" -j2 --target lightbone lightbone-descriptor lightbone-shard lightbone-gateway
+fi
+export LIGHTBONE_BUILD="$BUILD"
+CLI="$BUILD/bin/lightbone"
+
+step "sample data ($DATA)"
+bash "$REPO/scripts/fetch-data.sh" "$DATA"
+CATALOGUE="$DATA/furniture/Scopia"
+echo "$(find "$CATALOGUE" -name '*.obj' | wc -l) furniture models in $CATALOGUE"
+
+step "stack (deploy/local/stack.sh up ${STACK_ARGS[*]})"
+up_out="$("$REPO/deploy/local/stack.sh" up "${STACK_ARGS[@]}")"
+echo "$up_out"
+GATEWAY="$(sed -n 's/.*gateway *\(127\.0\.0\.1:[0-9]*\).*/\1/p' <<<"$up_out" | head -n 1)"
+GATEWAY="${GATEWAY:-127.0.0.1:50051}"
+lb() { "$CLI" --gateway "$GATEWAY" "$@"; }
+
+step "ingest the catalogue (models already stored are skipped)"
+lb ingest --skip-existing "$CATALOGUE"
+
+step "stats"
+lb stats
+
+CHAIR="$CATALOGUE/scopia/chair/chair.obj"
+step "search: models that look like $(basename "$CHAIR")"
+lb search "$CHAIR" -k 8
+
+# A copy of the chair turned 90 degrees about x and shrunk: the LightField descriptor is
+# insensitive to rotation and scale, so the original chair should still rank first.
+TURNED="$(mktemp "${TMPDIR:-/tmp}/lightbone-demo-chair.XXXXXX.off")"
+trap 'rm -f "$TURNED"' EXIT
+awk -v ax=90 -v ay=0 -v az=35 -v s=0.3 -f "$REPO/tests/integration/transform_mesh.awk" "$CHAIR" >"$TURNED"
+step "search: the same chair, rotated and scaled (written to $TURNED)"
+lb search "$TURNED" -k 5
+
+cat <<EOF
+
+==> done. The stack keeps running.
+  more queries:   $CLI --gateway $GATEWAY search path/to/model.obj -k 10
+                  $CLI --gateway $GATEWAY search --sketch drawing.png -k 10
+                  $CLI --gateway $GATEWAY search --id <model id>
+                  $CLI --gateway $GATEWAY eval --labels $REPO/../shared/data/furniture-dev.tsv --root $DATA/furniture
+  status:         $REPO/deploy/local/stack.sh status ${STACK_ARGS[*]}
+  stop:           $REPO/deploy/local/stack.sh down ${STACK_ARGS[*]}
+EOF
