@@ -9,13 +9,13 @@
 #define LIGHTBONE_COMMON_INDEX_FLAT_INDEX_H_
 
 #include <cstdint>
-#include <shared_mutex>
 #include <string>
 #include <vector>
 
 #include "absl/container/flat_hash_map.h"
 #include "absl/container/flat_hash_set.h"
 #include "absl/status/status.h"
+#include "absl/synchronization/mutex.h"
 #include "common/index/topk.h"
 #include "common/lfd/layout.h"
 
@@ -61,10 +61,12 @@ class FlatIndex final : public ShardIndex {
   template <typename Score>
   std::vector<SearchHit> Scan(const SearchOptions& options, Score score) const;
 
-  mutable std::shared_mutex mu_;
-  std::vector<uint8_t> descriptors_;  // size() * kDescriptorBytes, slot order
-  std::vector<std::string> ids_;      // slot -> id
-  absl::flat_hash_map<std::string, size_t> slots_;  // id -> slot
+  // absl::Mutex, not std::shared_mutex: glibc's rwlock prefers readers, so a steady
+  // stream of searches would starve Add/Remove; absl::Mutex lets a waiting writer in.
+  mutable absl::Mutex mu_;
+  std::vector<uint8_t> descriptors_ ABSL_GUARDED_BY(mu_);  // size() * kDescriptorBytes
+  std::vector<std::string> ids_ ABSL_GUARDED_BY(mu_);      // slot -> id
+  absl::flat_hash_map<std::string, size_t> slots_ ABSL_GUARDED_BY(mu_);  // id -> slot
 };
 
 }  // namespace lightbone::index

@@ -1,0 +1,177 @@
+// File: flat_index.cc
+//
+// The exhaustive shard index: every query is scored against every model with the
+// LightField distance of Chen et al. 2003 (eq. 2 for a model query, the sketch
+// distance of sec. 3.3 for drawings). The scan is split into contiguous slot ranges, one
+// per worker thread; each worker keeps a bounded max-heap of its k best (distance, slot)
+// pairs, so the per-model cost is one distance and at most one heap operation, and the
+// workers' lists are merged with MergeTopK.
+//
+// Why this layout carries the cascade of sec. 3.2: a later CascadeIndex (another
+// ShardIndex) keeps the same ids_/slots_ bookkeeping and move-last-into-the-hole
+// removal, and adds one contiguous plane per cascade stage: stage s holds, slot-major,
+// only the coefficients that stage reads (e.g. 2 light fields x 5 images of 4-bit
+// Zernike moments in stage 1, growing to the full 8-bit records of the last stage).
+// Its scan walks plane 1 for every slot, keeps the slots whose partial distance is below
+// the stage threshold (the paper's mean-based cut rejects about half), then walks plane
+// s+1 only at the surviving slots, and finishes with ModelDistance on the few left,
+// feeding the same bounded heap. Because each plane is contiguous and slot-aligned, a
+// stage is a front-to-back read, and Add/Remove touch each plane at one slot; the
+// thread split, heap and merge below are reused unchanged.
+#include "common/index/flat_index.h"
+
+#include <algorithm>
+#include <cassert>
+#include <cstring>
+#include <queue>
+#include <thread>
+#include <utility>
+
+#include "common/lfd/match.h"
+
+namespace lightbone::index {
+namespace {
+
+using lfd::kDescriptorBytes;
+
+// Below this many models per worker a thread costs more to start than it saves: one
+// ModelDistance is thousands of alignments, so even a few dozen models fill a thread.
+constexpr size_t kMinModelsPerThread = 32;
+
+struct Scored {
+  uint32_t distance;
+  size_t slot;
+};
+
+}  // namespace
+
+void FlatIndex::Add(const std::string& id, const uint8_t* descriptor) {
+  absl::MutexLock lock(&mu_);
+  auto [it, inserted] = slots_.try_emplace(id, ids_.size());
+  if (!inserted) {
+    std::memcpy(descriptors_.data() + it->second * kDescriptorBytes, descriptor,
+                kDescriptorBytes);
+    return;
+  }
+  ids_.push_back(id);
+  descriptors_.insert(descriptors_.end(), descriptor, descriptor + kDescriptorBytes);
+}
+
+bool FlatIndex::Remove(const std::string& id) {
+  absl::MutexLock lock(&mu_);
+  auto it = slots_.find(id);
+  if (it == slots_.end()) return false;
+  const size_t hole = it->second;
+  const size_t last = ids_.size() - 1;
+  slots_.erase(it);
+  if (hole != last) {
+    // Keep the arrays dense: the last model moves into the hole.
+    std::memcpy(descriptors_.data() + hole * kDescriptorBytes,
+                descriptors_.data() + last * kDescriptorBytes, kDescriptorBytes);
+    ids_[hole] = std::move(ids_[last]);
+    slots_[ids_[hole]] = hole;
+  }
+  ids_.pop_back();
+  descriptors_.resize(ids_.size() * kDescriptorBytes);
+  return true;
+}
+
+size_t FlatIndex::size() const {
+  absl::ReaderMutexLock lock(&mu_);
+  return ids_.size();
+}
+
+size_t FlatIndex::MemoryBytes() const {
+  absl::ReaderMutexLock lock(&mu_);
+  // Heap bytes of a string beyond its inline (small-string) buffer.
+  auto string_heap = [](const std::string& s) {
+    return s.capacity() > std::string().capacity() ? s.capacity() + 1 : 0;
+  };
+  size_t bytes = descriptors_.capacity();
+  bytes += ids_.capacity() * sizeof(std::string);
+  for (const auto& id : ids_) bytes += 2 * string_heap(id);  // the map holds a copy
+  // flat_hash_map: one slot (key, value) plus one control byte per bucket.
+  bytes += slots_.capacity() * (sizeof(std::pair<const std::string, size_t>) + 1);
+  return bytes;
+}
+
+template <typename Score>
+std::vector<SearchHit> FlatIndex::Scan(const SearchOptions& options, Score score) const {
+  absl::ReaderMutexLock lock(&mu_);
+  const size_t n = ids_.size();
+  if (n == 0 || options.k == 0) return {};
+  const size_t k = std::min(options.k, n);
+
+  // Excluded ids become a per-slot mask once, so the scan never hashes a string.
+  std::vector<char> excluded;
+  if (!options.exclude_ids.empty()) {
+    excluded.assign(n, 0);
+    for (const auto& id : options.exclude_ids) {
+      auto it = slots_.find(id);
+      if (it != slots_.end()) excluded[it->second] = 1;
+    }
+  }
+
+  size_t threads = options.threads > 0 ? static_cast<size_t>(options.threads)
+                                       : std::max(1u, std::thread::hardware_concurrency());
+  threads = std::max<size_t>(1, std::min(threads, n / kMinModelsPerThread));
+
+  // The ranking order on (distance, slot): ties broken by id, as HitBefore does.
+  auto ranks_before = [this](const Scored& a, const Scored& b) {
+    return a.distance != b.distance ? a.distance < b.distance : ids_[a.slot] < ids_[b.slot];
+  };
+  auto scan_range = [&](size_t begin, size_t end) {
+    // Max-heap: the top is the worst of the k best so far.
+    std::priority_queue<Scored, std::vector<Scored>, decltype(ranks_before)> heap(ranks_before);
+    for (size_t slot = begin; slot < end; ++slot) {
+      if (!excluded.empty() && excluded[slot]) continue;
+      const Scored s{score(descriptors_.data() + slot * kDescriptorBytes), slot};
+      if (heap.size() < k) {
+        heap.push(s);
+      } else if (ranks_before(s, heap.top())) {
+        heap.pop();
+        heap.push(s);
+      }
+    }
+    std::vector<SearchHit> hits;
+    hits.reserve(heap.size());
+    while (!heap.empty()) {
+      hits.push_back(SearchHit{ids_[heap.top().slot], heap.top().distance});
+      heap.pop();
+    }
+    return hits;
+  };
+
+  std::vector<std::vector<SearchHit>> lists(threads);
+  if (threads == 1) {
+    lists[0] = scan_range(0, n);
+  } else {
+    std::vector<std::thread> workers;
+    workers.reserve(threads - 1);
+    const size_t chunk = (n + threads - 1) / threads;
+    for (size_t t = 1; t < threads; ++t) {
+      const size_t begin = std::min(n, t * chunk), end = std::min(n, begin + chunk);
+      workers.emplace_back([&, t, begin, end] { lists[t] = scan_range(begin, end); });
+    }
+    lists[0] = scan_range(0, std::min(n, chunk));  // the caller's thread takes a share
+    for (auto& w : workers) w.join();
+  }
+  return MergeTopK(std::move(lists), k);
+}
+
+std::vector<SearchHit> FlatIndex::SearchModel(const uint8_t* query,
+                                              const SearchOptions& options) const {
+  return Scan(options, [query](const uint8_t* model) {
+    return lfd::ModelDistance(query, model);
+  });
+}
+
+std::vector<SearchHit> FlatIndex::SearchSketch(const uint8_t* sketch, int count,
+                                               const SearchOptions& options) const {
+  if (count <= 0) return {};
+  return Scan(options, [sketch, count](const uint8_t* model) {
+    return lfd::SketchDistance(sketch, count, model);
+  });
+}
+
+}  // namespace lightbone::index
