@@ -17,6 +17,9 @@
 #include <assimp/scene.h>
 
 #include <cctype>
+#include <cmath>
+#include <charconv>
+#include <type_traits>
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
@@ -120,14 +123,154 @@ absl::Status PrecheckOff(std::string_view bytes, const LoadOptions& options,
   return CheckDeclaredCounts("OFF", nv, nf, bytes.size(), options);
 }
 
+// Lightbone reads OFF itself rather than through assimp: assimp 5.2's OFF importer
+// clamps out-of-range indices to the last vertex and stops quietly at a truncation, both
+// of which must be errors here, and OFF is the format Lightbone writes (SaveOff). The
+// reader is line based like every common OFF tool: a vertex line holds x y z (colors or
+// normals after them are ignored), a face line holds n i1 .. in (colors after them are
+// ignored); '#' starts a comment. Polygons are fanned into triangles.
+class LineReader {
+ public:
+  explicit LineReader(std::string_view s) : s_(s) {}
+  // Next non-empty, non-comment line, without its comment; false at the end.
+  bool Next(std::string_view* line) {
+    while (pos_ < s_.size()) {
+      size_t end = s_.find('\n', pos_);
+      if (end == std::string_view::npos) end = s_.size();
+      std::string_view l = s_.substr(pos_, end - pos_);
+      pos_ = end + 1;
+      ++line_number_;
+      if (size_t hash = l.find('#'); hash != std::string_view::npos) l = l.substr(0, hash);
+      while (!l.empty() && std::isspace(static_cast<unsigned char>(l.front()))) l.remove_prefix(1);
+      while (!l.empty() && std::isspace(static_cast<unsigned char>(l.back()))) l.remove_suffix(1);
+      if (!l.empty()) {
+        *line = l;
+        return true;
+      }
+    }
+    return false;
+  }
+  size_t line_number() const { return line_number_; }
+
+ private:
+  std::string_view s_;
+  size_t pos_ = 0;
+  size_t line_number_ = 0;
+};
+
+// Parses the next number of `line` into `value`, advancing `line`.
+template <typename T>
+bool NextNumber(std::string_view* line, T* value) {
+  while (!line->empty() && std::isspace(static_cast<unsigned char>(line->front()))) {
+    line->remove_prefix(1);
+  }
+  if (line->empty()) return false;
+  const char* first = line->data();
+  const char* last = first + line->size();
+  if constexpr (std::is_floating_point_v<T>) {
+    // from_chars does not accept a leading '+'.
+    if (*first == '+') ++first;
+  }
+  auto [ptr, ec] = std::from_chars(first, last, *value);
+  if (ec != std::errc() || (ptr != last && !std::isspace(static_cast<unsigned char>(*ptr)))) {
+    return false;
+  }
+  line->remove_prefix(static_cast<size_t>(ptr - line->data()));
+  return true;
+}
+
+absl::StatusOr<TriangleMesh> ParseOff(std::string_view bytes, const LoadOptions& options) {
+  uint64_t declared_faces = 0;
+  if (absl::Status s = PrecheckOff(bytes, options, &declared_faces); !s.ok()) return s;
+  LineReader reader(bytes);
+  std::string_view line;
+  reader.Next(&line);  // keyword, perhaps followed by the counts
+  const size_t keyword_end = line.find_first_of(" \t\r");
+  const std::string_view keyword = line.substr(0, keyword_end);
+  if (keyword.find("BINARY") != std::string_view::npos ||
+      line.find("BINARY") != std::string_view::npos) {
+    return absl::InvalidArgumentError("binary OFF is not supported");
+  }
+  if (keyword.find('4') != std::string_view::npos || keyword.find('n') != std::string_view::npos) {
+    return absl::InvalidArgumentError("OFF with other than 3 dimensions is not supported");
+  }
+  std::string_view counts =
+      keyword_end == std::string_view::npos ? std::string_view() : line.substr(keyword_end);
+  while (!counts.empty() && std::isspace(static_cast<unsigned char>(counts.front()))) {
+    counts.remove_prefix(1);
+  }
+  if (counts.empty() && !reader.Next(&counts)) {
+    return absl::InvalidArgumentError("OFF header has no counts line");
+  }
+  uint64_t nv = 0, nf = 0;
+  if (!NextNumber(&counts, &nv) || !NextNumber(&counts, &nf)) {
+    return absl::InvalidArgumentError("OFF counts line must give vertex and face counts");
+  }
+  TriangleMesh mesh;
+  mesh.vertices.resize(nv);
+  for (uint64_t v = 0; v < nv; ++v) {
+    if (!reader.Next(&line)) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "OFF declares ", nv, " vertices but ends after ", v, " (truncated?)"));
+    }
+    Vec3& p = mesh.vertices[v];
+    for (int k = 0; k < 3; ++k) {
+      if (!NextNumber(&line, &p[k])) {
+        return absl::InvalidArgumentError(absl::StrCat("OFF line ", reader.line_number(),
+                                                       ": vertex ", v,
+                                                       " needs 3 numbers"));
+      }
+    }
+  }
+  mesh.faces.reserve(nf);
+  for (uint64_t f = 0; f < nf; ++f) {
+    if (!reader.Next(&line)) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "OFF declares ", nf, " faces but ends after ", f, " (truncated?)"));
+    }
+    uint32_t n = 0;
+    if (!NextNumber(&line, &n)) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("OFF line ", reader.line_number(), ": face ", f, " has no size"));
+    }
+    uint32_t first = 0, prev = 0;
+    for (uint32_t k = 0; k < n; ++k) {
+      uint32_t i = 0;
+      if (!NextNumber(&line, &i)) {
+        return absl::InvalidArgumentError(absl::StrCat("OFF line ", reader.line_number(),
+                                                       ": face ", f, " needs ", n,
+                                                       " indices"));
+      }
+      if (i >= nv) {
+        return absl::InvalidArgumentError(
+            absl::StrCat("OFF face ", f, " index ", i, " >= ", nv, " vertices"));
+      }
+      if (k == 0) first = i;
+      if (k >= 2) {
+        if (mesh.faces.size() >= options.limits.max_faces) {
+          return absl::ResourceExhaustedError(absl::StrCat(
+              "OFF polygons give more than ", options.limits.max_faces, " triangles"));
+        }
+        mesh.faces.push_back({first, prev, i});
+      }
+      prev = i;
+    }
+  }
+  if (absl::Status s = Validate(mesh, options.limits); !s.ok()) return s;
+  return mesh;
+}
+
 // PLY: "element vertex N" and "element face M" lines up to "end_header".
-absl::Status PrecheckPly(std::string_view bytes, const LoadOptions& options) {
+absl::Status PrecheckPly(std::string_view bytes, const LoadOptions& options,
+                         uint64_t* declared_faces) {
   const size_t end = bytes.find("end_header");
   if (end == std::string_view::npos) {
     return absl::InvalidArgumentError("PLY header has no end_header line (truncated?)");
   }
   uint64_t nv = 0;
   uint64_t nf = 0;
+  uint64_t elements = 0;
+  bool ascii = false;
   for (absl::string_view line : absl::StrSplit(absl::string_view(bytes.data(), end), '\n')) {
     std::vector<absl::string_view> w =
         absl::StrSplit(line, absl::ByAnyChar(" \t\r"), absl::SkipEmpty());
@@ -139,9 +282,63 @@ absl::Status PrecheckPly(std::string_view bytes, const LoadOptions& options) {
       }
       if (w[1] == "vertex") nv = count;
       if (w[1] == "face") nf = count;
+      elements += count;
+    }
+    if (w.size() >= 2 && w[0] == "format" && w[1] == "ascii") ascii = true;
+  }
+  *declared_faces = nf;
+  if (absl::Status s = CheckDeclaredCounts("PLY", nv, nf, bytes.size() - end, options);
+      !s.ok()) {
+    return s;
+  }
+  // ASCII PLY holds one element per line; assimp fills missing ones with zeros, so a
+  // truncated file is caught here.
+  if (ascii) {
+    const size_t body = bytes.find('\n', end);
+    uint64_t lines = 0;
+    bool in_line = false;
+    for (size_t i = body == std::string_view::npos ? bytes.size() : body + 1; i < bytes.size();
+         ++i) {
+      const char c = bytes[i];
+      if (c == '\n') {
+        in_line = false;
+      } else if (!in_line && !std::isspace(static_cast<unsigned char>(c))) {
+        in_line = true;
+        ++lines;
+      }
+    }
+    if (lines < elements) {
+      return absl::InvalidArgumentError(absl::StrCat("PLY declares ", elements,
+                                                     " elements but holds ", lines,
+                                                     " lines (truncated?)"));
     }
   }
-  return CheckDeclaredCounts("PLY", nv, nf, bytes.size() - end, options);
+  return absl::OkStatus();
+}
+
+// assimp's OBJ number parser reads "nan" or "inf" as ordinary values; a vertex line
+// whose coordinates are not finite numbers is refused here, naming the line.
+absl::Status PrecheckObjVertices(std::string_view bytes) {
+  LineReader reader(bytes);
+  std::string_view line;
+  while (reader.Next(&line)) {
+    if (line.size() < 2 || line[0] != 'v' || (line[1] != ' ' && line[1] != '\t')) continue;
+    line.remove_prefix(2);
+    for (int k = 0; k < 3; ++k) {
+      float value = 0;
+      std::string_view before = line;
+      if (!NextNumber(&line, &value) || !std::isfinite(value)) {
+        while (!before.empty() && std::isspace(static_cast<unsigned char>(before.front()))) {
+          before.remove_prefix(1);
+        }
+        const std::string token(before.substr(0, std::min<size_t>(before.find(' '), 20)));
+        return absl::InvalidArgumentError(absl::StrCat("OBJ line ", reader.line_number(),
+                                                       ": vertex coordinate '", token,
+                                                       "' is not a finite number"));
+      }
+    }
+  }
+  return absl::OkStatus();
 }
 
 bool LooksLikeOff(std::string_view bytes) {
@@ -235,16 +432,17 @@ absl::StatusOr<TriangleMesh> Load(std::string_view bytes, std::string_view filen
                                                      options.max_file_bytes));
   }
   std::string ext = LowerExtension(filename);
-  uint64_t off_faces = 0;
-  const bool is_off = ext == "off" || (ext.empty() && LooksLikeOff(bytes));
-  if (is_off) {
-    if (absl::Status s = PrecheckOff(bytes, options, &off_faces); !s.ok()) return s;
+  if (ext == "off" || (ext.empty() && LooksLikeOff(bytes))) return ParseOff(bytes, options);
+  if (ext == "obj") {
+    if (absl::Status s = PrecheckObjVertices(bytes); !s.ok()) return s;
   }
-  if (ext == "ply" || (ext.empty() && LooksLikePly(bytes))) {
+  uint64_t ply_faces = 0;
+  const bool is_ply = ext == "ply" || (ext.empty() && LooksLikePly(bytes));
+  if (is_ply) {
     if (!LooksLikePly(bytes)) {
       return absl::InvalidArgumentError("PLY input does not start with 'ply'");
     }
-    if (absl::Status s = PrecheckPly(bytes, options); !s.ok()) return s;
+    if (absl::Status s = PrecheckPly(bytes, options, &ply_faces); !s.ok()) return s;
   }
 
   // Assimp's default logger is a NullLogger unless someone created one; keep it so.
@@ -265,15 +463,15 @@ absl::StatusOr<TriangleMesh> Load(std::string_view bytes, std::string_view filen
           absl::StrCat("cannot parse mesh '", std::string(filename), "': ",
                        ImporterError(importer)));
     }
-    // Faces as the file declares them, before triangulation: an OFF with fewer faces than
+    // Faces as the file declares them, before triangulation: a PLY with fewer faces than
     // its header says is truncated (assimp stops quietly at the end of the input).
-    if (is_off) {
+    if (is_ply) {
       uint64_t raw_faces = 0;
       for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
         if (scene->mMeshes[m] != nullptr) raw_faces += scene->mMeshes[m]->mNumFaces;
       }
-      if (raw_faces < off_faces) {
-        return absl::InvalidArgumentError(absl::StrCat("OFF declares ", off_faces,
+      if (raw_faces < ply_faces) {
+        return absl::InvalidArgumentError(absl::StrCat("PLY declares ", ply_faces,
                                                        " faces but holds ", raw_faces,
                                                        " (truncated?)"));
       }
