@@ -1,0 +1,736 @@
+// lightbone: the command-line client of a Lightbone cluster (talks to the gateway).
+// `lightbone --help` and `lightbone CMD --help` document every command and option.
+#include <grpcpp/grpcpp.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "CLI/CLI.hpp"
+#include "absl/status/status.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
+#include "absl/time/clock.h"
+#include "absl/time/time.h"
+#include "clients/cli/eval.h"
+#include "clients/cli/output.h"
+#include "clients/cli/progress.h"
+#include "clients/cli/tsv.h"
+#include "grpc/health/v1/health.grpc.pb.h"
+#include "lightbone/v1/gateway.grpc.pb.h"
+#include "nlohmann/json.hpp"
+
+namespace lightbone::cli {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+constexpr int kMaxMessageBytes = 512 << 20;
+
+struct Globals {
+  std::string gateway = "localhost:50051";
+  double timeout = 0;  // seconds; 0: each command's default
+  bool json = false;
+};
+
+std::string CodeName(grpc::StatusCode code) {
+  return absl::StatusCodeToString(static_cast<absl::StatusCode>(code));
+}
+
+std::string Describe(const grpc::Status& status) {
+  return absl::StrCat(CodeName(status.error_code()), ": ", status.error_message());
+}
+
+int Fail(const std::string& message) {
+  std::fprintf(stderr, "lightbone: error: %s\n", message.c_str());
+  return 1;
+}
+
+int Fail(const grpc::Status& status, const std::string& what) {
+  return Fail(absl::StrCat(what, ": ", Describe(status)));
+}
+
+double MsSince(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+absl::StatusOr<std::string> ReadFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return absl::NotFoundError(absl::StrCat("cannot open ", path));
+  std::ostringstream data;
+  data << in.rdbuf();
+  if (in.bad()) return absl::DataLossError(absl::StrCat("cannot read ", path));
+  return data.str();
+}
+
+absl::Status WriteFile(const std::string& path, const std::string& data) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out.write(data.data(), static_cast<std::streamsize>(data.size()));
+  out.close();
+  if (!out) return absl::PermissionDeniedError(absl::StrCat("cannot write ", path));
+  return absl::OkStatus();
+}
+
+std::shared_ptr<grpc::Channel> Channel(const std::string& address) {
+  grpc::ChannelArguments args;
+  args.SetMaxReceiveMessageSize(kMaxMessageBytes);
+  args.SetMaxSendMessageSize(kMaxMessageBytes);
+  return grpc::CreateCustomChannel(address, grpc::InsecureChannelCredentials(), args);
+}
+
+// The gateway stub and per-call contexts with deadlines.
+class Gateway {
+ public:
+  explicit Gateway(const Globals& globals)
+      : globals_(globals), stub_(v1::GatewayService::NewStub(Channel(globals.gateway))) {}
+
+  std::unique_ptr<grpc::ClientContext> Context(double default_seconds) const {
+    auto ctx = std::make_unique<grpc::ClientContext>();
+    const double seconds = globals_.timeout > 0 ? globals_.timeout : default_seconds;
+    ctx->set_deadline(std::chrono::system_clock::now() +
+                      std::chrono::milliseconds(static_cast<int64_t>(seconds * 1000)));
+    return ctx;
+  }
+  v1::GatewayService::Stub* stub() const { return stub_.get(); }
+
+ private:
+  Globals globals_;
+  std::unique_ptr<v1::GatewayService::Stub> stub_;
+};
+
+constexpr double kIngestSeconds = 300;
+constexpr double kSearchSeconds = 60;
+constexpr double kShortSeconds = 30;
+
+// Runs fn(i) for i in [0, n) on `jobs` threads.
+template <typename Fn>
+void ParallelFor(size_t n, int jobs, Fn fn) {
+  std::atomic<size_t> next{0};
+  std::vector<std::thread> threads;
+  const int count = std::max(1, std::min<int>(jobs, static_cast<int>(n)));
+  for (int t = 0; t < count; ++t) {
+    threads.emplace_back([&] {
+      for (size_t i = next++; i < n; i = next++) fn(i);
+    });
+  }
+  for (std::thread& t : threads) t.join();
+}
+
+// ------------------------------------------------------------------------ ingest
+
+struct IngestArgs {
+  std::vector<std::string> paths;
+  std::string id;
+  std::string name;
+  std::vector<std::string> tags;
+  bool overwrite = false;
+  int jobs = 2;
+};
+
+struct IngestOutcome {
+  std::string path;
+  std::string id;
+  grpc::Status status;
+  v1::IngestResponse response;
+  double ms = 0;
+};
+
+IngestOutcome IngestOne(const Gateway& gateway, const std::string& path, const std::string& id,
+                        const std::string& name, const std::vector<std::string>& tags,
+                        bool overwrite) {
+  IngestOutcome outcome;
+  outcome.path = path;
+  outcome.id = id;
+  const auto start = Clock::now();
+  auto data = ReadFile(path);
+  if (!data.ok()) {
+    outcome.status = grpc::Status(grpc::StatusCode::NOT_FOUND, std::string(data.status().message()));
+    return outcome;
+  }
+  v1::IngestRequest request;
+  request.mutable_mesh()->set_data(std::move(data).value());
+  request.mutable_mesh()->set_filename(fs::path(path).filename().string());
+  request.set_id(id);
+  request.set_name(name);
+  for (const std::string& tag : tags) request.add_tags(tag);
+  request.set_overwrite(overwrite);
+  auto ctx = gateway.Context(kIngestSeconds);
+  outcome.status = gateway.stub()->Ingest(ctx.get(), request, &outcome.response);
+  if (outcome.status.ok()) outcome.id = outcome.response.id();
+  outcome.ms = MsSince(start);
+  return outcome;
+}
+
+int RunIngest(const Globals& globals, const IngestArgs& args) {
+  auto files = CollectMeshFiles(args.paths);
+  if (!files.ok()) return Fail(std::string(files.status().message()));
+  if (files->empty()) return Fail("no mesh files found (extensions: obj off ply stl gltf glb dae 3ds fbx)");
+  if (!args.id.empty() && (files->size() != 1 || !(*files)[0].id.empty())) {
+    return Fail("--id applies to a single file argument only");
+  }
+  Gateway gateway(globals);
+  std::vector<IngestOutcome> outcomes(files->size());
+  Progress progress("ingest", files->size());
+  const auto start = Clock::now();
+  ParallelFor(files->size(), args.jobs, [&](size_t i) {
+    const MeshFileEntry& entry = (*files)[i];
+    outcomes[i] = IngestOne(gateway, entry.path, args.id.empty() ? entry.id : args.id, args.name,
+                            args.tags, args.overwrite);
+    progress.Step(!outcomes[i].status.ok());
+  });
+  progress.Finish();
+  const double seconds = MsSince(start) / 1000;
+
+  size_t ok = 0, replaced = 0;
+  double extract_ms = 0, store_ms = 0;
+  for (const IngestOutcome& o : outcomes) {
+    if (!o.status.ok()) continue;
+    ++ok;
+    replaced += o.response.replaced() ? 1 : 0;
+    extract_ms += o.response.extract_ms();
+    store_ms += o.response.store_ms();
+  }
+  const size_t failed = outcomes.size() - ok;
+  if (globals.json) {
+    nlohmann::ordered_json out;
+    out["total"] = outcomes.size();
+    out["ok"] = ok;
+    out["failed"] = failed;
+    out["replaced"] = replaced;
+    out["elapsed_s"] = seconds;
+    out["mean_extract_ms"] = ok ? extract_ms / ok : 0.0;
+    out["mean_store_ms"] = ok ? store_ms / ok : 0.0;
+    nlohmann::ordered_json models = nlohmann::ordered_json::array();
+    nlohmann::ordered_json failures = nlohmann::ordered_json::array();
+    for (const IngestOutcome& o : outcomes) {
+      if (o.status.ok()) {
+        models.push_back({{"path", o.path}, {"id", o.id}, {"shard", o.response.shard()},
+                          {"replaced", o.response.replaced()}, {"ms", o.ms}});
+      } else {
+        failures.push_back({{"path", o.path}, {"id", o.id},
+                            {"code", CodeName(o.status.error_code())},
+                            {"error", o.status.error_message()}});
+      }
+    }
+    out["models"] = std::move(models);
+    out["failures"] = std::move(failures);
+    std::cout << out.dump(2) << "\n";
+  } else {
+    std::printf("ingested %zu of %zu file(s)%s in %s (%.1f/s); mean extract %.0f ms, store %.0f ms\n",
+                ok, outcomes.size(),
+                replaced ? absl::StrCat(" (", replaced, " replaced)").c_str() : "",
+                FormatDuration(seconds).c_str(), seconds > 0 ? ok / seconds : 0.0,
+                ok ? extract_ms / ok : 0.0, ok ? store_ms / ok : 0.0);
+    if (outcomes.size() == 1 && ok == 1) {
+      std::printf("id %s on shard %u (%llu vertices, %llu faces)\n", outcomes[0].id.c_str(),
+                  outcomes[0].response.shard(),
+                  static_cast<unsigned long long>(outcomes[0].response.vertex_count()),
+                  static_cast<unsigned long long>(outcomes[0].response.face_count()));
+    }
+    if (failed > 0) {
+      std::printf("%zu failed:\n", failed);
+      for (const IngestOutcome& o : outcomes) {
+        if (!o.status.ok()) std::printf("  %s: %s\n", o.path.c_str(), Describe(o.status).c_str());
+      }
+    }
+  }
+  return failed == 0 ? 0 : 1;
+}
+
+// ------------------------------------------------------------------------ search
+
+struct SearchArgs {
+  std::string file;
+  std::vector<std::string> sketches;
+  std::string id;
+  int k = 10;
+  bool strict = false;
+  int shard_timeout_ms = 0;
+  std::string thumbnails_dir;
+};
+
+SearchSummary Summarize(const v1::SearchResponse& response) {
+  SearchSummary summary;
+  for (const v1::Hit& hit : response.hits()) {
+    summary.results.push_back({hit.id(), hit.name(), hit.distance()});
+  }
+  summary.partial = response.partial();
+  summary.shards_answered = response.shards_answered();
+  summary.shards_total = response.shards_total();
+  for (const v1::ShardFailure& f : response.failures()) {
+    summary.failures.push_back(
+        {f.shard(), f.address(),
+         absl::StrCat(CodeName(static_cast<grpc::StatusCode>(f.code())), ": ", f.message())});
+  }
+  summary.describe_ms = response.describe_ms();
+  summary.search_ms = response.search_ms();
+  return summary;
+}
+
+int RunSearch(const Globals& globals, const SearchArgs& args) {
+  const int given = (!args.file.empty()) + (!args.sketches.empty()) + (!args.id.empty());
+  if (given != 1) return Fail("give exactly one query: FILE, --sketch IMAGE... or --id ID");
+  if (args.k < 1) return Fail("-k must be at least 1");
+  v1::SearchRequest request;
+  if (!args.file.empty()) {
+    auto data = ReadFile(args.file);
+    if (!data.ok()) return Fail(std::string(data.status().message()));
+    request.mutable_mesh()->set_data(std::move(data).value());
+    request.mutable_mesh()->set_filename(fs::path(args.file).filename().string());
+  } else if (!args.sketches.empty()) {
+    for (const std::string& path : args.sketches) {
+      auto data = ReadFile(path);
+      if (!data.ok()) return Fail(std::string(data.status().message()));
+      request.mutable_sketch()->add_images(std::move(data).value());
+    }
+  } else {
+    request.set_model_id(args.id);
+  }
+  request.set_k(static_cast<uint32_t>(args.k));
+  request.set_allow_partial(!args.strict);
+  request.set_shard_timeout_ms(static_cast<uint32_t>(std::max(0, args.shard_timeout_ms)));
+  request.set_want_thumbnails(!args.thumbnails_dir.empty());
+  Gateway gateway(globals);
+  v1::SearchResponse response;
+  auto ctx = gateway.Context(kSearchSeconds);
+  const grpc::Status status = gateway.stub()->Search(ctx.get(), request, &response);
+  if (!status.ok()) return Fail(status, "search");
+  if (!args.thumbnails_dir.empty()) {
+    std::error_code ec;
+    fs::create_directories(args.thumbnails_dir, ec);
+    for (int i = 0; i < response.hits_size(); ++i) {
+      const v1::Hit& hit = response.hits(i);
+      if (hit.thumbnail_png().empty()) continue;
+      std::string safe = hit.id();
+      for (char& c : safe) {
+        if (c == '/' || c == '\\' || c == ':') c = '_';
+      }
+      const absl::Status written = WriteFile(
+          (fs::path(args.thumbnails_dir) / absl::StrFormat("%03d_%s.png", i + 1, safe)).string(),
+          hit.thumbnail_png());
+      if (!written.ok()) return Fail(std::string(written.message()));
+    }
+  }
+  const SearchSummary summary = Summarize(response);
+  if (globals.json) {
+    std::cout << SearchJson(summary).dump(2) << "\n";
+  } else {
+    std::cout << SearchTable(summary);
+  }
+  return 0;
+}
+
+// ------------------------------------------------------------------ get, delete
+
+struct GetArgs {
+  std::string id;
+  std::string out;
+  std::string thumbnail;
+};
+
+int RunGet(const Globals& globals, const GetArgs& args) {
+  Gateway gateway(globals);
+  v1::GetModelRequest request;
+  request.set_id(args.id);
+  request.set_want_original(!args.out.empty());
+  request.set_want_thumbnail(!args.thumbnail.empty());
+  v1::GetModelResponse response;
+  auto ctx = gateway.Context(kShortSeconds);
+  const grpc::Status status = gateway.stub()->GetModel(ctx.get(), request, &response);
+  if (!status.ok()) return Fail(status, "get");
+  if (!args.out.empty()) {
+    const absl::Status s = WriteFile(args.out, response.original());
+    if (!s.ok()) return Fail(std::string(s.message()));
+  }
+  if (!args.thumbnail.empty()) {
+    if (response.thumbnail_png().empty()) return Fail("the model has no thumbnail");
+    const absl::Status s = WriteFile(args.thumbnail, response.thumbnail_png());
+    if (!s.ok()) return Fail(std::string(s.message()));
+  }
+  const v1::ModelMeta& m = response.meta();
+  const std::string when = absl::FormatTime("%Y-%m-%d %H:%M:%S UTC",
+                                            absl::FromUnixMillis(m.ingested_unix_ms()),
+                                            absl::UTCTimeZone());
+  if (globals.json) {
+    nlohmann::ordered_json out;
+    out["id"] = m.id();
+    out["name"] = m.name();
+    out["filename"] = m.filename();
+    out["file_size"] = m.file_size();
+    out["vertex_count"] = m.vertex_count();
+    out["face_count"] = m.face_count();
+    out["tags"] = std::vector<std::string>(m.tags().begin(), m.tags().end());
+    out["ingested_unix_ms"] = m.ingested_unix_ms();
+    out["shard"] = m.shard();
+    std::cout << out.dump(2) << "\n";
+  } else {
+    std::printf("id        %s\nname      %s\nfile      %s (%llu bytes)\nmesh      %llu vertices, "
+                "%llu faces\ntags      %s\ningested  %s\nshard     %u\n",
+                m.id().c_str(), m.name().c_str(), m.filename().c_str(),
+                static_cast<unsigned long long>(m.file_size()),
+                static_cast<unsigned long long>(m.vertex_count()),
+                static_cast<unsigned long long>(m.face_count()),
+                absl::StrJoin(m.tags(), ", ").c_str(), when.c_str(), m.shard());
+    if (!args.out.empty()) std::printf("wrote %s\n", args.out.c_str());
+    if (!args.thumbnail.empty()) std::printf("wrote %s\n", args.thumbnail.c_str());
+  }
+  return 0;
+}
+
+int RunDelete(const Globals& globals, const std::string& id) {
+  Gateway gateway(globals);
+  v1::DeleteModelRequest request;
+  request.set_id(id);
+  v1::DeleteModelResponse response;
+  auto ctx = gateway.Context(kShortSeconds);
+  const grpc::Status status = gateway.stub()->Delete(ctx.get(), request, &response);
+  if (!status.ok()) return Fail(status, "delete");
+  if (globals.json) {
+    std::cout << nlohmann::json{{"deleted", id}}.dump() << "\n";
+  } else {
+    std::printf("deleted %s\n", id.c_str());
+  }
+  return 0;
+}
+
+// ------------------------------------------------------------------------- stats
+
+int RunStats(const Globals& globals) {
+  Gateway gateway(globals);
+  v1::ClusterStatusResponse response;
+  auto ctx = gateway.Context(10);
+  const grpc::Status status =
+      gateway.stub()->ClusterStatus(ctx.get(), v1::ClusterStatusRequest(), &response);
+  if (!status.ok()) return Fail(status, "stats");
+  bool all_up = response.descriptor_up();
+  for (const v1::ShardStatus& s : response.shards()) all_up = all_up && s.up();
+  if (globals.json) {
+    nlohmann::ordered_json out;
+    nlohmann::ordered_json shards = nlohmann::ordered_json::array();
+    for (const v1::ShardStatus& s : response.shards()) {
+      shards.push_back({{"shard", s.shard()}, {"address", s.address()}, {"up", s.up()},
+                        {"model_count", s.model_count()}, {"index_bytes", s.index_bytes()},
+                        {"disk_bytes", s.disk_bytes()}, {"error", s.error()}});
+    }
+    out["shards"] = std::move(shards);
+    out["model_count"] = response.model_count();
+    out["descriptor_address"] = response.descriptor_address();
+    out["descriptor_up"] = response.descriptor_up();
+    std::cout << out.dump(2) << "\n";
+  } else {
+    std::printf("%5s  %-22s  %-4s  %8s  %10s  %10s  %s\n", "shard", "address", "up", "models",
+                "index MiB", "disk MiB", "error");
+    for (const v1::ShardStatus& s : response.shards()) {
+      std::printf("%5u  %-22s  %-4s  %8llu  %10.1f  %10.1f  %s\n", s.shard(), s.address().c_str(),
+                  s.up() ? "yes" : "NO", static_cast<unsigned long long>(s.model_count()),
+                  s.index_bytes() / 1048576.0, s.disk_bytes() / 1048576.0, s.error().c_str());
+    }
+    std::printf("total models %llu; descriptor service %s %s\n",
+                static_cast<unsigned long long>(response.model_count()),
+                response.descriptor_address().c_str(), response.descriptor_up() ? "up" : "DOWN");
+  }
+  return all_up ? 0 : 1;
+}
+
+// ------------------------------------------------------------------------ health
+
+int RunHealth(const Globals& globals, const std::vector<std::string>& addresses,
+              double wait_seconds, const std::string& service_name) {
+  struct Probe {
+    std::string address;
+    std::unique_ptr<grpc::health::v1::Health::Stub> stub;
+    std::string state = "UNKNOWN";
+    bool serving = false;
+  };
+  std::vector<Probe> probes;
+  for (const std::string& address : addresses) {
+    probes.push_back({address, grpc::health::v1::Health::NewStub(Channel(address))});
+  }
+  const double per_check = globals.timeout > 0 ? globals.timeout : 2.0;
+  const auto give_up = Clock::now() + std::chrono::milliseconds(static_cast<int64_t>(wait_seconds * 1000));
+  while (true) {
+    bool all = true;
+    for (Probe& p : probes) {
+      if (p.serving) continue;
+      grpc::ClientContext ctx;
+      ctx.set_deadline(std::chrono::system_clock::now() +
+                       std::chrono::milliseconds(static_cast<int64_t>(per_check * 1000)));
+      grpc::health::v1::HealthCheckRequest request;
+      request.set_service(service_name);
+      grpc::health::v1::HealthCheckResponse response;
+      const grpc::Status status = p.stub->Check(&ctx, request, &response);
+      if (!status.ok()) {
+        p.state = Describe(status);
+      } else {
+        p.state = grpc::health::v1::HealthCheckResponse::ServingStatus_Name(response.status());
+        p.serving = response.status() == grpc::health::v1::HealthCheckResponse::SERVING;
+      }
+      all = all && p.serving;
+    }
+    if (all || Clock::now() >= give_up) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(250));
+  }
+  bool all = true;
+  nlohmann::ordered_json results = nlohmann::ordered_json::array();
+  for (const Probe& p : probes) {
+    all = all && p.serving;
+    if (globals.json) {
+      results.push_back({{"address", p.address}, {"serving", p.serving}, {"status", p.state}});
+    } else {
+      std::printf("%-24s %s\n", p.address.c_str(), p.state.c_str());
+    }
+  }
+  if (globals.json) {
+    std::cout << nlohmann::ordered_json{{"results", results}, {"all_serving", all}}.dump(2) << "\n";
+  }
+  return all ? 0 : 1;
+}
+
+// -------------------------------------------------------------------------- eval
+
+struct EvalArgs {
+  std::string labels;
+  std::string root;
+  std::string matrix;
+  int k = 0;
+  int jobs = 2;
+};
+
+int RunEval(const Globals& globals, const EvalArgs& args) {
+  auto text = ReadFile(args.labels);
+  if (!text.ok()) return Fail(std::string(text.status().message()));
+  auto parsed = ParseLabels(*text);
+  if (!parsed.ok()) return Fail(absl::StrCat(args.labels, ": ", parsed.status().message()));
+  const std::vector<LabelRow>& rows = *parsed;
+  if (rows.empty()) return Fail(absl::StrCat(args.labels, ": no rows"));
+  Gateway gateway(globals);
+
+  // 1. Ingest every row; a model already stored under its id is reused.
+  std::vector<bool> ingested(rows.size(), false);
+  std::vector<std::string> errors(rows.size());
+  size_t reused = 0;
+  {
+    Progress progress("eval: ingest", rows.size());
+    std::mutex mu;
+    ParallelFor(rows.size(), args.jobs, [&](size_t i) {
+      const LabelRow& row = rows[i];
+      const std::string path = (fs::path(args.root) / row.model).string();
+      IngestOutcome o = IngestOne(gateway, path, row.id, row.name, {row.cls}, false);
+      const bool exists = o.status.error_code() == grpc::StatusCode::ALREADY_EXISTS;
+      {
+        std::lock_guard<std::mutex> lock(mu);
+        ingested[i] = o.status.ok() || exists;
+        reused += exists ? 1 : 0;
+        if (!ingested[i]) errors[i] = Describe(o.status);
+      }
+      progress.Step(!ingested[i]);
+    });
+  }
+  std::vector<std::string> failures;
+  for (size_t i = 0; i < rows.size(); ++i) {
+    if (!ingested[i]) {
+      failures.push_back(absl::StrCat("line ", rows[i].line, " ", rows[i].model, ": ", errors[i]));
+    }
+  }
+  if (!failures.empty()) {
+    std::fprintf(stderr, "eval: %zu row(s) failed to ingest and are excluded:\n", failures.size());
+    for (const std::string& f : failures) std::fprintf(stderr, "  %s\n", f.c_str());
+  }
+
+  // 2. Query. k covers the whole catalogue so each ranking is complete.
+  uint32_t k = static_cast<uint32_t>(args.k);
+  if (k == 0) {
+    uint64_t cluster_models = rows.size();
+    v1::ClusterStatusResponse status;
+    auto ctx = gateway.Context(10);
+    if (gateway.stub()->ClusterStatus(ctx.get(), v1::ClusterStatusRequest(), &status).ok()) {
+      cluster_models = std::max<uint64_t>(cluster_models, status.model_count());
+    }
+    k = static_cast<uint32_t>(std::min<uint64_t>(cluster_models, 10000));
+  }
+  const std::vector<bool> is_query = QueryRows(rows, ingested);
+  std::vector<size_t> to_query;
+  for (size_t i = 0; i < rows.size(); ++i) {
+    if (args.matrix.empty() ? is_query[i] : ingested[i]) to_query.push_back(i);
+  }
+  std::vector<Ranking> rankings(rows.size());
+  std::vector<double> query_ms(rows.size(), 0);
+  size_t partial = 0;
+  std::vector<std::string> query_errors;
+  {
+    Progress progress("eval: search", to_query.size());
+    for (size_t i : to_query) {
+      v1::SearchRequest request;
+      request.set_model_id(rows[i].id);
+      request.set_k(k);
+      request.set_allow_partial(true);
+      v1::SearchResponse response;
+      auto ctx = gateway.Context(kSearchSeconds);
+      const auto start = Clock::now();
+      const grpc::Status status = gateway.stub()->Search(ctx.get(), request, &response);
+      query_ms[i] = MsSince(start);
+      if (!status.ok()) {
+        query_errors.push_back(absl::StrCat(rows[i].id, ": ", Describe(status)));
+        progress.Step(true);
+        continue;
+      }
+      partial += response.partial() ? 1 : 0;
+      for (const v1::Hit& hit : response.hits()) rankings[i].emplace_back(hit.id(), hit.distance());
+      progress.Step(false);
+    }
+  }
+  if (!query_errors.empty()) {
+    for (const std::string& e : query_errors) std::fprintf(stderr, "eval: query %s\n", e.c_str());
+    return Fail(absl::StrCat(query_errors.size(), " search(es) failed"));
+  }
+  if (partial > 0) {
+    std::fprintf(stderr, "eval: warning: %zu answer(s) were partial (a shard did not answer)\n",
+                 partial);
+  }
+
+  // 3. Score and report.
+  const EvalReport report = ScoreEval(rows, ingested, rankings, query_ms);
+  if (!args.matrix.empty()) {
+    const absl::Status written = WriteFile(args.matrix, DistanceMatrixTsv(rows, ingested, rankings));
+    if (!written.ok()) return Fail(std::string(written.message()));
+  }
+  if (globals.json) {
+    nlohmann::json out = EvalJson(report);
+    out["k"] = k;
+    out["reused"] = reused;
+    out["partial_answers"] = partial;
+    out["ingest_failures"] = failures;
+    std::cout << out.dump(2) << "\n";
+  } else {
+    std::cout << EvalText(report);
+    if (reused > 0) std::printf("(%zu model(s) were already stored and reused)\n", reused);
+    if (!args.matrix.empty()) std::printf("wrote distance matrix %s\n", args.matrix.c_str());
+  }
+  return failures.empty() ? 0 : 1;
+}
+
+int Main(int argc, char** argv) {
+  CLI::App app{
+      "lightbone: the command-line client of a Lightbone cluster (3D shape retrieval with "
+      "LightField descriptors). Every command talks to the gateway, except health."};
+  app.require_subcommand(1);
+  app.fallthrough();
+  Globals globals;
+  if (const char* env = std::getenv("LIGHTBONE_GATEWAY"); env != nullptr && *env != '\0') {
+    globals.gateway = env;
+  }
+  app.add_option("--gateway", globals.gateway,
+                 "Gateway host:port (default localhost:50051, or $LIGHTBONE_GATEWAY)");
+  app.add_option("--timeout", globals.timeout,
+                 "Deadline of each call in seconds (default: ingest 300, search 60, others 30; "
+                 "health 2 per check)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_flag("--json", globals.json, "Print machine-readable JSON on stdout");
+
+  IngestArgs ingest;
+  auto* ingest_cmd = app.add_subcommand(
+      "ingest",
+      "Describe and store mesh files. Directories are walked recursively for obj off ply stl "
+      "gltf glb dae 3ds fbx; each file's id is its path relative to the directory without the "
+      "extension (a single FILE gets --id, or its file name without extension). Exit 1 if any "
+      "file failed; failures are listed at the end.");
+  ingest_cmd->add_option("paths", ingest.paths, "Mesh files and/or directories")->required();
+  ingest_cmd->add_option("--id", ingest.id, "Id of the model (single file only)");
+  ingest_cmd->add_option("--name", ingest.name, "Display name (default: the id)");
+  ingest_cmd->add_option("--tag", ingest.tags, "A label to store with the model (repeatable)");
+  ingest_cmd->add_flag("--overwrite", ingest.overwrite, "Replace models that already exist");
+  ingest_cmd->add_option("-j,--jobs", ingest.jobs, "Parallel ingests (default 2)")
+      ->check(CLI::Range(1, 64));
+
+  SearchArgs search;
+  auto* search_cmd = app.add_subcommand(
+      "search",
+      "Rank stored models by similarity to a mesh FILE, to one or more 2D drawings (--sketch), "
+      "or to a stored model (--id, which is left out of the answer).");
+  search_cmd->add_option("file", search.file, "Query mesh file");
+  search_cmd->add_option("--sketch", search.sketches, "Query drawings (PNG, ...), one or more");
+  search_cmd->add_option("--id", search.id, "Id of a stored model to use as the query");
+  search_cmd->add_option("-k,--k", search.k, "Number of hits (default 10, at most 10000)");
+  search_cmd->add_flag("--strict", search.strict,
+                       "Fail when any shard fails instead of returning a partial answer");
+  search_cmd->add_option("--shard-timeout-ms", search.shard_timeout_ms,
+                         "Per-shard deadline in ms (default: the gateway's)");
+  search_cmd->add_option("--thumbnails", search.thumbnails_dir,
+                         "Write each hit's thumbnail into this directory (RANK_ID.png)");
+
+  GetArgs get;
+  auto* get_cmd = app.add_subcommand("get", "Show a stored model's metadata; save its file or thumbnail.");
+  get_cmd->add_option("id", get.id, "Model id")->required();
+  get_cmd->add_option("--out", get.out, "Write the original model file here");
+  get_cmd->add_option("--thumbnail", get.thumbnail, "Write the PNG thumbnail here");
+
+  std::string delete_id;
+  auto* delete_cmd = app.add_subcommand("delete", "Delete a stored model.");
+  delete_cmd->add_option("id", delete_id, "Model id")->required();
+
+  auto* stats_cmd = app.add_subcommand(
+      "stats", "Every shard's state and size, and the descriptor service's health (exit 1 if "
+               "anything is down).");
+
+  std::vector<std::string> health_addresses;
+  double health_wait = 0;
+  std::string health_service;
+  auto* health_cmd = app.add_subcommand(
+      "health", "Standard gRPC health check (grpc.health.v1) of each ADDR; exit 0 only if all "
+                "are SERVING.");
+  health_cmd->add_option("addresses", health_addresses, "host:port of each server")->required();
+  health_cmd->add_option("--wait", health_wait, "Keep polling up to this many seconds until all serve")
+      ->check(CLI::NonNegativeNumber);
+  health_cmd->add_option("--service", health_service, "Service name to check (default: the server)");
+
+  EvalArgs eval_args;
+  auto* eval_cmd = app.add_subcommand(
+      "eval",
+      "Retrieval quality on a labelled catalogue: ingest every TSV row (models already stored "
+      "are reused), query each model of a class with 2+ members (not 'misc') by its id, and "
+      "print the Princeton Shape Benchmark measures (NN, FT, ST, E, DCG) overall and per class, "
+      "and the mean query time. TSV: header row; columns class and model (path under --root); "
+      "optional id (else the row number) and name.");
+  eval_cmd->add_option("--labels", eval_args.labels, "Labelled TSV")->required();
+  eval_cmd->add_option("--root", eval_args.root, "Directory the model paths are relative to")
+      ->required();
+  eval_cmd->add_option("--matrix", eval_args.matrix,
+                       "Also write the N x N distance matrix (TSV row order, nan = unknown)");
+  eval_cmd->add_option("-k,--k", eval_args.k,
+                       "Hits per query (default: the whole catalogue, at most 10000)");
+  eval_cmd->add_option("-j,--jobs", eval_args.jobs, "Parallel ingests (default 2)")
+      ->check(CLI::Range(1, 64));
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  try {
+    if (ingest_cmd->parsed()) return RunIngest(globals, ingest);
+    if (search_cmd->parsed()) return RunSearch(globals, search);
+    if (get_cmd->parsed()) return RunGet(globals, get);
+    if (delete_cmd->parsed()) return RunDelete(globals, delete_id);
+    if (stats_cmd->parsed()) return RunStats(globals);
+    if (health_cmd->parsed()) return RunHealth(globals, health_addresses, health_wait, health_service);
+    if (eval_cmd->parsed()) return RunEval(globals, eval_args);
+  } catch (const std::exception& e) {
+    return Fail(absl::StrCat("internal error: ", e.what()));
+  }
+  return Fail("no command given (see --help)");
+}
+
+}  // namespace
+}  // namespace lightbone::cli
+
+int main(int argc, char** argv) { return lightbone::cli::Main(argc, argv); }

@@ -1,0 +1,81 @@
+// File: service.h
+//
+// The gateway: Lightbone's public API (protos/lightbone/v1/gateway.proto). Stateless. It
+// routes each model to its shard (routing.h), gets descriptors from the descriptor
+// service, fans searches out to every shard in parallel and merges them (fanout.h).
+// Every outbound call carries a deadline, bounded by the caller's own.
+#ifndef LIGHTBONE_SERVICES_GATEWAY_SERVICE_H_
+#define LIGHTBONE_SERVICES_GATEWAY_SERVICE_H_
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/time/time.h"
+#include "lightbone/v1/descriptor.grpc.pb.h"
+#include "lightbone/v1/gateway.grpc.pb.h"
+#include "grpc/health/v1/health.grpc.pb.h"
+#include "services/gateway/fanout.h"
+
+namespace lightbone::gateway {
+
+struct GatewayOptions {
+  std::string descriptor_address;               // for ClusterStatus and messages
+  absl::Duration shard_timeout = absl::Seconds(5);
+  absl::Duration describe_timeout = absl::Seconds(120);
+  absl::Duration status_timeout = absl::Seconds(2);
+  // Largest number of hits a search may ask for.
+  uint32_t max_k = 10000;
+};
+
+class GatewayServiceImpl final : public v1::GatewayService::Service {
+ public:
+  // `shards[i]` is shard i. Precondition: at least one shard.
+  GatewayServiceImpl(GatewayOptions options, std::shared_ptr<grpc::Channel> descriptor,
+                     std::vector<std::unique_ptr<ShardClient>> shards);
+
+  grpc::Status Ingest(grpc::ServerContext* ctx, const v1::IngestRequest* request,
+                      v1::IngestResponse* response) override;
+  grpc::Status Search(grpc::ServerContext* ctx, const v1::SearchRequest* request,
+                      v1::SearchResponse* response) override;
+  grpc::Status GetModel(grpc::ServerContext* ctx, const v1::GetModelRequest* request,
+                        v1::GetModelResponse* response) override;
+  grpc::Status ListModels(grpc::ServerContext* ctx, const v1::ListModelsRequest* request,
+                          v1::ListModelsResponse* response) override;
+  grpc::Status Delete(grpc::ServerContext* ctx, const v1::DeleteModelRequest* request,
+                      v1::DeleteModelResponse* response) override;
+  grpc::Status ClusterStatus(grpc::ServerContext* ctx, const v1::ClusterStatusRequest* request,
+                             v1::ClusterStatusResponse* response) override;
+
+ private:
+  absl::Status DoIngest(absl::Time deadline, const v1::IngestRequest& request,
+                        v1::IngestResponse* response);
+  absl::Status DoSearch(grpc::ServerContext* ctx, absl::Time deadline,
+                        const v1::SearchRequest& request, v1::SearchResponse* response);
+  absl::Status DoGetModel(absl::Time deadline, const v1::GetModelRequest& request,
+                          v1::GetModelResponse* response);
+  absl::Status DoListModels(absl::Time deadline, const v1::ListModelsRequest& request,
+                            v1::ListModelsResponse* response);
+  absl::Status DoDelete(absl::Time deadline, const v1::DeleteModelRequest& request);
+  void DoClusterStatus(absl::Time deadline, v1::ClusterStatusResponse* response);
+
+  // The query descriptor of a search, and the ids its hits must not include.
+  absl::Status Describe(absl::Time deadline, const v1::SearchRequest& request,
+                        v1::ShardSearchRequest* shard_request);
+  // Owner shard of `id` and a message prefix naming it.
+  uint32_t Owner(const std::string& id) const;
+  std::string ShardName(uint32_t shard) const;
+  absl::Status AboutShard(uint32_t shard, const absl::Status& status) const;
+  absl::Time ShardDeadline(absl::Time caller, absl::Duration timeout) const;
+
+  GatewayOptions options_;
+  std::unique_ptr<v1::DescriptorService::Stub> descriptor_;
+  std::unique_ptr<grpc::health::v1::Health::Stub> descriptor_health_;
+  std::vector<std::unique_ptr<ShardClient>> shards_;
+  std::vector<std::string> addresses_;
+};
+
+}  // namespace lightbone::gateway
+
+#endif  // LIGHTBONE_SERVICES_GATEWAY_SERVICE_H_
