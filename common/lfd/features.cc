@@ -1,0 +1,449 @@
+// File: features.cc
+//
+// Per-silhouette features of the LightField descriptor (Chen et al. 2003, sec. 2.4),
+// the integrated region + contour descriptor of Zhang & Lu (2002):
+//
+// Zernike moments. A_nm = (n+1)/pi * sum over shape pixels of R_nm(rho) e^{-i m theta}
+// * (pixel area in the unit disc), with the disc centered at the shape's centroid and of
+// radius the farthest shape pixel (translation and scale invariance; |A_nm| is rotation
+// invariant). Instead of evaluating 36 radial polynomials per pixel, the image is reduced
+// to the centered, scaled geometric moments G_ab = sum u^a v^b (a + b <= 10) with one
+// pass of per-row power sums, and the complex moments sum zbar^m |z|^{2q} are expanded
+// from them binomially; A_nm is then a fixed combination of those (R_nm is a polynomial
+// in rho^2 times rho^m). Exact up to rounding, and about 20 operations per pixel.
+//
+// Fourier descriptor of the centroid distance. Silhouettes of several parts are first
+// joined (sec. 2.4, fig. 6): the shape is dilated (the paper's erosion of the background)
+// one to kMaxDilations times until it is one 8-connected part, then the added pixels are
+// thinned away again except where they are needed to keep the parts connected (sequential
+// removal of simple points; shape pixels are never removed). If the parts are still apart
+// after kMaxDilations, they are joined by straight one-pixel bridges between the closest
+// contour points (a spanning tree grown from the largest part). The outer contour of the
+// joined shape is traced (OpenCV's border following), resampled to kContourSamples points
+// equally spaced by arc length, and the distance to the shape's centroid r(t) is
+// transformed: |F_k| / |F_0|, k = 1..10, is invariant to translation, rotation, scale and
+// the start point.
+//
+// Quantization. Each coefficient is mapped linearly onto 0..255 by its own scale (the
+// value that maps to 255, larger ones saturate); see kZernikeScale / kFourierScale.
+#include "common/lfd/features.h"
+
+#include <algorithm>
+#include <cmath>
+#include <complex>
+#include <cstring>
+#include <vector>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
+namespace lightbone::lfd {
+namespace {
+
+constexpr int kMaxOrder = 10;
+constexpr int kMaxDilations = 8;
+constexpr int kContourSamples = 128;
+constexpr double kPi = 3.14159265358979323846;
+
+// Quantization scales: the value mapped to 255, per coefficient, in the order of the
+// record. Measured by tools/lfd/lfd_scales.cc on the CGAL sample meshes (not on the
+// furniture catalogue, which is the evaluation set): the 99th percentile of each
+// coefficient over all 100 silhouettes of each mesh. See that tool for the figures.
+constexpr float kZernikeScale[kZernike] = {
+    0.9971f, 0.6898f, 0.3274f, 0.1303f, 0.1842f, 0.506f, 0.3417f, 0.2224f, 0.1764f, 0.2594f, 0.1331f, 0.3087f, 0.2334f, 0.2954f, 0.1671f, 0.1638f, 0.1767f, 0.176f, 0.09679f, 0.2657f, 0.199f, 0.2522f, 0.1832f, 0.1294f, 0.1565f, 0.1559f, 0.1786f, 0.1368f, 0.07873f, 0.2103f, 0.166f, 0.1954f, 0.1659f, 0.1431f, 0.1101f
+};
+constexpr float kFourierScale[kFourier] = {
+    0.1493f, 0.3851f, 0.19f, 0.1788f, 0.1097f, 0.07049f, 0.05405f, 0.03978f, 0.03046f, 0.02618f
+};
+
+// (n, m) of the 35 stored moments, n ascending then m ascending, (1,1) left out.
+struct Order {
+  int n, m;
+};
+constexpr std::array<Order, kZernike> MakeOrders() {
+  std::array<Order, kZernike> out{};
+  int i = 0;
+  for (int n = 0; n <= kMaxOrder; ++n) {
+    for (int m = n % 2; m <= n; m += 2) {
+      if (n == 1 && m == 1) continue;
+      out[i++] = {n, m};
+    }
+  }
+  return out;
+}
+constexpr std::array<Order, kZernike> kOrders = MakeOrders();
+
+double Factorial(int k) {
+  double f = 1;
+  for (int i = 2; i <= k; ++i) f *= i;
+  return f;
+}
+
+double Binomial(int n, int k) { return Factorial(n) / (Factorial(k) * Factorial(n - k)); }
+
+// Coefficients for the reconstruction of A_nm from the complex moments
+// C[m][q] = sum zbar^m (z zbar)^q and from C to the geometric moments.
+struct ZernikeTables {
+  // R_nm(rho) = sum_k radial[i][k] rho^{n-2k}; rho^{n-2k} e^{-im theta} = zbar^m |z|^{2q}
+  // with q = (n - m)/2 - k.
+  double radial[kZernike][kMaxOrder / 2 + 1];
+  // C[m][q] = sum over terms of coef * G[a][b]; (u - iv)^m (u^2 + v^2)^q expanded.
+  struct Term {
+    int a, b;
+    std::complex<double> coef;
+  };
+  std::vector<Term> expansion[kMaxOrder + 1][kMaxOrder / 2 + 1];
+
+  ZernikeTables() {
+    for (int i = 0; i < kZernike; ++i) {
+      const int n = kOrders[i].n, m = kOrders[i].m;
+      for (int k = 0; k <= kMaxOrder / 2; ++k) radial[i][k] = 0;
+      for (int k = 0; k <= (n - m) / 2; ++k) {
+        const double sign = (k % 2 == 0) ? 1.0 : -1.0;
+        radial[i][k] = sign * Factorial(n - k) /
+                       (Factorial(k) * Factorial((n + m) / 2 - k) * Factorial((n - m) / 2 - k));
+      }
+    }
+    const std::complex<double> minus_i(0, -1);
+    for (int m = 0; m <= kMaxOrder; ++m) {
+      for (int q = 0; m + 2 * q <= kMaxOrder; ++q) {
+        std::vector<Term>& terms = expansion[m][q];
+        for (int j = 0; j <= m; ++j) {
+          std::complex<double> ij = std::pow(minus_i, j);
+          for (int l = 0; l <= q; ++l) {
+            const int a = m - j + 2 * l, b = j + 2 * (q - l);
+            const std::complex<double> c = Binomial(m, j) * Binomial(q, l) * ij;
+            auto it = std::find_if(terms.begin(), terms.end(),
+                                   [&](const Term& t) { return t.a == a && t.b == b; });
+            if (it == terms.end()) {
+              terms.push_back({a, b, c});
+            } else {
+              it->coef += c;
+            }
+          }
+        }
+      }
+    }
+  }
+};
+
+const ZernikeTables& Tables() {
+  static const ZernikeTables tables;
+  return tables;
+}
+
+// Shape pixel statistics: count, centroid (pixel centers at integer coordinates) and the
+// horizontal extent of each row.
+struct ShapeStats {
+  int64_t count = 0;
+  double cx = 0, cy = 0;
+};
+
+ShapeStats Stats(const uint8_t* image, int size) {
+  ShapeStats s;
+  double sx = 0, sy = 0;
+  for (int y = 0; y < size; ++y) {
+    const uint8_t* row = image + static_cast<size_t>(y) * size;
+    int64_t row_count = 0, row_sum = 0;
+    for (int x = 0; x < size; ++x) {
+      if (row[x] != 0) {
+        ++row_count;
+        row_sum += x;
+      }
+    }
+    s.count += row_count;
+    sx += static_cast<double>(row_sum);
+    sy += static_cast<double>(row_count) * y;
+  }
+  if (s.count > 0) {
+    s.cx = sx / s.count;
+    s.cy = sy / s.count;
+  }
+  return s;
+}
+
+}  // namespace
+
+std::array<float, kZernike> ZernikeMagnitudes(const uint8_t* image, int size) {
+  std::array<float, kZernike> out{};
+  const ShapeStats st = Stats(image, size);
+  if (st.count == 0) return out;
+
+  // Radius: the farthest shape pixel; in each row it is the leftmost or rightmost one.
+  double r2max = 0;
+  for (int y = 0; y < size; ++y) {
+    const uint8_t* row = image + static_cast<size_t>(y) * size;
+    int first = -1, last = -1;
+    for (int x = 0; x < size; ++x) {
+      if (row[x] != 0) {
+        if (first < 0) first = x;
+        last = x;
+      }
+    }
+    if (first < 0) continue;
+    const double dy = y - st.cy;
+    const double dl = first - st.cx, dr = last - st.cx;
+    r2max = std::max(r2max, std::max(dl * dl, dr * dr) + dy * dy);
+  }
+  const double radius = std::max(std::sqrt(r2max), 0.5);
+  const double inv_r = 1.0 / radius;
+
+  // Geometric moments of the centered, scaled coordinates u = (x - cx)/R, v = (y - cy)/R.
+  double g[kMaxOrder + 1][kMaxOrder + 1] = {};
+  for (int y = 0; y < size; ++y) {
+    const uint8_t* row = image + static_cast<size_t>(y) * size;
+    double su[kMaxOrder + 1] = {};
+    bool any = false;
+    for (int x = 0; x < size; ++x) {
+      if (row[x] == 0) continue;
+      any = true;
+      const double u = (x - st.cx) * inv_r;
+      double p = 1;
+      for (int a = 0; a <= kMaxOrder; ++a) {
+        su[a] += p;
+        p *= u;
+      }
+    }
+    if (!any) continue;
+    const double v = (y - st.cy) * inv_r;
+    double pv = 1;
+    for (int b = 0; b <= kMaxOrder; ++b) {
+      for (int a = 0; a + b <= kMaxOrder; ++a) g[a][b] += su[a] * pv;
+      pv *= v;
+    }
+  }
+
+  const ZernikeTables& t = Tables();
+  std::complex<double> c[kMaxOrder + 1][kMaxOrder / 2 + 1];
+  for (int m = 0; m <= kMaxOrder; ++m) {
+    for (int q = 0; m + 2 * q <= kMaxOrder; ++q) {
+      std::complex<double> sum = 0;
+      for (const auto& term : t.expansion[m][q]) sum += term.coef * g[term.a][term.b];
+      c[m][q] = sum;
+    }
+  }
+  // Pixel area in the unit disc is 1/R^2.
+  const double area = inv_r * inv_r;
+  for (int i = 0; i < kZernike; ++i) {
+    const int n = kOrders[i].n, m = kOrders[i].m;
+    std::complex<double> a = 0;
+    for (int k = 0; k <= (n - m) / 2; ++k) a += t.radial[i][k] * c[m][(n - m) / 2 - k];
+    out[i] = static_cast<float>(std::abs(a) * (n + 1) / kPi * area);
+  }
+  return out;
+}
+
+namespace {
+
+// Yokoi's 8-connectivity number of the pixel at p (1 = simple for a border pixel: it can
+// be removed without changing the connectivity of the shape or its background).
+int ConnectivityNumber8(const cv::Mat& m, int x, int y) {
+  // Neighbours in order E, NE, N, NW, W, SW, S, SE; outside the image is background.
+  static const int dx[8] = {1, 1, 0, -1, -1, -1, 0, 1};
+  static const int dy[8] = {0, -1, -1, -1, 0, 1, 1, 1};
+  int nb[9];
+  for (int k = 0; k < 8; ++k) {
+    const int xx = x + dx[k], yy = y + dy[k];
+    const bool in = xx >= 0 && yy >= 0 && xx < m.cols && yy < m.rows && m.at<uint8_t>(yy, xx) != 0;
+    nb[k] = in ? 0 : 1;  // complement, as in Yokoi's formula for 8-connectivity
+  }
+  nb[8] = nb[0];
+  int n = 0;
+  for (int k = 0; k < 8; k += 2) n += nb[k] - nb[k] * nb[k + 1] * nb[(k + 2) % 8];
+  return n;
+}
+
+// Removes pixels of `mask` that are not in `keep`, as long as they are simple points,
+// in alternating directional sub-passes until nothing changes. `keep` pixels stay.
+void ThinAdded(const cv::Mat& keep, cv::Mat* mask) {
+  std::vector<cv::Point> added;
+  for (int y = 0; y < mask->rows; ++y) {
+    const uint8_t* mr = mask->ptr<uint8_t>(y);
+    const uint8_t* kr = keep.ptr<uint8_t>(y);
+    for (int x = 0; x < mask->cols; ++x) {
+      if (mr[x] != 0 && kr[x] == 0) added.push_back({x, y});
+    }
+  }
+  static const int sx[4] = {0, 1, 0, -1};  // N, E, S, W
+  static const int sy[4] = {-1, 0, 1, 0};
+  auto background = [&](int x, int y) {
+    return x < 0 || y < 0 || x >= mask->cols || y >= mask->rows || mask->at<uint8_t>(y, x) == 0;
+  };
+  bool changed = true;
+  while (changed && !added.empty()) {
+    changed = false;
+    for (int dir = 0; dir < 4; ++dir) {
+      size_t kept = 0;
+      for (size_t i = 0; i < added.size(); ++i) {
+        const cv::Point p = added[i];
+        if (background(p.x + sx[dir], p.y + sy[dir]) && ConnectivityNumber8(*mask, p.x, p.y) == 1) {
+          mask->at<uint8_t>(p.y, p.x) = 0;
+          changed = true;
+        } else {
+          added[kept++] = p;
+        }
+      }
+      added.resize(kept);
+    }
+  }
+}
+
+int CountParts(const cv::Mat& mask, cv::Mat* labels) {
+  return cv::connectedComponents(mask, *labels, 8, CV_32S) - 1;
+}
+
+// Joins the parts of `mask` (count > 1) by straight bridges: a spanning tree grown from
+// the largest part, each step adding the part closest (between outer contour points) to
+// the joined set.
+void Bridge(cv::Mat* mask) {
+  std::vector<std::vector<cv::Point>> contours;
+  cv::findContours(*mask, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
+  if (contours.size() < 2) return;
+  // Subsample long contours for the closest-pair search; bridges need not be optimal.
+  for (auto& c : contours) {
+    if (c.size() > 256) {
+      std::vector<cv::Point> s;
+      const size_t step = (c.size() + 255) / 256;
+      for (size_t i = 0; i < c.size(); i += step) s.push_back(c[i]);
+      c.swap(s);
+    }
+  }
+  size_t largest = 0;
+  for (size_t i = 1; i < contours.size(); ++i) {
+    if (contours[i].size() > contours[largest].size()) largest = i;
+  }
+  std::vector<bool> joined(contours.size(), false);
+  joined[largest] = true;
+  for (size_t step = 1; step < contours.size(); ++step) {
+    int64_t best = INT64_MAX;
+    cv::Point pa, pb;
+    size_t best_part = 0;
+    for (size_t i = 0; i < contours.size(); ++i) {
+      if (!joined[i]) continue;
+      for (size_t j = 0; j < contours.size(); ++j) {
+        if (joined[j]) continue;
+        for (const cv::Point& a : contours[i]) {
+          for (const cv::Point& b : contours[j]) {
+            const int64_t d = int64_t{a.x - b.x} * (a.x - b.x) + int64_t{a.y - b.y} * (a.y - b.y);
+            if (d < best) {
+              best = d;
+              pa = a;
+              pb = b;
+              best_part = j;
+            }
+          }
+        }
+      }
+    }
+    joined[best_part] = true;
+    cv::line(*mask, pa, pb, cv::Scalar(255), 1, cv::LINE_8);
+  }
+}
+
+}  // namespace
+
+std::array<float, kFourier> FourierCoefficients(const uint8_t* image, int size) {
+  std::array<float, kFourier> out{};
+  const ShapeStats st = Stats(image, size);
+  if (st.count == 0) return out;
+
+  cv::Mat original(size, size, CV_8U);
+  for (int i = 0; i < size * size; ++i) original.data[i] = image[i] != 0 ? 255 : 0;
+  cv::Mat labels;
+  cv::Mat joined;
+  if (CountParts(original, &labels) > 1) {
+    cv::Mat grown = original.clone();
+    const cv::Mat kernel = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3));
+    bool connected = false;
+    for (int i = 0; i < kMaxDilations && !connected; ++i) {
+      cv::dilate(grown, grown, kernel);
+      connected = CountParts(grown, &labels) == 1;
+    }
+    if (connected) {
+      ThinAdded(original, &grown);
+      joined = grown;
+    } else {
+      joined = original.clone();
+      Bridge(&joined);
+    }
+  } else {
+    joined = original;
+  }
+
+  std::vector<std::vector<cv::Point>> contours;
+  cv::findContours(joined, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
+  if (contours.empty()) return out;
+  size_t best = 0;
+  for (size_t i = 1; i < contours.size(); ++i) {
+    if (contours[i].size() > contours[best].size()) best = i;
+  }
+  const std::vector<cv::Point>& c = contours[best];
+
+  // Arc-length resampling of the closed polyline.
+  const size_t n = c.size();
+  std::vector<double> cum(n + 1, 0.0);
+  for (size_t i = 0; i < n; ++i) {
+    const cv::Point d = c[(i + 1) % n] - c[i];
+    cum[i + 1] = cum[i] + std::hypot(static_cast<double>(d.x), static_cast<double>(d.y));
+  }
+  const double length = cum[n];
+  double r[kContourSamples];
+  if (length <= 0) {
+    // A single pixel: a constant signature.
+    for (double& v : r) v = std::hypot(c[0].x - st.cx, c[0].y - st.cy);
+  } else {
+    size_t seg = 0;
+    for (int s = 0; s < kContourSamples; ++s) {
+      const double target = length * s / kContourSamples;
+      while (seg + 1 < n && cum[seg + 1] <= target) ++seg;
+      const double seg_len = cum[seg + 1] - cum[seg];
+      const double t = seg_len > 0 ? (target - cum[seg]) / seg_len : 0.0;
+      const cv::Point& p0 = c[seg];
+      const cv::Point& p1 = c[(seg + 1) % n];
+      const double x = p0.x + t * (p1.x - p0.x), y = p0.y + t * (p1.y - p0.y);
+      r[s] = std::hypot(x - st.cx, y - st.cy);
+    }
+  }
+  // DFT of the real signature: only |F_0| .. |F_10| are needed.
+  double f0 = 0;
+  for (double v : r) f0 += v;
+  if (f0 <= 0) return out;
+  static const auto* twiddle = [] {
+    auto* t = new std::array<std::array<double, 2>, kContourSamples>;
+    for (int s = 0; s < kContourSamples; ++s) {
+      const double a = -2.0 * kPi * s / kContourSamples;
+      (*t)[s] = {std::cos(a), std::sin(a)};
+    }
+    return t;
+  }();
+  for (int k = 1; k <= kFourier; ++k) {
+    double re = 0, im = 0;
+    for (int s = 0; s < kContourSamples; ++s) {
+      const auto& w = (*twiddle)[(k * s) % kContourSamples];
+      re += r[s] * w[0];
+      im += r[s] * w[1];
+    }
+    out[k - 1] = static_cast<float>(std::hypot(re, im) / f0);
+  }
+  return out;
+}
+
+namespace internal {
+
+uint8_t Quantize(float value, float scale) {
+  const float q = value / scale * 255.0f + 0.5f;
+  if (!(q > 0)) return 0;
+  return q >= 255.0f ? 255 : static_cast<uint8_t>(q);
+}
+
+}  // namespace internal
+
+void ImageRecord(const uint8_t* image, int size, uint8_t* record) {
+  const std::array<float, kZernike> z = ZernikeMagnitudes(image, size);
+  const std::array<float, kFourier> f = FourierCoefficients(image, size);
+  for (int i = 0; i < kZernike; ++i) record[i] = internal::Quantize(z[i], kZernikeScale[i]);
+  for (int i = 0; i < kFourier; ++i) record[kZernike + i] = internal::Quantize(f[i], kFourierScale[i]);
+  std::memset(record + kCoefficients, 0, kImageStride - kCoefficients);
+}
+
+}  // namespace lightbone::lfd
