@@ -1,8 +1,6 @@
 # tests for index
 lightbone_add_test(NAME topk_test SRCS topk_test.cc DEPS lightbone_topk)
-if(TARGET lightbone_lfd_match)
-  lightbone_add_test(NAME flat_index_test SRCS flat_index_test.cc DEPS lightbone_index)
-endif()
+lightbone_add_test(NAME flat_index_test SRCS flat_index_test.cc DEPS lightbone_index)
 lightbone_add_test(NAME store_test SRCS store_test.cc DEPS lightbone_index)
 # Its own binary: the durability test forks before any RocksDB thread exists.
 lightbone_add_test(NAME store_durability_test SRCS store_durability_test.cc
