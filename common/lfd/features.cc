@@ -340,6 +340,26 @@ void Bridge(cv::Mat* mask) {
   }
 }
 
+// `image` with its parts joined (see the file comment), 255 inside.
+cv::Mat Joined(const uint8_t* image, int size) {
+  cv::Mat original(size, size, CV_8U);
+  for (int i = 0; i < size * size; ++i) original.data[i] = image[i] != 0 ? 255 : 0;
+  cv::Mat labels;
+  if (CountParts(original, &labels) <= 1) return original;
+  cv::Mat grown = original.clone();
+  const cv::Mat kernel = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3));
+  for (int i = 0; i < kMaxDilations; ++i) {
+    cv::dilate(grown, grown, kernel);
+    if (CountParts(grown, &labels) == 1) {
+      ThinAdded(original, &grown);
+      return grown;
+    }
+  }
+  cv::Mat bridged = original.clone();
+  Bridge(&bridged);
+  return bridged;
+}
+
 }  // namespace
 
 std::array<float, kFourier> FourierCoefficients(const uint8_t* image, int size) {
@@ -347,29 +367,7 @@ std::array<float, kFourier> FourierCoefficients(const uint8_t* image, int size) 
   const ShapeStats st = Stats(image, size);
   if (st.count == 0) return out;
 
-  cv::Mat original(size, size, CV_8U);
-  for (int i = 0; i < size * size; ++i) original.data[i] = image[i] != 0 ? 255 : 0;
-  cv::Mat labels;
-  cv::Mat joined;
-  if (CountParts(original, &labels) > 1) {
-    cv::Mat grown = original.clone();
-    const cv::Mat kernel = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3));
-    bool connected = false;
-    for (int i = 0; i < kMaxDilations && !connected; ++i) {
-      cv::dilate(grown, grown, kernel);
-      connected = CountParts(grown, &labels) == 1;
-    }
-    if (connected) {
-      ThinAdded(original, &grown);
-      joined = grown;
-    } else {
-      joined = original.clone();
-      Bridge(&joined);
-    }
-  } else {
-    joined = original;
-  }
-
+  cv::Mat joined = Joined(image, size);
   std::vector<std::vector<cv::Point>> contours;
   cv::findContours(joined, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
   if (contours.empty()) return out;
@@ -429,6 +427,11 @@ std::array<float, kFourier> FourierCoefficients(const uint8_t* image, int size) 
 }
 
 namespace internal {
+
+std::vector<uint8_t> JoinParts(const uint8_t* image, int size) {
+  const cv::Mat j = Joined(image, size);
+  return std::vector<uint8_t>(j.data, j.data + size_t{static_cast<size_t>(size)} * size);
+}
 
 uint8_t Quantize(float value, float scale) {
   const float q = value / scale * 255.0f + 0.5f;

@@ -8,6 +8,7 @@
 
 #include <array>
 #include <cstdint>
+#include <vector>
 
 #include "common/lfd/layout.h"
 
@@ -28,6 +29,16 @@ std::array<float, kFourier> FourierCoefficients(const uint8_t* image, int size);
 // Both feature sets of one silhouette, quantized to 8 bits, into `record`
 // (kImageStride bytes, layout in layout.h).
 void ImageRecord(const uint8_t* image, int size, uint8_t* record);
+
+// Steps exposed for tests and tools.
+namespace internal {
+// The shape the contour is traced on: `image` (nonzero = inside) with its 8-connected
+// parts joined as FourierCoefficients does (dilation + constrained thinning, else
+// bridges). 255 inside; every shape pixel stays inside.
+std::vector<uint8_t> JoinParts(const uint8_t* image, int size);
+// value / scale mapped onto 0..255, rounded, saturating.
+uint8_t Quantize(float value, float scale);
+}  // namespace internal
 
 }  // namespace lightbone::lfd
 

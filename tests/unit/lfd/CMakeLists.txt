@@ -1,3 +1,4 @@
 # tests for lfd
 lightbone_add_test(NAME lfd_cameras_test SRCS cameras_test.cc DEPS lightbone_lfd_match)
 lightbone_add_test(NAME lfd_match_test SRCS match_test.cc DEPS lightbone_lfd_match)
+lightbone_add_test(NAME lfd_features_test SRCS features_test.cc DEPS lightbone_lfd opencv_imgproc)
