@@ -1,0 +1,257 @@
+// Tests of descriptor extraction on real meshes (CGAL samples, rendered with OSMesa) and
+// of sketch queries: pose invariance, discrimination, determinism, errors.
+#include "common/lfd/descriptor.h"
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "common/lfd/cameras.h"
+#include "common/lfd/match.h"
+#include "common/mesh/mesh_io.h"
+#include "gtest/gtest.h"
+#include "tests/util/test_data.h"
+
+namespace lightbone::lfd {
+namespace {
+
+mesh::TriangleMesh Load(const std::string& name) {
+  const std::string path = testing::CgalMesh(name);
+  if (!testing::Exists(path)) {
+    ADD_FAILURE() << testing::MissingDataHint(path);
+    return {};
+  }
+  auto m = mesh::LoadMeshFile(path);
+  EXPECT_TRUE(m.ok()) << m.status();
+  return m.ok() ? *m : mesh::TriangleMesh{};
+}
+
+render::Renderer* R() {
+  auto r = render::ThreadRenderer();
+  EXPECT_TRUE(r.ok()) << r.status();
+  return r.ok() ? *r : nullptr;
+}
+
+// A random rotation (uniform quaternion), scale in [0.1, 10] and translation.
+mesh::TriangleMesh RandomPose(const mesh::TriangleMesh& m, uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n(0, 1);
+  double q[4];
+  double len = 0;
+  for (double& c : q) {
+    c = n(rng);
+    len += c * c;
+  }
+  len = std::sqrt(len);
+  for (double& c : q) c /= len;
+  const double w = q[0], x = q[1], y = q[2], z = q[3];
+  const double s = std::exp(std::uniform_real_distribution<double>(std::log(0.1), std::log(10.0))(rng));
+  std::array<float, 9> lin = {
+      float(s * (1 - 2 * (y * y + z * z))), float(s * 2 * (x * y - w * z)), float(s * 2 * (x * z + w * y)),
+      float(s * 2 * (x * y + w * z)), float(s * (1 - 2 * (x * x + z * z))), float(s * 2 * (y * z - w * x)),
+      float(s * 2 * (x * z - w * y)), float(s * 2 * (y * z + w * x)), float(s * (1 - 2 * (x * x + y * y)))};
+  std::uniform_real_distribution<float> t(-50, 50);
+  mesh::TriangleMesh out = m;
+  mesh::Transform(lin, {t(rng), t(rng), t(rng)}, &out);
+  return out;
+}
+
+DescriptorBytes Extract(const mesh::TriangleMesh& m) {
+  auto d = ExtractDescriptor(m, R());
+  EXPECT_TRUE(d.ok()) << d.status();
+  return d.ok() ? *d : DescriptorBytes(kDescriptorBytes, 0);
+}
+
+TEST(ExtractDescriptor, SizeDeterminismAndPadding) {
+  const mesh::TriangleMesh pig = Load("pig.off");
+  const DescriptorBytes a = Extract(pig);
+  ASSERT_EQ(a.size(), kDescriptorBytes);
+  EXPECT_EQ(Extract(pig), a);
+  int nonzero = 0;
+  for (int i = 0; i < kImages; ++i) {
+    for (int c = kCoefficients; c < kImageStride; ++c) EXPECT_EQ(a[i * kImageStride + c], 0);
+    nonzero += a[i * kImageStride] != 0;  // A_00: covered fraction of the disc
+  }
+  EXPECT_EQ(nonzero, kImages);
+}
+
+// The paper's premise: a model and a rotated, scaled, translated copy are much closer
+// than different models. The copy's alignment is up to ~8 degrees away from the nearest
+// of the 6,000 camera alignments (the spread of the frozen orientations), so its distance
+// is not 0, but it is far below the distance to any other model.
+TEST(ExtractDescriptor, PoseInvariantAndDiscriminative) {
+  const std::vector<std::string> names = {"pig.off", "cow.off", "camel.off", "elephant.off",
+                                          "man.off", "dino.off", "bunny00.off", "bull.off"};
+  std::vector<DescriptorBytes> d;
+  for (const auto& n : names) d.push_back(Extract(Load(n)));
+  uint32_t min_other = ~0u;
+  uint64_t sum_other = 0;
+  int pairs = 0;
+  for (size_t i = 0; i < d.size(); ++i) {
+    for (size_t j = i + 1; j < d.size(); ++j) {
+      const uint32_t dist = ModelDistance(d[i].data(), d[j].data());
+      min_other = std::min(min_other, dist);
+      sum_other += dist;
+      ++pairs;
+    }
+  }
+  const double mean_other = static_cast<double>(sum_other) / pairs;
+  for (size_t i = 0; i < 3; ++i) {
+    const mesh::TriangleMesh m = Load(names[i]);
+    for (uint32_t seed : {1u, 2u}) {
+      const DescriptorBytes posed = Extract(RandomPose(m, seed + 10 * static_cast<uint32_t>(i)));
+      const uint32_t self = ModelDistance(d[i].data(), posed.data());
+      std::printf("%s: posed copy %u, nearest other model %u, mean between models %.0f\n",
+                  names[i].c_str(), self, min_other, mean_other);
+      EXPECT_LT(self, min_other / 2) << names[i] << " seed " << seed;
+      // Measured: 2,000-5,500 against a mean of ~22,000 between these models.
+      EXPECT_LT(self, mean_other / 3) << names[i] << " seed " << seed;
+      // And the posed copy's nearest neighbour among the models is the original.
+      uint32_t best = ~0u;
+      size_t best_j = 0;
+      for (size_t j = 0; j < d.size(); ++j) {
+        const uint32_t dist = ModelDistance(posed.data(), d[j].data());
+        if (dist < best) {
+          best = dist;
+          best_j = j;
+        }
+      }
+      EXPECT_EQ(best_j, i);
+    }
+  }
+}
+
+TEST(ExtractDescriptor, RejectsInvalidMeshes) {
+  mesh::TriangleMesh empty;
+  EXPECT_EQ(ExtractDescriptor(empty, R()).status().code(), absl::StatusCode::kInvalidArgument);
+  mesh::TriangleMesh bad;
+  bad.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+  bad.faces = {{0, 1, 7}};
+  EXPECT_EQ(ExtractDescriptor(bad, R()).status().code(), absl::StatusCode::kInvalidArgument);
+  mesh::TriangleMesh point;
+  point.vertices = {{1, 1, 1}, {1, 1, 1}, {1, 1, 1}};
+  point.faces = {{0, 1, 2}};
+  EXPECT_EQ(ExtractDescriptor(point, R()).status().code(), absl::StatusCode::kInvalidArgument);
+  mesh::TriangleMesh nan = bad;
+  nan.faces = {{0, 1, 2}};
+  nan.vertices[1][0] = std::nanf("");
+  EXPECT_EQ(ExtractDescriptor(nan, R()).status().code(), absl::StatusCode::kInvalidArgument);
+  mesh::TriangleMesh ok = nan;
+  ok.vertices[1][0] = 1;
+  EXPECT_EQ(ExtractDescriptor(ok, nullptr).status().code(), absl::StatusCode::kInvalidArgument);
+  // A flat triangle is a valid, if thin, model.
+  EXPECT_TRUE(ExtractDescriptor(ok, R()).ok());
+}
+
+std::string Png(const cv::Mat& img) {
+  std::vector<uint8_t> buf;
+  EXPECT_TRUE(cv::imencode(".png", img, buf));
+  return std::string(buf.begin(), buf.end());
+}
+
+// A rendered silhouette as a user would draw it: black on white, larger canvas, offset.
+cv::Mat AsDrawing(const std::vector<uint8_t>& silhouette, bool outline_only) {
+  cv::Mat s(kImageSize, kImageSize, CV_8U, const_cast<uint8_t*>(silhouette.data()));
+  cv::Mat big;
+  cv::resize(s, big, cv::Size(600, 600), 0, 0, cv::INTER_NEAREST);
+  cv::Mat page(800, 700, CV_8U, cv::Scalar(255));
+  if (outline_only) {
+    std::vector<std::vector<cv::Point>> contours;
+    cv::findContours(big, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
+    cv::Mat ink(600, 600, CV_8U, cv::Scalar(255));
+    cv::drawContours(ink, contours, -1, cv::Scalar(0), 4);
+    ink.copyTo(page(cv::Rect(40, 120, 600, 600)));
+  } else {
+    cv::Mat ink = 255 - big;
+    ink.copyTo(page(cv::Rect(40, 120, 600, 600)));
+  }
+  return page;
+}
+
+TEST(Sketch, RenderedSilhouetteFindsItsModel) {
+  const std::vector<std::string> names = {"pig.off", "cow.off", "camel.off", "elephant.off",
+                                          "man.off", "dino.off"};
+  std::vector<DescriptorBytes> d;
+  for (const auto& n : names) d.push_back(Extract(Load(n)));
+  // A side view of the cow that is none of the descriptor's camera directions.
+  mesh::TriangleMesh cow = Load("cow.off");
+  ASSERT_TRUE(mesh::NormalizeToUnitSphere(&cow).ok());
+  std::vector<uint8_t> view;
+  const float c = std::cos(0.3f), s = std::sin(0.3f);
+  ASSERT_TRUE(R()->RenderSilhouettes(cow, {{c, 0.f, s}}, kImageSize, &view).ok());
+  for (bool outline : {false, true}) {
+    auto sketch = ExtractSketch({Png(AsDrawing(view, outline))});
+    ASSERT_TRUE(sketch.ok()) << sketch.status();
+    ASSERT_EQ(sketch->size(), size_t{kImageStride});
+    size_t best = 0;
+    uint32_t best_d = ~0u;
+    for (size_t i = 0; i < d.size(); ++i) {
+      const uint32_t dist = SketchDistance(sketch->data(), 1, d[i].data());
+      if (dist < best_d) {
+        best_d = dist;
+        best = i;
+      }
+    }
+    EXPECT_EQ(names[best], "cow.off") << (outline ? "outline" : "filled");
+  }
+}
+
+TEST(Sketch, OutlineIsFilledAndCentered) {
+  cv::Mat page(300, 500, CV_8U, cv::Scalar(255));
+  cv::rectangle(page, cv::Rect(50, 100, 200, 100), cv::Scalar(0), 3);  // 2:1 outline
+  auto sil = SketchToSilhouette(Png(page));
+  ASSERT_TRUE(sil.ok()) << sil.status();
+  cv::Mat m(kImageSize, kImageSize, CV_8U, sil->data());
+  const cv::Rect box = cv::boundingRect(m);
+  // Scaled to fit with a 5% margin: width ~ 230, height ~ 115, centered, filled.
+  EXPECT_NEAR(box.width, 230, 3);
+  EXPECT_NEAR(box.height, 116, 3);
+  EXPECT_NEAR(box.x + box.width / 2.0, 128, 2);
+  EXPECT_NEAR(box.y + box.height / 2.0, 128, 2);
+  EXPECT_NEAR(cv::countNonZero(m), box.area(), box.area() * 0.01);
+  // White ink on black works the same (minority tone is the drawing).
+  auto inverted = SketchToSilhouette(Png(255 - page));
+  ASSERT_TRUE(inverted.ok());
+  EXPECT_EQ(*inverted, *sil);
+}
+
+TEST(Sketch, BadInputsAreInvalidArgument) {
+  EXPECT_EQ(SketchToSilhouette("").status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(SketchToSilhouette("not an image at all").status().code(),
+            absl::StatusCode::kInvalidArgument);
+  cv::Mat blank(100, 100, CV_8U, cv::Scalar(255));
+  EXPECT_EQ(SketchToSilhouette(Png(blank)).status().code(), absl::StatusCode::kInvalidArgument);
+  // A PNG whose header claims 100000 x 100000 pixels is refused before decoding.
+  cv::Mat small(8, 8, CV_8U, cv::Scalar(0));
+  small.at<uint8_t>(3, 3) = 255;
+  std::string bomb = Png(small);
+  for (int i = 0; i < 2; ++i) {  // width, height at bytes 16..23, big-endian
+    const uint32_t v = 100000;
+    for (int b = 0; b < 4; ++b) bomb[16 + 4 * i + b] = static_cast<char>((v >> (24 - 8 * b)) & 0xFF);
+  }
+  auto st = SketchToSilhouette(bomb);
+  EXPECT_EQ(st.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(std::string(st.status().message()).find("larger than"), std::string::npos);
+  // Truncated PNG.
+  EXPECT_EQ(SketchToSilhouette(Png(small).substr(0, 40)).status().code(),
+            absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(ExtractSketch({}).status().code(), absl::StatusCode::kInvalidArgument);
+  auto multi = ExtractSketch({Png(255 - small), "junk"});
+  EXPECT_EQ(multi.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(std::string(multi.status().message()).find("sketch 1"), std::string::npos);
+  // JPEG decodes too.
+  std::vector<uint8_t> jpg;
+  cv::Mat page(200, 200, CV_8U, cv::Scalar(255));
+  cv::circle(page, {100, 100}, 50, cv::Scalar(0), cv::FILLED);
+  ASSERT_TRUE(cv::imencode(".jpg", page, jpg));
+  EXPECT_TRUE(SketchToSilhouette(std::string(jpg.begin(), jpg.end())).ok());
+}
+
+}  // namespace
+}  // namespace lightbone::lfd
