@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <mutex>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -145,6 +146,26 @@ struct IngestOutcome {
   double ms = 0;
 };
 
+// {"file","id","status":"OK"|code name,"shard","replaced","ms"} or with "error".
+nlohmann::ordered_json FileLineJson(const IngestOutcome& o) {
+  nlohmann::ordered_json line;
+  line["file"] = o.path;
+  line["id"] = o.id;
+  line["status"] = o.status.ok() ? std::string("OK") : CodeName(o.status.error_code());
+  if (o.status.ok()) {
+    line["shard"] = o.response.shard();
+    line["replaced"] = o.response.replaced();
+    line["vertex_count"] = o.response.vertex_count();
+    line["face_count"] = o.response.face_count();
+    line["extract_ms"] = o.response.extract_ms();
+    line["store_ms"] = o.response.store_ms();
+  } else {
+    line["error"] = o.status.error_message();
+  }
+  line["ms"] = o.ms;
+  return line;
+}
+
 IngestOutcome IngestOne(const Gateway& gateway, const std::string& path, const std::string& id,
                         const std::string& name, const std::vector<std::string>& tags,
                         bool overwrite) {
@@ -181,11 +202,19 @@ int RunIngest(const Globals& globals, const IngestArgs& args) {
   Gateway gateway(globals);
   std::vector<IngestOutcome> outcomes(files->size());
   Progress progress("ingest", files->size());
+  std::mutex out_mu;
   const auto start = Clock::now();
   ParallelFor(files->size(), args.jobs, [&](size_t i) {
     const MeshFileEntry& entry = (*files)[i];
     outcomes[i] = IngestOne(gateway, entry.path, args.id.empty() ? entry.id : args.id, args.name,
                             args.tags, args.overwrite);
+    if (globals.json) {
+      // One line per file as it completes, so scripts can follow a long ingest.
+      const std::string line = FileLineJson(outcomes[i]).dump() + "\n";
+      std::lock_guard<std::mutex> lock(out_mu);
+      std::fputs(line.c_str(), stdout);
+      std::fflush(stdout);
+    }
     progress.Step(!outcomes[i].status.ok());
   });
   progress.Finish();
@@ -202,29 +231,23 @@ int RunIngest(const Globals& globals, const IngestArgs& args) {
   }
   const size_t failed = outcomes.size() - ok;
   if (globals.json) {
+    // After the per-file lines: one summary object.
     nlohmann::ordered_json out;
+    out["summary"] = true;
     out["total"] = outcomes.size();
     out["ok"] = ok;
     out["failed"] = failed;
     out["replaced"] = replaced;
     out["elapsed_s"] = seconds;
+    out["rate_per_s"] = seconds > 0 ? ok / seconds : 0.0;
     out["mean_extract_ms"] = ok ? extract_ms / ok : 0.0;
     out["mean_store_ms"] = ok ? store_ms / ok : 0.0;
-    nlohmann::ordered_json models = nlohmann::ordered_json::array();
     nlohmann::ordered_json failures = nlohmann::ordered_json::array();
     for (const IngestOutcome& o : outcomes) {
-      if (o.status.ok()) {
-        models.push_back({{"path", o.path}, {"id", o.id}, {"shard", o.response.shard()},
-                          {"replaced", o.response.replaced()}, {"ms", o.ms}});
-      } else {
-        failures.push_back({{"path", o.path}, {"id", o.id},
-                            {"code", CodeName(o.status.error_code())},
-                            {"error", o.status.error_message()}});
-      }
+      if (!o.status.ok()) failures.push_back(FileLineJson(o));
     }
-    out["models"] = std::move(models);
     out["failures"] = std::move(failures);
-    std::cout << out.dump(2) << "\n";
+    std::cout << out.dump() << "\n";
   } else {
     std::printf("ingested %zu of %zu file(s)%s in %s (%.1f/s); mean extract %.0f ms, store %.0f ms\n",
                 ok, outcomes.size(),
@@ -643,7 +666,9 @@ int Main(int argc, char** argv) {
       "Describe and store mesh files. Directories are walked recursively for obj off ply stl "
       "gltf glb dae 3ds fbx; each file's id is its path relative to the directory without the "
       "extension (a single FILE gets --id, or its file name without extension). Exit 1 if any "
-      "file failed; failures are listed at the end.");
+      "file failed; failures are listed at the end. With --json: one object per file as it "
+      "completes ({file, id, status, shard, ...}), then a summary object ({summary: true, "
+      "total, ok, failed, ..., failures}).");
   ingest_cmd->add_option("paths", ingest.paths, "Mesh files and/or directories")->required();
   ingest_cmd->add_option("--id", ingest.id, "Id of the model (single file only)");
   ingest_cmd->add_option("--name", ingest.name, "Display name (default: the id)");

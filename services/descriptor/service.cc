@@ -78,8 +78,8 @@ absl::Status CheckAlive(grpc::ServerContext* ctx) {
 // Runs `work` on the pool and waits for it, giving up as soon as the call dies. `work`
 // owns copies of what it reads: an abandoned job may still run after the call is gone.
 template <typename Response, typename Work>
-absl::Status RunOnPool(WorkerPool* pool, grpc::ServerContext* ctx, Work work,
-                       Response* response) {
+absl::Status RunOnPool(WorkerPool* pool, std::shared_ptr<std::atomic<int64_t>> skipped,
+                       grpc::ServerContext* ctx, Work work, Response* response) {
   absl::Status alive = CheckAlive(ctx);
   if (!alive.ok()) return alive;
   struct Job {
@@ -89,8 +89,9 @@ absl::Status RunOnPool(WorkerPool* pool, grpc::ServerContext* ctx, Work work,
     Response response;
   };
   auto job = std::make_shared<Job>();
-  pool->Submit([job, work = std::move(work)]() mutable {
+  pool->Submit([job, skipped, work = std::move(work)]() mutable {
     if (job->abandoned.load()) {
+      skipped->fetch_add(1);
       job->status = absl::CancelledError("abandoned before it started");
     } else {
       job->status = work(&job->response);
@@ -125,7 +126,7 @@ grpc::Status DescriptorServiceImpl::Extract(grpc::ServerContext* ctx,
   log.Add("filename", request->mesh().filename());
   log.Add("bytes", static_cast<double>(request->mesh().data().size()));
   const absl::Status status = RunOnPool(
-      pool_.get(), ctx,
+      pool_.get(), skipped_, ctx,
       [req = *request](v1::ExtractResponse* out) { return HandleExtract(req, out); }, response);
   if (status.ok()) {
     log.Add("faces", static_cast<double>(response->face_count()));
@@ -140,7 +141,7 @@ grpc::Status DescriptorServiceImpl::ExtractSketch(grpc::ServerContext* ctx,
   service::RequestLog log(kService, "ExtractSketch", ctx);
   log.Add("images", static_cast<double>(request->images_size()));
   const absl::Status status = RunOnPool(
-      pool_.get(), ctx,
+      pool_.get(), skipped_, ctx,
       [req = *request](v1::ExtractSketchResponse* out) {
         return HandleExtractSketch(req, out);
       },
@@ -154,7 +155,7 @@ grpc::Status DescriptorServiceImpl::Thumbnail(grpc::ServerContext* ctx,
   service::RequestLog log(kService, "Thumbnail", ctx);
   log.Add("filename", request->mesh().filename());
   const absl::Status status = RunOnPool(
-      pool_.get(), ctx,
+      pool_.get(), skipped_, ctx,
       [req = *request](v1::ThumbnailResponse* out) { return HandleThumbnail(req, out); },
       response);
   return log.Done(service::ToGrpcStatus(status));

@@ -8,6 +8,8 @@
 #ifndef LIGHTBONE_SERVICES_DESCRIPTOR_SERVICE_H_
 #define LIGHTBONE_SERVICES_DESCRIPTOR_SERVICE_H_
 
+#include <atomic>
+#include <cstdint>
 #include <memory>
 
 #include "lightbone/v1/descriptor.grpc.pb.h"
@@ -23,6 +25,9 @@ class DescriptorServiceImpl final : public v1::DescriptorService::Service {
   ~DescriptorServiceImpl() override;
 
   int workers() const;
+  // Jobs dropped unstarted because their call had died while they waited (for tests and
+  // logs).
+  int64_t skipped_jobs() const { return skipped_->load(); }
 
   grpc::Status Extract(grpc::ServerContext* ctx, const v1::ExtractRequest* request,
                        v1::ExtractResponse* response) override;
@@ -33,6 +38,7 @@ class DescriptorServiceImpl final : public v1::DescriptorService::Service {
 
  private:
   std::unique_ptr<WorkerPool> pool_;
+  std::shared_ptr<std::atomic<int64_t>> skipped_ = std::make_shared<std::atomic<int64_t>>(0);
 };
 
 }  // namespace lightbone::descriptor

@@ -1,1 +1,6 @@
-# tests for gateway
+# Gateway: routing and merge (pure), and the gateway over a real in-process cluster.
+lightbone_add_test(NAME gateway_routing_test SRCS routing_test.cc merge_test.cc
+  DEPS lightbone_gateway_service lightbone_gateway_routing)
+lightbone_add_test(NAME gateway_cluster_test SRCS cluster_test.cc
+  DEPS lightbone_gateway_service lightbone_descriptor_service lightbone_shard_service
+       lightbone_mesh lightbone_server lightbone_test_util)

@@ -1,0 +1,215 @@
+// The CLI's gRPC-free parts: TSV and label parsing (hand-written and the real furniture
+// catalogue), eval scoring against hand-computed PSB measures, the exact JSON shape of
+// `search --json`, the distance matrix, and the files an ingest walks.
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "clients/cli/eval.h"
+#include "clients/cli/output.h"
+#include "clients/cli/tsv.h"
+#include "gtest/gtest.h"
+#include "tests/util/test_data.h"
+
+namespace lightbone::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+TEST(ParseTsvTest, HeaderRowsCrlfAndBlankLines) {
+  const auto table = ParseTsv("a\tb\tc\r\n1\t2\t3\r\n\n4\t5\n");
+  ASSERT_TRUE(table.ok()) << table.status();
+  EXPECT_EQ(table->header, (std::vector<std::string>{"a", "b", "c"}));
+  ASSERT_EQ(table->rows.size(), 2u);
+  EXPECT_EQ(table->rows[0], (std::vector<std::string>{"1", "2", "3"}));
+  EXPECT_EQ(table->rows[1], (std::vector<std::string>{"4", "5", ""}));  // short row padded
+  EXPECT_EQ(table->lines, (std::vector<size_t>{2, 4}));
+}
+
+TEST(ParseTsvTest, Errors) {
+  EXPECT_EQ(ParseTsv("").status().code(), absl::StatusCode::kInvalidArgument);
+  const auto wide = ParseTsv("a\tb\n1\t2\t3\n");
+  EXPECT_EQ(wide.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(std::string(wide.status().message()).find("line 2"), std::string::npos);
+}
+
+TEST(ParseLabelsTest, IdColumnOrRowNumber) {
+  const auto with_id = ParseLabels("class\tid\tmodel\tname\nchair\tc1\tchairs/c1.obj\tChair\n"
+                                   "bed\tb1\tbeds/b1.obj\t\n");
+  ASSERT_TRUE(with_id.ok()) << with_id.status();
+  ASSERT_EQ(with_id->size(), 2u);
+  EXPECT_EQ((*with_id)[0].id, "c1");
+  EXPECT_EQ((*with_id)[0].cls, "chair");
+  EXPECT_EQ((*with_id)[0].model, "chairs/c1.obj");
+  EXPECT_EQ((*with_id)[0].name, "Chair");
+  EXPECT_EQ((*with_id)[1].name, "b1");  // empty name falls back to the id
+  EXPECT_EQ((*with_id)[1].line, 3u);
+
+  const auto numbered = ParseLabels("model\tclass\nx.off\ta\ny.off\ta\nz.off\tb\n");
+  ASSERT_TRUE(numbered.ok()) << numbered.status();
+  ASSERT_EQ(numbered->size(), 3u);
+  EXPECT_EQ((*numbered)[0].id, "1");
+  EXPECT_EQ((*numbered)[2].id, "3");
+  EXPECT_EQ((*numbered)[2].cls, "b");
+}
+
+TEST(ParseLabelsTest, Errors) {
+  const auto no_class = ParseLabels("id\tmodel\na\tb.obj\n");
+  EXPECT_EQ(no_class.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(std::string(no_class.status().message()).find("class"), std::string::npos);
+  const auto dup = ParseLabels("id\tclass\tmodel\na\tx\t1.obj\na\ty\t2.obj\n");
+  EXPECT_EQ(dup.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(std::string(dup.status().message()).find("line 3"), std::string::npos);
+  const auto empty_model = ParseLabels("class\tmodel\nchair\t\n");
+  EXPECT_EQ(empty_model.status().code(), absl::StatusCode::kInvalidArgument);
+}
+
+TEST(ParseLabelsTest, RealFurnitureCatalogue) {
+  const std::string path = testing::FurnitureLabels();
+  ASSERT_TRUE(testing::Exists(path)) << testing::MissingDataHint(path);
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  const auto rows = ParseLabels(text.str());
+  ASSERT_TRUE(rows.ok()) << rows.status();
+  // One row per non-empty line after the header.
+  std::istringstream lines(text.str());
+  std::string line;
+  size_t count = 0;
+  std::getline(lines, line);
+  while (std::getline(lines, line)) count += line.empty() ? 0 : 1;
+  EXPECT_EQ(rows->size(), count);
+  for (const LabelRow& row : *rows) {
+    EXPECT_FALSE(row.cls.empty());
+    EXPECT_TRUE(testing::Exists(testing::FurnitureRoot() + "/" + row.model)) << row.model;
+  }
+}
+
+std::vector<LabelRow> Rows(const std::vector<std::pair<std::string, std::string>>& id_class) {
+  std::vector<LabelRow> rows;
+  for (const auto& [id, cls] : id_class) {
+    LabelRow row;
+    row.id = id;
+    row.cls = cls;
+    row.model = id + ".off";
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+TEST(QueryRowsTest, MiscSingletonsAndFailedRowsAreNotQueries) {
+  const auto rows = Rows({{"a1", "a"}, {"a2", "a"}, {"b1", "b"}, {"b2", "b"}, {"m1", "misc"},
+                          {"m2", "misc"}, {"c1", "c"}});
+  const std::vector<bool> ingested = {true, true, true, false, true, true, true};
+  // b has one ingested member left, misc never queries, c is a singleton.
+  EXPECT_EQ(QueryRows(rows, ingested),
+            (std::vector<bool>{true, true, false, false, false, false, false}));
+}
+
+TEST(ScoreEvalTest, HandComputedMeasures) {
+  // Classes: a = {a1, a2}, b = {b1, b2}, plus a misc model and one id not in the TSV.
+  const auto rows = Rows({{"a1", "a"}, {"a2", "a"}, {"b1", "b"}, {"b2", "b"}, {"m", "misc"}});
+  const std::vector<bool> ingested(5, true);
+  std::vector<Ranking> rankings(5);
+  rankings[0] = {{"a2", 1}, {"b1", 2}, {"b2", 3}, {"m", 4}};              // a1: NN hit
+  rankings[1] = {{"other", 0}, {"b1", 1}, {"a1", 2}, {"m", 3}, {"b2", 4}};  // a2: 2nd (after
+                                                                            // filtering)
+  rankings[2] = {{"b2", 5}, {"a1", 6}};                                     // b1: NN hit
+  rankings[3] = {{"m", 1}, {"a1", 2}, {"a2", 3}};                           // b2: never
+  rankings[4] = {{"a1", 1}};                                                // misc: ignored
+  const std::vector<double> ms = {10, 20, 30, 40, 1000};
+  const EvalReport report = ScoreEval(rows, ingested, rankings, ms);
+  EXPECT_EQ(report.queries, 4u);
+  EXPECT_EQ(report.models, 5u);
+  EXPECT_DOUBLE_EQ(report.mean_query_ms, 25.0);  // misc's time is not a query's
+  // C-1 = 1 for every query: NN = FT = "first hit relevant"; ST = relevant within 2 hits.
+  EXPECT_DOUBLE_EQ(report.overall.nn, 0.5);  // a1, b1
+  EXPECT_DOUBLE_EQ(report.overall.ft, 0.5);
+  EXPECT_DOUBLE_EQ(report.overall.st, 0.75);  // a1, a2 (rank 2), b1
+  // Per query, ScoreRanking of exactly the filtered relevance lists.
+  const eval::Measures a1 = eval::ScoreRanking({true, false, false, false}, 1);
+  const eval::Measures a2 = eval::ScoreRanking({false, true, false, false}, 1);
+  const eval::Measures b1 = eval::ScoreRanking({true, false}, 1);
+  const eval::Measures b2 = eval::ScoreRanking({false, false, false}, 1);
+  EXPECT_DOUBLE_EQ(report.overall.dcg, (a1.dcg + a2.dcg + b1.dcg + b2.dcg) / 4);
+  EXPECT_DOUBLE_EQ(report.overall.e, (a1.e + a2.e + b1.e + b2.e) / 4);
+  ASSERT_EQ(report.per_class.size(), 2u);
+  EXPECT_EQ(report.per_class[0].cls, "a");
+  EXPECT_EQ(report.per_class[0].size, 2u);
+  EXPECT_DOUBLE_EQ(report.per_class[0].mean.nn, 0.5);
+  EXPECT_EQ(report.per_class[1].cls, "b");
+  EXPECT_DOUBLE_EQ(report.per_class[1].mean.st, 0.5);
+
+  const nlohmann::json json = EvalJson(report);
+  for (const char* key : {"nn", "ft", "st", "e", "dcg", "queries", "models", "mean_query_ms"}) {
+    EXPECT_TRUE(json.contains(key)) << key;
+  }
+  EXPECT_EQ(json["queries"], 4);
+  EXPECT_EQ(json["models"], 5);
+  EXPECT_DOUBLE_EQ(json["st"].get<double>(), 0.75);
+  ASSERT_EQ(json["per_class"].size(), 2u);
+  EXPECT_EQ(json["per_class"][0]["class"], "a");
+  EXPECT_NE(EvalText(report).find("NN 0.500"), std::string::npos) << EvalText(report);
+}
+
+TEST(DistanceMatrixTest, RowOrderDiagonalAndUnknowns) {
+  const auto rows = Rows({{"x", "a"}, {"y", "a"}, {"z", "b"}});
+  const std::vector<bool> ingested = {true, true, false};
+  std::vector<Ranking> rankings(3);
+  rankings[0] = {{"y", 12}, {"elsewhere", 1}};
+  rankings[1] = {{"x", 12}};
+  EXPECT_EQ(DistanceMatrixTsv(rows, ingested, rankings),
+            "0\t12\tnan\n12\t0\tnan\nnan\tnan\tnan\n");
+}
+
+TEST(SearchJsonTest, ExactShape) {
+  SearchSummary summary;
+  summary.results = {{"pig", "Pig", 0}, {"cow", "cow", 1234}};
+  summary.partial = true;
+  summary.shards_answered = 2;
+  summary.shards_total = 3;
+  summary.failures = {{1, "127.0.0.1:9", "UNAVAILABLE: down"}};
+  const std::string dumped = SearchJson(summary).dump();
+  const std::string prefix =
+      R"({"results":[{"id":"pig","name":"Pig","distance":0.0},)"
+      R"({"id":"cow","name":"cow","distance":1234.0}],"partial":true,"shards_answered":2,)"
+      R"("shards_total":3,)";
+  EXPECT_EQ(dumped.substr(0, prefix.size()), prefix) << dumped;
+  const nlohmann::json parsed = nlohmann::json::parse(dumped);
+  EXPECT_EQ(parsed["failures"][0]["shard"], 1);
+  const std::string table = SearchTable(summary);
+  EXPECT_NE(table.find("partial: answered 2/3 shards"), std::string::npos) << table;
+  EXPECT_NE(table.find("   1           0  pig"), std::string::npos) << table;
+  summary.partial = false;
+  EXPECT_EQ(SearchTable(summary).find("partial"), std::string::npos);
+}
+
+TEST(CollectMeshFilesTest, RecursiveIdsAndExtensions) {
+  const fs::path root = fs::path(::testing::TempDir()) / "lightbone_cli_collect";
+  fs::remove_all(root);
+  fs::create_directories(root / "chairs" / "wood");
+  for (const char* f : {"chairs/wood/c1.OBJ", "chairs/c2.off", "b.glb", "notes.txt", "x.mtl"}) {
+    std::ofstream(root / f) << "x";
+  }
+  const auto files = CollectMeshFiles({root.string()});
+  ASSERT_TRUE(files.ok()) << files.status();
+  std::vector<std::string> ids;
+  for (const auto& f : *files) ids.push_back(f.id);
+  EXPECT_EQ(ids, (std::vector<std::string>{"b", "chairs/c2", "chairs/wood/c1"}));
+  const auto single = CollectMeshFiles({(root / "notes.txt").string()});
+  ASSERT_TRUE(single.ok());
+  ASSERT_EQ(single->size(), 1u);  // a file named explicitly is taken as is
+  EXPECT_EQ((*single)[0].id, "");
+  EXPECT_EQ(CollectMeshFiles({(root / "missing").string()}).status().code(),
+            absl::StatusCode::kNotFound);
+  fs::remove_all(root);
+  EXPECT_TRUE(IsMeshExtension("3DS"));
+  EXPECT_FALSE(IsMeshExtension("mtl"));
+  EXPECT_EQ(FormatDuration(65), "1m05s");
+  EXPECT_EQ(FormatDuration(3.25), "3.2s");
+}
+
+}  // namespace
+}  // namespace lightbone::cli
