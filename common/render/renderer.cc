@@ -1,22 +1,23 @@
 // File: renderer.cc
 //
-// OSMesa (Mesa's llvmpipe software rasterizer) behind the Renderer contract.
+// Renderer: silhouettes by Lightbone's scan converter (silhouette_raster.h), with an
+// OSMesa (Mesa's llvmpipe) path kept as the reference; thumbnails by OSMesa.
 //
-// Silhouettes: the mesh is uploaded once per call into a vertex and an index buffer
-// object; the views are drawn as tiles (up to kMaxTilesPerSide x kMaxTilesPerSide
-// viewports of size x size) of one large framebuffer, so a whole batch of views costs one
-// clear and one glFinish; each tile is then copied out of OSMesa's color buffer (which
-// is our own memory) row by row, flipped so that row 0 is the top. No lighting, depth
-// test, blending or culling: every covered pixel is white.
+// OSMesa silhouettes: the mesh is uploaded once per call into a vertex and an index
+// buffer object; the views are drawn as tiles (up to kMaxTilesPerSide^2 viewports of
+// size x size) of one large framebuffer, so a batch of views costs one clear and one
+// glFinish; each tile is copied out of OSMesa's color buffer (our own memory, rows
+// top-down with OSMESA_Y_UP = 0). No lighting, depth test, blending or culling. Measured
+// on armadillo (52k triangles, 100 views of 256^2): ~1.3-1.6 s CPU whatever
+// LP_NUM_THREADS (0, 1 or 2): llvmpipe's per-triangle cost dominates, which is why the
+// scan converter draws the descriptor's silhouettes (~0.1 s for the same model).
 //
-// Camera for direction d (pointing from the object to the camera): orthographic,
-// x/y volume [-1,1]^2; the image's up vector is world +Y projected perpendicular to d
-// (world +Z when d is within ~8 degrees of +-Y), and its right vector is up x d. So the
-// image for -d is the left-right mirror of the image for d. Depth is not tested, so the
-// depth range is made generous ([-4,4]) so that no part of a mesh that slightly leaves
-// the unit sphere is clipped away in z.
+// Camera for direction d (pointing from the object to the camera): orthographic, x/y
+// volume [-1,1]^2, axes from ViewBasis. Depth is not tested, so the depth range is made
+// generous ([-4,4]) so that no part of a mesh slightly outside the unit sphere is clipped.
 #define GL_GLEXT_PROTOTYPES 1
 #include "common/render/renderer.h"
+
 
 #include <GL/gl.h>
 #include <GL/glext.h>
@@ -29,6 +30,7 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "common/render/silhouette_raster.h"
 #include "opencv2/core.hpp"
 #include "opencv2/imgcodecs.hpp"
 #include "opencv2/imgproc.hpp"
@@ -54,9 +56,8 @@ Vec3 Normalized(const Vec3& a) {
 // Column-major modelview matrix for an orthographic camera along `d` (unit): eye x =
 // right, eye y = up, eye z = d (the camera looks down -z toward the origin).
 void ViewMatrix(const Vec3& d, float m[16]) {
-  const Vec3 world_up = std::fabs(d[1]) > 0.99f ? Vec3{0, 0, 1} : Vec3{0, 1, 0};
-  const Vec3 right = Normalized(Cross(world_up, d));
-  const Vec3 up = Cross(d, right);
+  Vec3 right, up;
+  ViewBasis(d, &right, &up);
   const Vec3 rows[3] = {right, up, d};
   std::memset(m, 0, 16 * sizeof(float));
   for (int r = 0; r < 3; ++r) {
@@ -112,17 +113,20 @@ absl::StatusOr<std::unique_ptr<Renderer>> Renderer::Create() {
 Renderer::Renderer(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 Renderer::~Renderer() = default;
 
-absl::Status Renderer::RenderSilhouettes(const mesh::TriangleMesh& mesh,
-                                         const std::vector<mesh::Vec3>& view_dirs, int size,
-                                         std::vector<uint8_t>* out) {
+namespace {
+
+// Checks the arguments shared by both silhouette paths; unit directions into `dirs`.
+absl::Status CheckSilhouetteArgs(const mesh::TriangleMesh& mesh,
+                                 const std::vector<mesh::Vec3>& view_dirs, int size,
+                                 std::vector<Vec3>* dirs) {
   if (size < kMinSilhouetteSize || size > kMaxSilhouetteSize) {
     return absl::InvalidArgumentError(absl::StrCat("silhouette size ", size, " outside [",
                                                    kMinSilhouetteSize, ", ",
                                                    kMaxSilhouetteSize, "]"));
   }
   if (absl::Status s = mesh::Validate(mesh); !s.ok()) return s;
-  std::vector<Vec3> dirs;
-  dirs.reserve(view_dirs.size());
+  dirs->clear();
+  dirs->reserve(view_dirs.size());
   for (size_t i = 0; i < view_dirs.size(); ++i) {
     const Vec3& d = view_dirs[i];
     const float n = std::sqrt(Dot(d, d));
@@ -130,8 +134,32 @@ absl::Status Renderer::RenderSilhouettes(const mesh::TriangleMesh& mesh,
       return absl::InvalidArgumentError(
           absl::StrCat("view direction ", i, " is zero or not finite"));
     }
-    dirs.push_back({d[0] / n, d[1] / n, d[2] / n});
+    dirs->push_back({d[0] / n, d[1] / n, d[2] / n});
   }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+absl::Status Renderer::RenderSilhouettes(const mesh::TriangleMesh& mesh,
+                                         const std::vector<mesh::Vec3>& view_dirs, int size,
+                                         std::vector<uint8_t>* out) {
+  std::vector<Vec3> dirs;
+  if (absl::Status s = CheckSilhouetteArgs(mesh, view_dirs, size, &dirs); !s.ok()) return s;
+  const size_t image_bytes = size_t(size) * size;
+  out->assign(dirs.size() * image_bytes, 0);
+  std::vector<float> scratch;
+  for (size_t i = 0; i < dirs.size(); ++i) {
+    RasterizeSilhouette(mesh, dirs[i], size, out->data() + i * image_bytes, &scratch);
+  }
+  return absl::OkStatus();
+}
+
+absl::Status Renderer::RenderSilhouettesOsMesa(const mesh::TriangleMesh& mesh,
+                                               const std::vector<mesh::Vec3>& view_dirs,
+                                               int size, std::vector<uint8_t>* out) {
+  std::vector<Vec3> dirs;
+  if (absl::Status s = CheckSilhouetteArgs(mesh, view_dirs, size, &dirs); !s.ok()) return s;
   out->assign(dirs.size() * size_t(size) * size, 0);
   if (dirs.empty()) return absl::OkStatus();
 

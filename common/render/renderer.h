@@ -31,9 +31,21 @@ class Renderer {
   // toward the camera) with view volume [-1,1]^3. `out` gets view_dirs.size() images of
   // size x size bytes, row-major, row 0 at the top, 255 inside and 0 outside.
   // Degenerate meshes (holes, flipped, intersecting or overlapping faces) render fine.
+  // Image axes: up is world +Y made perpendicular to the view direction (world +Z when
+  // the direction is within ~8 degrees of +-Y), right = up x direction; so the image for
+  // -d is the left-right mirror of the image for d. A pixel is inside when its center is
+  // inside or on the edge of a projected triangle. Drawn by Lightbone's own scan
+  // converter (common/render/silhouette_raster.h: ~10x less CPU than llvmpipe).
   absl::Status RenderSilhouettes(const mesh::TriangleMesh& mesh,
                                  const std::vector<mesh::Vec3>& view_dirs, int size,
                                  std::vector<uint8_t>* out);
+
+  // The same images drawn by OSMesa (lights, depth test and blending off; the views
+  // tiled into one framebuffer). The reference RenderSilhouettes is tested against;
+  // pixels whose centers lie exactly on an edge may differ.
+  absl::Status RenderSilhouettesOsMesa(const mesh::TriangleMesh& mesh,
+                                       const std::vector<mesh::Vec3>& view_dirs, int size,
+                                       std::vector<uint8_t>* out);
 
   // A grey, two-light shaded view of `mesh` (any position and scale: it is framed
   // automatically) from a 3/4 view above, on a white background, as PNG bytes.

@@ -38,9 +38,10 @@ Renderer* R() {
 }
 
 std::vector<uint8_t> Render(const TriangleMesh& m, const std::vector<Vec3>& dirs,
-                            int size = kSize) {
+                            int size = kSize, bool osmesa = false) {
   std::vector<uint8_t> out;
-  absl::Status s = R()->RenderSilhouettes(m, dirs, size, &out);
+  absl::Status s = osmesa ? R()->RenderSilhouettesOsMesa(m, dirs, size, &out)
+                          : R()->RenderSilhouettes(m, dirs, size, &out);
   EXPECT_TRUE(s.ok()) << s;
   return out;
 }
@@ -169,31 +170,74 @@ TEST(RendererTest, OppositeDirectionsGiveMirrorImages) {
   }
 }
 
-TEST(RendererTest, ManyBatchesMatchSingleRenders) {
-  const TriangleMesh pig = LoadNormalized("pig.off");
+std::vector<Vec3> SpiralDirections(int n) {
   std::vector<Vec3> dirs;
-  for (int i = 0; i < 130; ++i) {  // more than one 10x10 batch
-    const double z = 1 - 2 * (i + 0.5) / 130;
+  for (int i = 0; i < n; ++i) {
+    const double z = 1 - 2 * (i + 0.5) / n;
     const double t = i * 2.399963;
     const double rr = std::sqrt(1 - z * z);
     dirs.push_back({float(rr * std::cos(t)), float(rr * std::sin(t)), float(z)});
   }
-  const std::vector<uint8_t> all = Render(pig, dirs, 128);
+  return dirs;
+}
+
+// The scan converter and OSMesa draw the same silhouettes: they may disagree only on
+// pixels whose centers lie (within rounding) on a triangle edge, i.e. on the outline.
+TEST(RendererTest, ScanConverterMatchesOsMesa) {
+  const std::vector<Vec3> dirs = SpiralDirections(24);
+  for (const char* name : {"cube.off", "pig.off", "elephant.off", "armadillo.off"}) {
+    SCOPED_TRACE(name);
+    const TriangleMesh m = LoadNormalized(name);
+    const std::vector<uint8_t> fast = Render(m, dirs);
+    const std::vector<uint8_t> gl = Render(m, dirs, kSize, /*osmesa=*/true);
+    ASSERT_EQ(fast.size(), gl.size());
+    for (size_t i = 0; i < dirs.size(); ++i) {
+      cv::Mat a = Image(fast, int(i));
+      cv::Mat b = Image(gl, int(i));
+      cv::Mat diff;
+      cv::absdiff(a, b, diff);
+      const int area = cv::countNonZero(b);
+      ASSERT_GT(area, 500);
+      EXPECT_LT(cv::countNonZero(diff), 0.01 * area) << "view " << i;
+      // Every disagreement touches the outline: the OSMesa image has both values in its
+      // 3x3 neighbourhood.
+      cv::Mat dil, ero;
+      cv::dilate(b, dil, cv::Mat());
+      cv::erode(b, ero, cv::Mat());
+      cv::Mat outline = dil != ero;
+      cv::Mat off_outline = diff & ~outline;
+      EXPECT_EQ(cv::countNonZero(off_outline), 0) << "view " << i;
+    }
+  }
+}
+
+TEST(RendererTest, OsMesaBatchesMatchSingleRenders) {
+  const TriangleMesh pig = LoadNormalized("pig.off");
+  const std::vector<Vec3> dirs = SpiralDirections(130);  // more than one 10x10 batch
+  const std::vector<uint8_t> all = Render(pig, dirs, 128, /*osmesa=*/true);
   for (int i : {0, 7, 99, 100, 129}) {
-    const std::vector<uint8_t> one = Render(pig, {dirs[i]}, 128);
+    const std::vector<uint8_t> one = Render(pig, {dirs[i]}, 128, /*osmesa=*/true);
     ASSERT_EQ(one.size(), 128u * 128u);
     EXPECT_TRUE(std::equal(one.begin(), one.end(), all.begin() + size_t(i) * 128 * 128))
         << "view " << i;
     EXPECT_GT(std::count(one.begin(), one.end(), 255), 200);
   }
 
-  // A picture for people to look at: the first 20 views as a 5x4 sheet.
+}
+
+TEST(RendererTest, WritesContactSheetForPeople) {
+  // The pig seen from 20 directions as a 5x4 sheet with grey cell borders, to look at.
+  const TriangleMesh pig = LoadNormalized("pig.off");
+  const std::vector<Vec3> dirs = SpiralDirections(20);
+  const std::vector<uint8_t> all = Render(pig, dirs, 128);
   cv::Mat sheet(4 * 128, 5 * 128, CV_8UC1, cv::Scalar(0));
   for (int i = 0; i < 20; ++i) {
     Image(all, i, 128).copyTo(sheet(cv::Rect((i % 5) * 128, (i / 5) * 128, 128, 128)));
     cv::rectangle(sheet, cv::Rect((i % 5) * 128, (i / 5) * 128, 128, 128), 128);
   }
-  cv::imwrite("/tmp/lightbone_render_test_pig.png", sheet);
+  const std::string path = ::testing::TempDir() + "/lightbone_render_test_pig.png";
+  ASSERT_TRUE(cv::imwrite(path, sheet));
+  EXPECT_GT(cv::countNonZero(sheet == 255), 20 * 1000);
 }
 
 TEST(RendererTest, DegenerateMeshStillRenders) {
@@ -265,7 +309,7 @@ TEST(RendererTest, ThumbnailIsFramedShadedPng) {
     }
   }
   EXPECT_GT(std::count_if(hist.begin(), hist.end(), [](int h) { return h > 0; }), 20);
-  cv::imwrite("/tmp/lightbone_render_test_thumbnail.png", img);
+  cv::imwrite(::testing::TempDir() + "/lightbone_render_test_thumbnail.png", img);
 }
 
 TEST(RendererTest, ThreadRendererIsPerThread) {

@@ -1,0 +1,113 @@
+// File: silhouette_raster.cc
+#include "common/render/silhouette_raster.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <utility>
+
+namespace lightbone::render {
+namespace {
+
+using mesh::Vec3;
+
+Vec3 Cross(const Vec3& a, const Vec3& b) {
+  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+
+}  // namespace
+
+void ViewBasis(const Vec3& d, Vec3* right, Vec3* up) {
+  const Vec3 world_up = std::fabs(d[1]) > 0.99f ? Vec3{0, 0, 1} : Vec3{0, 1, 0};
+  Vec3 r = Cross(world_up, d);
+  const float n = std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+  r = {r[0] / n, r[1] / n, r[2] / n};
+  *right = r;
+  *up = Cross(d, r);
+}
+
+void RasterizeSilhouette(const mesh::TriangleMesh& mesh, const Vec3& d, int size,
+                         uint8_t* image, std::vector<float>* scratch) {
+  Vec3 right, up;
+  ViewBasis(d, &right, &up);
+  // Fixed-point pixel coordinates with kSubBits bits below the pixel: x = (u + 1) / 2 *
+  // size, y = (1 - v) / 2 * size (row 0 on top). Vertices outside the view are clamped
+  // far outside it (their triangles still clip correctly against the bounding box of
+  // the image, being convex); int64 edge functions cannot overflow at these magnitudes.
+  constexpr int kSubBits = 8;
+  constexpr int32_t kOne = 1 << kSubBits;
+  constexpr int32_t kHalf = kOne / 2;
+  const float scale = 0.5f * size * kOne;
+  const float limit = 8.0f * size * kOne;
+  const size_t nv = mesh.vertices.size();
+  scratch->resize(2 * nv);
+  int32_t* xy = reinterpret_cast<int32_t*>(scratch->data());
+  static_assert(sizeof(float) == sizeof(int32_t));
+  for (size_t i = 0; i < nv; ++i) {
+    const Vec3& p = mesh.vertices[i];
+    float x = (p[0] * right[0] + p[1] * right[1] + p[2] * right[2] + 1.0f) * scale;
+    float y = (1.0f - (p[0] * up[0] + p[1] * up[1] + p[2] * up[2])) * scale;
+    x = std::min(std::max(x, -limit), limit);  // also maps NaN to -limit
+    y = std::min(std::max(y, -limit), limit);
+    // Round to nearest: shift positive before truncating.
+    xy[2 * i] = static_cast<int32_t>(x + limit + 0.5f) - static_cast<int32_t>(limit);
+    xy[2 * i + 1] = static_cast<int32_t>(y + limit + 0.5f) - static_cast<int32_t>(limit);
+  }
+  const int last = size - 1;
+  for (const mesh::Face& f : mesh.faces) {
+    const int32_t* pa = xy + 2 * size_t(f[0]);
+    const int32_t* pb = xy + 2 * size_t(f[1]);
+    const int32_t* pc = xy + 2 * size_t(f[2]);
+    // Pixel columns/rows i whose centers i * kOne + kHalf lie within the bounding box.
+    // Most triangles of a detailed mesh cover no pixel center at 256^2 and stop here.
+    // (>> of a negative int is an arithmetic shift, i.e. floor division, with GCC/Clang.)
+    const int32_t minx = std::min(pa[0], std::min(pb[0], pc[0]));
+    const int32_t maxx = std::max(pa[0], std::max(pb[0], pc[0]));
+    int x0 = (minx - kHalf + kOne - 1) >> kSubBits;
+    int x1 = (maxx - kHalf) >> kSubBits;
+    if (x0 > x1) continue;
+    const int32_t miny = std::min(pa[1], std::min(pb[1], pc[1]));
+    const int32_t maxy = std::max(pa[1], std::max(pb[1], pc[1]));
+    int y0 = (miny - kHalf + kOne - 1) >> kSubBits;
+    int y1 = (maxy - kHalf) >> kSubBits;
+    if (y0 > y1) continue;
+    x0 = std::max(x0, 0);
+    x1 = std::min(x1, last);
+    y0 = std::max(y0, 0);
+    y1 = std::min(y1, last);
+    if (x0 > x1 || y0 > y1) continue;
+    int64_t ax = pa[0], ay = pa[1], bx = pb[0], by = pb[1], cx = pc[0], cy = pc[1];
+    const int64_t area = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax);
+    if (area == 0) continue;  // degenerate: no interior
+    if (area < 0) {
+      std::swap(bx, cx);
+      std::swap(by, cy);
+    }
+    // E_ij(p) = (xj - xi)(py - yi) - (yj - yi)(px - xi) >= 0 inside, for the edges ab,
+    // bc, ca; centers exactly on an edge count as inside (a silhouette is a union, so
+    // double coverage is harmless and no crack can open between neighbours).
+    const int64_t sx = int64_t(x0) * kOne + kHalf, sy = int64_t(y0) * kOne + kHalf;
+    int64_t row0 = (bx - ax) * (sy - ay) - (by - ay) * (sx - ax);
+    int64_t row1 = (cx - bx) * (sy - by) - (cy - by) * (sx - bx);
+    int64_t row2 = (ax - cx) * (sy - cy) - (ay - cy) * (sx - cx);
+    const int64_t dx0 = -(by - ay) * kOne, dy0 = (bx - ax) * kOne;
+    const int64_t dx1 = -(cy - by) * kOne, dy1 = (cx - bx) * kOne;
+    const int64_t dx2 = -(ay - cy) * kOne, dy2 = (ax - cx) * kOne;
+    for (int y = y0; y <= y1; ++y) {
+      int64_t e0 = row0, e1 = row1, e2 = row2;
+      uint8_t* line = image + size_t(y) * size;
+      for (int x = x0; x <= x1; ++x) {
+        if ((e0 | e1 | e2) >= 0) line[x] = 255;
+        e0 += dx0;
+        e1 += dx1;
+        e2 += dx2;
+      }
+      row0 += dy0;
+      row1 += dy1;
+      row2 += dy2;
+    }
+  }
+}
+
+}  // namespace lightbone::render

@@ -1,0 +1,37 @@
+// File: silhouette_raster.h
+//
+// Lightbone's own scan converter for filled orthographic silhouettes, the fast path of
+// Renderer::RenderSilhouettes (internal to common/render; use renderer.h).
+//
+// Why not OSMesa for these: a LightField descriptor needs 100 silhouettes of 256x256 per
+// model, and llvmpipe spends ~250 ns of CPU per small triangle (vertex JIT, setup,
+// binning, tile threads) even with lighting, depth and blending off: 1.3-1.6 s of CPU
+// for a 52k-triangle model. A silhouette needs none of that machinery: project each
+// vertex with two dot products, then fill each triangle's pixel-center rows. That costs
+// ~10-20 ns per triangle, single-threaded, and is exact (tested against OSMesa).
+#ifndef LIGHTBONE_COMMON_RENDER_SILHOUETTE_RASTER_H_
+#define LIGHTBONE_COMMON_RENDER_SILHOUETTE_RASTER_H_
+
+#include <cstdint>
+#include <vector>
+
+#include "common/mesh/mesh.h"
+
+namespace lightbone::render {
+
+// The image axes for a camera along unit direction `d` (from the object toward the
+// camera): `up` is world +Y made perpendicular to d (world +Z when |d.y| > 0.99), and
+// right = up x d. Shared by both silhouette paths so they draw the same picture; the
+// image for -d is the left-right mirror of the image for d.
+void ViewBasis(const mesh::Vec3& d, mesh::Vec3* right, mesh::Vec3* up);
+
+// Fills `size` x `size` bytes at `image` (row 0 at the top, zero-initialized by the
+// caller) with 255 where a pixel center (x + 0.5, y + 0.5) lies inside or on the edge of
+// a triangle of `mesh` projected along `d` into the square [-1,1]^2. Precondition: the
+// mesh is valid. `scratch` is reused between calls to avoid allocation.
+void RasterizeSilhouette(const mesh::TriangleMesh& mesh, const mesh::Vec3& d, int size,
+                         uint8_t* image, std::vector<float>* scratch);
+
+}  // namespace lightbone::render
+
+#endif  // LIGHTBONE_COMMON_RENDER_SILHOUETTE_RASTER_H_
