@@ -34,9 +34,12 @@ namespace {
 
 using lfd::kDescriptorBytes;
 
-// Below this many models per worker a thread costs more to start than it saves: one
-// ModelDistance is thousands of alignments, so even a few dozen models fill a thread.
-constexpr size_t kMinModelsPerThread = 32;
+// Below this many models per worker a thread costs more to start (~50-100 us) than it
+// saves. One ModelDistance is 6,000 alignments (~8 us), so a few dozen models fill a
+// thread; one sketch record against 100 silhouettes is ~0.1 us, so sketches need
+// thousands.
+constexpr size_t kMinModelsPerThreadModel = 32;
+constexpr size_t kMinRecordsPerThreadSketch = 4096;
 
 struct Scored {
   uint32_t distance;
@@ -54,6 +57,11 @@ void FlatIndex::Add(const std::string& id, const uint8_t* descriptor) {
     return;
   }
   ids_.push_back(id);
+  if (descriptors_.size() + kDescriptorBytes > descriptors_.capacity()) {
+    // Grow by 1/4 rather than the vector's doubling: the array is most of a shard's
+    // memory, and doubling would leave up to half of it unused.
+    descriptors_.reserve(descriptors_.size() + descriptors_.size() / 4 + 64 * kDescriptorBytes);
+  }
   descriptors_.insert(descriptors_.end(), descriptor, descriptor + kDescriptorBytes);
 }
 
@@ -96,7 +104,8 @@ size_t FlatIndex::MemoryBytes() const {
 }
 
 template <typename Score>
-std::vector<SearchHit> FlatIndex::Scan(const SearchOptions& options, Score score) const {
+std::vector<SearchHit> FlatIndex::Scan(const SearchOptions& options, size_t min_per_thread,
+                                       Score score) const {
   absl::ReaderMutexLock lock(&mu_);
   const size_t n = ids_.size();
   if (n == 0 || options.k == 0) return {};
@@ -114,7 +123,7 @@ std::vector<SearchHit> FlatIndex::Scan(const SearchOptions& options, Score score
 
   size_t threads = options.threads > 0 ? static_cast<size_t>(options.threads)
                                        : std::max(1u, std::thread::hardware_concurrency());
-  threads = std::max<size_t>(1, std::min(threads, n / kMinModelsPerThread));
+  threads = std::max<size_t>(1, std::min(threads, n / std::max<size_t>(1, min_per_thread)));
 
   // The ranking order on (distance, slot): ties broken by id, as HitBefore does.
   auto ranks_before = [this](const Scored& a, const Scored& b) {
@@ -161,7 +170,7 @@ std::vector<SearchHit> FlatIndex::Scan(const SearchOptions& options, Score score
 
 std::vector<SearchHit> FlatIndex::SearchModel(const uint8_t* query,
                                               const SearchOptions& options) const {
-  return Scan(options, [query](const uint8_t* model) {
+  return Scan(options, kMinModelsPerThreadModel, [query](const uint8_t* model) {
     return lfd::ModelDistance(query, model);
   });
 }
@@ -169,7 +178,8 @@ std::vector<SearchHit> FlatIndex::SearchModel(const uint8_t* query,
 std::vector<SearchHit> FlatIndex::SearchSketch(const uint8_t* sketch, int count,
                                                const SearchOptions& options) const {
   if (count <= 0) return {};
-  return Scan(options, [sketch, count](const uint8_t* model) {
+  const size_t min_per_thread = kMinRecordsPerThreadSketch / static_cast<size_t>(count) + 1;
+  return Scan(options, min_per_thread, [sketch, count](const uint8_t* model) {
     return lfd::SketchDistance(sketch, count, model);
   });
 }

@@ -58,8 +58,11 @@ class FlatIndex final : public ShardIndex {
                                       const SearchOptions& options) const override;
 
  private:
+  // Scores every model with score(descriptor); splits across threads only when each gets
+  // at least `min_per_thread` models.
   template <typename Score>
-  std::vector<SearchHit> Scan(const SearchOptions& options, Score score) const;
+  std::vector<SearchHit> Scan(const SearchOptions& options, size_t min_per_thread,
+                              Score score) const;
 
   // absl::Mutex, not std::shared_mutex: glibc's rwlock prefers readers, so a steady
   // stream of searches would starve Add/Remove; absl::Mutex lets a waiting writer in.
