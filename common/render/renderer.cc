@@ -148,9 +148,14 @@ absl::Status Renderer::RenderSilhouettes(const mesh::TriangleMesh& mesh,
   if (absl::Status s = CheckSilhouetteArgs(mesh, view_dirs, size, &dirs); !s.ok()) return s;
   const size_t image_bytes = size_t(size) * size;
   out->assign(dirs.size() * image_bytes, 0);
-  std::vector<float> scratch;
+  if (dirs.empty()) return absl::OkStatus();
+  // Closed, consistently oriented meshes (most scanned and CAD solids) need only the
+  // triangles facing one way: half the work.
+  const bool one_orientation = IsClosedOriented(mesh);
+  std::vector<int32_t> scratch;
   for (size_t i = 0; i < dirs.size(); ++i) {
-    RasterizeSilhouette(mesh, dirs[i], size, out->data() + i * image_bytes, &scratch);
+    RasterizeSilhouette(mesh, dirs[i], size, one_orientation,
+                        out->data() + i * image_bytes, &scratch);
   }
   return absl::OkStatus();
 }

@@ -27,8 +27,45 @@ void ViewBasis(const Vec3& d, Vec3* right, Vec3* up) {
   *up = Cross(d, r);
 }
 
+bool IsClosedOriented(const mesh::TriangleMesh& mesh) {
+  // Bucket every edge by its smaller vertex (counting sort), then within each bucket
+  // compare the uses of lo->hi and hi->lo per other vertex.
+  const size_t nv = mesh.vertices.size();
+  std::vector<uint32_t> start(nv + 1, 0);
+  for (const mesh::Face& f : mesh.faces) {
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t i = f[k], j = f[k == 2 ? 0 : k + 1];
+      if (i != j) ++start[std::min(i, j) + 1];
+    }
+  }
+  for (size_t v = 0; v < nv; ++v) start[v + 1] += start[v];
+  std::vector<uint64_t> entries(start[nv]);
+  std::vector<uint32_t> fill(start.begin(), start.end() - 1);
+  for (const mesh::Face& f : mesh.faces) {
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t i = f[k], j = f[k == 2 ? 0 : k + 1];
+      if (i == j) continue;
+      // (other vertex, direction) with direction 1 for lo->hi.
+      entries[fill[std::min(i, j)]++] = (uint64_t(std::max(i, j)) << 1) | (i < j ? 1 : 0);
+    }
+  }
+  for (size_t v = 0; v < nv; ++v) {
+    uint64_t* first = entries.data() + start[v];
+    uint64_t* last = entries.data() + start[v + 1];
+    std::sort(first, last);
+    for (uint64_t* p = first; p != last;) {
+      const uint64_t other = *p >> 1;
+      int64_t balance = 0;
+      for (; p != last && (*p >> 1) == other; ++p) balance += (*p & 1) ? 1 : -1;
+      if (balance != 0) return false;
+    }
+  }
+  return !mesh.faces.empty();
+}
+
 void RasterizeSilhouette(const mesh::TriangleMesh& mesh, const Vec3& d, int size,
-                         uint8_t* image, std::vector<float>* scratch) {
+                         bool one_orientation, uint8_t* image,
+                         std::vector<int32_t>* scratch) {
   Vec3 right, up;
   ViewBasis(d, &right, &up);
   // Fixed-point pixel coordinates with kSubBits bits below the pixel: x = (u + 1) / 2 *
@@ -42,8 +79,7 @@ void RasterizeSilhouette(const mesh::TriangleMesh& mesh, const Vec3& d, int size
   const float limit = 8.0f * size * kOne;
   const size_t nv = mesh.vertices.size();
   scratch->resize(2 * nv);
-  int32_t* xy = reinterpret_cast<int32_t*>(scratch->data());
-  static_assert(sizeof(float) == sizeof(int32_t));
+  int32_t* xy = scratch->data();
   for (size_t i = 0; i < nv; ++i) {
     const Vec3& p = mesh.vertices[i];
     float x = (p[0] * right[0] + p[1] * right[1] + p[2] * right[2] + 1.0f) * scale;
@@ -79,7 +115,7 @@ void RasterizeSilhouette(const mesh::TriangleMesh& mesh, const Vec3& d, int size
     if (x0 > x1 || y0 > y1) continue;
     int64_t ax = pa[0], ay = pa[1], bx = pb[0], by = pb[1], cx = pc[0], cy = pc[1];
     const int64_t area = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax);
-    if (area == 0) continue;  // degenerate: no interior
+    if (area == 0 || (one_orientation && area < 0)) continue;  // degenerate or culled
     if (area < 0) {
       std::swap(bx, cx);
       std::swap(by, cy);
@@ -98,7 +134,8 @@ void RasterizeSilhouette(const mesh::TriangleMesh& mesh, const Vec3& d, int size
       int64_t e0 = row0, e1 = row1, e2 = row2;
       uint8_t* line = image + size_t(y) * size;
       for (int x = x0; x <= x1; ++x) {
-        if ((e0 | e1 | e2) >= 0) line[x] = 255;
+        // 255 when no edge function is negative (sign bit clear), without a branch.
+        line[x] |= static_cast<uint8_t>(~((e0 | e1 | e2) >> 63));
         e0 += dx0;
         e1 += dx1;
         e2 += dx2;

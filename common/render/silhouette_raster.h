@@ -25,12 +25,23 @@ namespace lightbone::render {
 // image for -d is the left-right mirror of the image for d.
 void ViewBasis(const mesh::Vec3& d, mesh::Vec3* right, mesh::Vec3* up);
 
+// True when the faces form a closed, consistently oriented surface (possibly with
+// several components, self-intersections or degenerate faces): over every pair of
+// vertices, the edge i->j is used as often as j->i. Then every line through the
+// surface's silhouette crosses it at least once in each direction (the signed crossing
+// count of a closed oriented surface is zero), so the triangles facing one way alone
+// cover the silhouette, and the other half need not be drawn. O(faces).
+bool IsClosedOriented(const mesh::TriangleMesh& mesh);
+
 // Fills `size` x `size` bytes at `image` (row 0 at the top, zero-initialized by the
 // caller) with 255 where a pixel center (x + 0.5, y + 0.5) lies inside or on the edge of
-// a triangle of `mesh` projected along `d` into the square [-1,1]^2. Precondition: the
-// mesh is valid. `scratch` is reused between calls to avoid allocation.
+// a triangle of `mesh` projected along `d` into the square [-1,1]^2. With
+// `one_orientation` (only valid when IsClosedOriented(mesh)), triangles whose projection
+// is clockwise on screen are skipped. Vertices far outside the view (beyond 8x its size)
+// are clamped. Precondition: the mesh is valid. `scratch` is reused between calls.
 void RasterizeSilhouette(const mesh::TriangleMesh& mesh, const mesh::Vec3& d, int size,
-                         uint8_t* image, std::vector<float>* scratch);
+                         bool one_orientation, uint8_t* image,
+                         std::vector<int32_t>* scratch);
 
 }  // namespace lightbone::render
 

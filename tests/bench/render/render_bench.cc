@@ -12,6 +12,7 @@
 #include "common/mesh/mesh.h"
 #include "common/mesh/mesh_io.h"
 #include "common/render/renderer.h"
+#include "common/render/silhouette_raster.h"
 #include "tests/util/test_data.h"
 
 namespace lightbone::render {
@@ -56,7 +57,7 @@ void Silhouettes100(benchmark::State& state, const std::string& path, bool osmes
     benchmark::DoNotOptimize(out.data());
   }
   state.counters["triangles"] = double(m->FaceCount());
-  state.counters["views"] = 100;
+  state.counters["closed"] = IsClosedOriented(*m) ? 1 : 0;
 }
 
 void BM_Silhouettes100(benchmark::State& state, const std::string& path) {
@@ -98,6 +99,17 @@ BENCHMARK_CAPTURE(BM_Silhouettes100, armadillo, testing::CgalMesh("armadillo.off
     ->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime();
 BENCHMARK_CAPTURE(BM_Silhouettes100, copper_beech_166k, kMaple)
     ->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime();
+void BM_IsClosedOriented(benchmark::State& state, const std::string& path) {
+  absl::StatusOr<mesh::TriangleMesh> m = mesh::LoadMeshFile(path);
+  if (!m.ok()) {
+    state.SkipWithError(std::string(m.status().message()).c_str());
+    return;
+  }
+  for (auto _ : state) benchmark::DoNotOptimize(IsClosedOriented(*m));
+}
+BENCHMARK_CAPTURE(BM_IsClosedOriented, armadillo, testing::CgalMesh("armadillo.off"))
+    ->Unit(benchmark::kMillisecond);
+
 BENCHMARK_CAPTURE(BM_Silhouettes100OsMesa, bed1_obj, kBed)
     ->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime();
 BENCHMARK_CAPTURE(BM_Silhouettes100OsMesa, armadillo, testing::CgalMesh("armadillo.off"))

@@ -1,5 +1,7 @@
 #include "common/render/renderer.h"
 
+#include "common/render/silhouette_raster.h"
+
 #include <cmath>
 #include <string>
 #include <thread>
@@ -207,6 +209,53 @@ TEST(RendererTest, ScanConverterMatchesOsMesa) {
       cv::Mat outline = dil != ero;
       cv::Mat off_outline = diff & ~outline;
       EXPECT_EQ(cv::countNonZero(off_outline), 0) << "view " << i;
+    }
+  }
+}
+
+TEST(SilhouetteRasterTest, ClosedOrientedDetection) {
+  TriangleMesh cube = LoadNormalized("cube.off");
+  EXPECT_TRUE(IsClosedOriented(cube));
+  EXPECT_TRUE(IsClosedOriented(LoadNormalized("elephant.off")));
+  EXPECT_TRUE(IsClosedOriented(LoadNormalized("armadillo.off")));
+  TriangleMesh holed = cube;
+  holed.faces.pop_back();
+  EXPECT_FALSE(IsClosedOriented(holed));
+  TriangleMesh flipped = cube;
+  std::swap(flipped.faces[0][1], flipped.faces[0][2]);
+  EXPECT_FALSE(IsClosedOriented(flipped));
+  // Two closed components (one inside out) are still a closed oriented surface.
+  TriangleMesh two = cube;
+  for (mesh::Face f : cube.faces) {
+    two.faces.push_back({f[0] + 8, f[2] + 8, f[1] + 8});
+  }
+  for (Vec3 p : cube.vertices) two.vertices.push_back({p[0] * 0.5f, p[1] * 0.5f, p[2]});
+  EXPECT_TRUE(IsClosedOriented(two));
+  // Degenerate faces do not break closedness: (a, a, b) uses a->b and b->a once each.
+  TriangleMesh degenerate = cube;
+  degenerate.faces.push_back({0, 0, 1});
+  EXPECT_TRUE(IsClosedOriented(degenerate));
+  EXPECT_FALSE(IsClosedOriented(TriangleMesh{}));
+}
+
+// Drawing only one orientation of a closed mesh gives its full silhouette: the same
+// pixels as drawing every triangle, except centers lying exactly on an outline edge.
+TEST(SilhouetteRasterTest, OneOrientationCoversClosedMeshes) {
+  const std::vector<Vec3> dirs = SpiralDirections(30);
+  for (const char* name : {"cube.off", "elephant.off", "armadillo.off"}) {
+    SCOPED_TRACE(name);
+    const TriangleMesh m = LoadNormalized(name);
+    ASSERT_TRUE(IsClosedOriented(m));
+    std::vector<int32_t> scratch;
+    for (size_t i = 0; i < dirs.size(); ++i) {
+      cv::Mat all(kSize, kSize, CV_8UC1, cv::Scalar(0));
+      cv::Mat half(kSize, kSize, CV_8UC1, cv::Scalar(0));
+      RasterizeSilhouette(m, dirs[i], kSize, false, all.data, &scratch);
+      RasterizeSilhouette(m, dirs[i], kSize, true, half.data, &scratch);
+      cv::Mat diff;
+      cv::absdiff(all, half, diff);
+      EXPECT_LE(cv::countNonZero(diff), 2) << "view " << i;
+      EXPECT_GT(cv::countNonZero(all), 1000);
     }
   }
 }
