@@ -5,6 +5,7 @@
 #include <fstream>
 #include <future>
 #include <sstream>
+#include <thread>
 #include <string>
 #include <vector>
 
