@@ -197,6 +197,20 @@ absl::Status ShardStore::Delete(const std::string& id) {
 
 bool ShardStore::Contains(const std::string& id) const { return impl_->Exists(id); }
 
+std::vector<std::optional<std::string>> ShardStore::GetMetas(
+    const std::vector<std::string>& ids) const {
+  std::vector<rocksdb::Slice> keys(ids.begin(), ids.end());
+  std::vector<rocksdb::PinnableSlice> values(ids.size());
+  std::vector<rocksdb::Status> statuses(ids.size());
+  impl_->db->MultiGet(rocksdb::ReadOptions(), impl_->cf(kMeta), ids.size(), keys.data(),
+                      values.data(), statuses.data());
+  std::vector<std::optional<std::string>> out(ids.size());
+  for (size_t i = 0; i < ids.size(); ++i) {
+    if (statuses[i].ok()) out[i] = values[i].ToString();
+  }
+  return out;
+}
+
 absl::Status ShardStore::ForEachDescriptor(
     const std::function<absl::Status(const std::string& id, uint32_t version,
                                      std::string_view descriptor)>& fn) const {

@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -50,6 +51,9 @@ class ShardStore {
   // NotFound for an unknown id. Durable before it returns.
   absl::Status Delete(const std::string& id);
   bool Contains(const std::string& id) const;
+  // The meta of each id, in order; an empty optional for an id not stored (e.g. deleted
+  // since a search ranked it). One batched lookup, for naming search hits.
+  std::vector<std::optional<std::string>> GetMetas(const std::vector<std::string>& ids) const;
 
   // Calls fn(id, descriptor_version, descriptor) for every model, in id order; stops early
   // and returns fn's error if it returns one.

@@ -196,13 +196,16 @@ absl::Status HandleSearch(ShardState* state, const v1::ShardSearchRequest& reque
 
   // Names come from the stored metadata, so the gateway needs no second round trip. A
   // model deleted since the scan keeps its hit, without a name.
-  for (auto& hit : hits) {
+  std::vector<std::string> ids;
+  ids.reserve(hits.size());
+  for (const auto& hit : hits) ids.push_back(hit.id);
+  const auto metas = state->store->GetMetas(ids);
+  for (size_t i = 0; i < hits.size(); ++i) {
     v1::Hit* out = response->add_hits();
-    auto record = state->store->Get(hit.id, index::ReadParts{});
     v1::ModelMeta meta;
-    if (record.ok() && meta.ParseFromString(record->meta)) out->set_name(meta.name());
-    out->set_id(std::move(hit.id));
-    out->set_distance(hit.distance);
+    if (metas[i].has_value() && meta.ParseFromString(*metas[i])) out->set_name(meta.name());
+    out->set_id(std::move(hits[i].id));
+    out->set_distance(hits[i].distance);
   }
   response->set_scanned(scanned);
   response->set_search_ms(search_ms);

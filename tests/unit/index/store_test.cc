@@ -115,6 +115,19 @@ TEST_F(StoreTest, OverwriteReplacesEveryPart) {
   EXPECT_FALSE(replaced);
 }
 
+TEST_F(StoreTest, GetMetasInRequestOrderWithGaps) {
+  auto store = OpenOrDie();
+  ASSERT_NE(store, nullptr);
+  for (const char* id : {"p", "q", "r"}) ASSERT_TRUE(store->Put(MakeRecord(id, 1), false, nullptr).ok());
+  const auto metas = store->GetMetas({"r", "ghost", "p", "r"});
+  ASSERT_EQ(metas.size(), 4u);
+  EXPECT_EQ(metas[0], std::optional<std::string>("meta of r"));
+  EXPECT_FALSE(metas[1].has_value());
+  EXPECT_EQ(metas[2], std::optional<std::string>("meta of p"));
+  EXPECT_EQ(metas[3], std::optional<std::string>("meta of r"));
+  EXPECT_TRUE(store->GetMetas({}).empty());
+}
+
 TEST_F(StoreTest, UnknownIdsAreNotFound) {
   auto store = OpenOrDie();
   ASSERT_NE(store, nullptr);
