@@ -44,7 +44,18 @@ GATEWAY="${GATEWAY:-127.0.0.1:50051}"
 lb() { "$CLI" --gateway "$GATEWAY" "$@"; }
 
 step "ingest the catalogue (models already stored are skipped)"
-lb ingest --skip-existing "$CATALOGUE"
+# --json gives one line per file (the progress bar still goes to the terminal); a model
+# that is already stored comes back as ALREADY_EXISTS, which is fine on a re-run.
+INGEST_LOG="$(mktemp "${TMPDIR:-/tmp}/lightbone-demo-ingest.XXXXXX.jsonl")"
+lb --json ingest -j 2 "$CATALOGUE" >"$INGEST_LOG" || true
+new="$(jq -s '[.[] | select(.file and .status == "OK")] | length' "$INGEST_LOG")"
+old="$(jq -s '[.[] | select(.file and .status == "ALREADY_EXISTS")] | length' "$INGEST_LOG")"
+bad="$(jq -s '[.[] | select(.file and .status != "OK" and .status != "ALREADY_EXISTS")] | length' "$INGEST_LOG")"
+echo "ingest: $new new, $old already stored, $bad refused"
+jq -r 'select(.file and .status != "OK" and .status != "ALREADY_EXISTS") | "  \(.file): \(.status): \(.error)"' \
+  "$INGEST_LOG" | cut -c1-220
+rm -f "$INGEST_LOG"
+[ $((new + old)) -gt 0 ] || { echo "demo: nothing could be ingested" >&2; exit 1; }
 
 step "stats"
 lb stats

@@ -230,6 +230,17 @@ build them first: cmake -S $REPO -B ${LIGHTBONE_BUILD:-$REPO/build} && cmake --b
     sleep 0.3
   done
 
+  # The gateway itself must reach every shard and the descriptor (after a restart its
+  # channels may still be in reconnect backoff): `lightbone stats` exits 0 only then.
+  while ! timeout 15 "$CLI" --gateway "$(addr_of gateway)" stats >/dev/null 2>&1; do
+    if [ $SECONDS -ge $deadline ]; then
+      echo "stack: every service is SERVING, but the gateway does not reach all of them after ${TIMEOUT} s:" >&2
+      timeout 15 "$CLI" --gateway "$(addr_of gateway)" stats >&2 || true
+      exit 1
+    fi
+    sleep 0.3
+  done
+
   if [ ${#started[@]} -eq 0 ]; then
     echo "stack: already running ($SHARDS shards, data $DATA); gateway $(addr_of gateway)"
   else

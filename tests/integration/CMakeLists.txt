@@ -32,3 +32,5 @@ lightbone_add_integration(integration.stack stack_test.sh TIMEOUT 900)
 lightbone_add_integration(integration.bad_input bad_input_test.sh)
 lightbone_add_integration(integration.durability durability_test.sh TIMEOUT 900)
 lightbone_add_integration(integration.deploy_check deploy_check.sh PROCESSORS 1 LABELS deploy)
+# ~2 minutes on 2 cores: ingests the 395 labelled furniture models.
+lightbone_add_integration(integration.eval eval_test.sh TIMEOUT 1200 LABELS eval)

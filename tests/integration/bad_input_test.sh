@@ -26,7 +26,7 @@ for f in x.obj noise.off truncated.off nan.off inf.off empty.off bad-index.off n
   rc=$?
   check "ingest $f fails (exit $rc)" test "$rc" -ne 0
   check "ingest $f reports INVALID_ARGUMENT" grep -q INVALID_ARGUMENT "$WORK/$f.out"
-  sed 's/^/      /' "$WORK/$f.out" | head -n 3
+  grep -m 1 -E 'INVALID_ARGUMENT|error' "$WORK/$f.out" | cut -c1-200 | sed 's/^ */      /'
 done
 
 log "bad queries"

@@ -104,6 +104,9 @@ acked_ids() {
          | [.file, .id, (.shard | tostring)] | @tsv' "$1"
 }
 
+# jqe FILTER: jq -e on stdin, quietly (for check).
+jqe() { jq -e "$@" >/dev/null; }
+
 # The id of a search answer's hit at RANK (0-based), from `search --json` output.
 hit_id() { jq -r ".results[$2].id // empty" <<<"$1"; }
 

@@ -56,7 +56,7 @@ ans="$(cli --json search --id "$(id_of "$M/cow.off")" -k 20)"
 check_eq "search --id returns every other model" "$(( ${#MODELS[@]} - 1 ))" "$(jq '.results | length' <<<"$ans")"
 check "search --id leaves the query out" \
   test -z "$(jq -r --arg id "$(id_of "$M/cow.off")" '.results[] | select(.id == $id) | .id' <<<"$ans")"
-check "distances ascend" jq -e '[.results[].distance] as $d | $d == ($d | sort)' <<<"$ans"
+check "distances ascend" jqe '[.results[].distance] as $d | $d == ($d | sort)' <<<"$ans"
 
 log "sketch search with a drawn chair"
 "$TOOLS/draw_sketch" "$WORK/chair-sketch.png" chair 256
