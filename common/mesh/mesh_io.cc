@@ -9,7 +9,6 @@
 // result is validated.
 #include "common/mesh/mesh_io.h"
 
-#include <assimp/DefaultLogger.hpp>
 #include <assimp/IOStream.hpp>
 #include <assimp/IOSystem.hpp>
 #include <assimp/Importer.hpp>
@@ -445,8 +444,9 @@ absl::StatusOr<TriangleMesh> Load(std::string_view bytes, std::string_view filen
     if (absl::Status s = PrecheckPly(bytes, options, &ply_faces); !s.ok()) return s;
   }
 
-  // Assimp's default logger is a NullLogger unless someone created one; keep it so.
-  if (!Assimp::DefaultLogger::isNullLogger()) Assimp::DefaultLogger::kill();
+  // Assimp logs through DefaultLogger, a NullLogger until someone calls
+  // DefaultLogger::create; Lightbone never does, so parsing stays quiet. Problems reach
+  // the caller through the returned status (assimp's own error string included).
   Assimp::Importer importer;
   importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
   const aiScene* scene = nullptr;

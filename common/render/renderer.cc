@@ -124,6 +124,11 @@ absl::Status CheckSilhouetteArgs(const mesh::TriangleMesh& mesh,
                                                    kMinSilhouetteSize, ", ",
                                                    kMaxSilhouetteSize, "]"));
   }
+  constexpr size_t kMaxOutputBytes = size_t(1) << 30;
+  if (view_dirs.size() > kMaxOutputBytes / (size_t(size) * size)) {
+    return absl::ResourceExhaustedError(absl::StrCat(
+        view_dirs.size(), " views of ", size, "x", size, " exceed the 1 GiB output limit"));
+  }
   if (absl::Status s = mesh::Validate(mesh); !s.ok()) return s;
   dirs->clear();
   dirs->reserve(view_dirs.size());

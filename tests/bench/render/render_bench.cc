@@ -99,6 +99,23 @@ BENCHMARK_CAPTURE(BM_Silhouettes100, armadillo, testing::CgalMesh("armadillo.off
     ->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime();
 BENCHMARK_CAPTURE(BM_Silhouettes100, copper_beech_166k, kMaple)
     ->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime();
+// What the descriptor does before rendering: parse the file and normalize it.
+void BM_LoadAndNormalize(benchmark::State& state, const std::string& path) {
+  for (auto _ : state) {
+    absl::StatusOr<mesh::TriangleMesh> m = mesh::LoadMeshFile(path);
+    if (!m.ok()) {
+      state.SkipWithError(std::string(m.status().message()).c_str());
+      return;
+    }
+    mesh::NormalizeToUnitSphere(&*m).IgnoreError();
+    state.counters["triangles"] = double(m->FaceCount());
+  }
+}
+BENCHMARK_CAPTURE(BM_LoadAndNormalize, bed1_obj, kBed)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_LoadAndNormalize, armadillo_off, testing::CgalMesh("armadillo.off"))
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_LoadAndNormalize, copper_beech_obj, kMaple)->Unit(benchmark::kMillisecond);
+
 void BM_IsClosedOriented(benchmark::State& state, const std::string& path) {
   absl::StatusOr<mesh::TriangleMesh> m = mesh::LoadMeshFile(path);
   if (!m.ok()) {

@@ -320,6 +320,9 @@ TEST(RendererTest, RejectsBadArguments) {
             absl::StatusCode::kInvalidArgument);
   EXPECT_EQ(R()->RenderThumbnailPng(TriangleMesh{}, 64).status().code(),
             absl::StatusCode::kInvalidArgument);
+  // Output over 1 GiB is refused before allocating.
+  EXPECT_EQ(R()->RenderSilhouettes(cube, std::vector<Vec3>(300, {0, 0, 1}), 2048, &out).code(),
+            absl::StatusCode::kResourceExhausted);
   // No directions: no images.
   EXPECT_TRUE(R()->RenderSilhouettes(cube, {}, 64, &out).ok());
   EXPECT_TRUE(out.empty());
