@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <random>
 #include <string>
 #include <vector>
@@ -282,9 +283,33 @@ TEST_F(StoreTest, CorruptCurrentFileIsDataLossOrInternal) {
   { std::ofstream(dir_ / "CURRENT", std::ios::trunc) << "MANIFEST-999999\n"; }
   auto store = ShardStore::Open(dir_.string());
   ASSERT_FALSE(store.ok());
+  std::cout << "corrupt store: " << store.status() << "\n";
   EXPECT_TRUE(store.status().code() == absl::StatusCode::kDataLoss ||
               store.status().code() == absl::StatusCode::kInternal)
       << store.status();
+}
+
+TEST_F(StoreTest, CorruptManifestIsDataLoss) {
+  {
+    auto store = OpenOrDie();
+    ASSERT_NE(store, nullptr);
+    ASSERT_TRUE(store->Put(MakeRecord("a", 1), false, nullptr).ok());
+  }
+  int manifests = 0;
+  for (const auto& entry : fs::directory_iterator(dir_)) {
+    if (entry.path().filename().string().rfind("MANIFEST-", 0) != 0) continue;
+    ++manifests;
+    // Overwrite the records after the first block header with garbage.
+    std::fstream f(entry.path(), std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(10);
+    const std::string garbage(64, '\x5a');
+    f.write(garbage.data(), garbage.size());
+  }
+  ASSERT_GT(manifests, 0);
+  auto store = ShardStore::Open(dir_.string());
+  ASSERT_FALSE(store.ok());
+  EXPECT_EQ(store.status().code(), absl::StatusCode::kDataLoss) << store.status();
+  EXPECT_NE(std::string(store.status().message()).find("corrupt"), std::string::npos);
 }
 
 TEST_F(StoreTest, EmptyIdRefused) {
