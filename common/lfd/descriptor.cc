@@ -137,13 +137,29 @@ absl::StatusOr<std::vector<uint8_t>> SketchToSilhouette(const std::string& image
   }
   if (gray.depth() != CV_8U) gray.convertTo(gray, CV_8U, 1.0 / 257.0);
 
-  // Otsu binarization; the minority tone is the drawing.
+  // Otsu binarization. The paper is the tone of the image border when at least 90% of
+  // the border has it (so a large filled shape still reads as the drawing); otherwise
+  // the majority tone is the paper and the minority one the drawing.
   double lo = 0, hi = 0;
   cv::minMaxLoc(gray, &lo, &hi);
   if (hi - lo < 16) return absl::InvalidArgumentError("sketch image is blank (one tone)");
   cv::Mat bin;
   cv::threshold(gray, bin, 0, 255, cv::THRESH_BINARY | cv::THRESH_OTSU);
-  if (cv::countNonZero(bin) * 2 > bin.rows * bin.cols) cv::bitwise_not(bin, bin);
+  const int64_t border = 2 * int64_t{bin.cols} + 2 * int64_t{bin.rows} - 4;
+  const int64_t border_on = cv::countNonZero(bin.row(0)) + cv::countNonZero(bin.row(bin.rows - 1)) +
+                            cv::countNonZero(bin.col(0)) + cv::countNonZero(bin.col(bin.cols - 1)) -
+                            (bin.at<uint8_t>(0, 0) != 0) - (bin.at<uint8_t>(0, bin.cols - 1) != 0) -
+                            (bin.at<uint8_t>(bin.rows - 1, 0) != 0) -
+                            (bin.at<uint8_t>(bin.rows - 1, bin.cols - 1) != 0);
+  bool paper_is_bright;
+  if (border > 0 && border_on * 10 >= border * 9) {
+    paper_is_bright = true;
+  } else if (border > 0 && border_on * 10 <= border) {
+    paper_is_bright = false;
+  } else {
+    paper_is_bright = int64_t{cv::countNonZero(bin)} * 2 > int64_t{bin.rows} * bin.cols;
+  }
+  if (paper_is_bright) cv::bitwise_not(bin, bin);
   if (cv::countNonZero(bin) == 0) return absl::InvalidArgumentError("sketch image is blank");
 
   // Fill outlines: background reachable from the border (through 4-connected pixels) is

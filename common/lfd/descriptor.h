@@ -25,9 +25,12 @@ absl::StatusOr<DescriptorBytes> ExtractDescriptor(const mesh::TriangleMesh& mesh
                                                   render::Renderer* renderer);
 
 // Features of 2D drawings for sketch queries (sec. 3.3): each image (PNG, JPEG or BMP, at
-// most 4096 x 4096, checked on the header before decoding) is binarized (the minority tone is the drawing), outlines are filled,
-// the shape is cropped and scaled into a 256 x 256 silhouette, and described like a
-// rendered one. One record per image. InvalidArgument for undecodable or blank images.
+// most 4096 x 4096, checked on the header before decoding) is binarized (Otsu; the paper
+// is the tone of the image border when nearly all of it has one tone, else the majority
+// tone; the other tone is the drawing), outlines are filled, the shape is cropped and
+// scaled into a 256 x 256 silhouette with a 5% margin, and described like a rendered
+// one. One record per image. InvalidArgument for undecodable, unsupported, oversized or
+// blank images (the message names the image's index).
 absl::StatusOr<std::vector<uint8_t>> ExtractSketch(const std::vector<std::string>& images);
 
 // The silhouette a drawing becomes (exposed for tests and the CLI's debugging output):

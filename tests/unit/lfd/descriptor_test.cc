@@ -215,10 +215,24 @@ TEST(Sketch, OutlineIsFilledAndCentered) {
   EXPECT_NEAR(box.x + box.width / 2.0, 128, 2);
   EXPECT_NEAR(box.y + box.height / 2.0, 128, 2);
   EXPECT_NEAR(cv::countNonZero(m), box.area(), box.area() * 0.01);
-  // White ink on black works the same (minority tone is the drawing).
+  // White ink on black works the same (the border's tone is the paper).
   auto inverted = SketchToSilhouette(Png(255 - page));
   ASSERT_TRUE(inverted.ok());
   EXPECT_EQ(*inverted, *sil);
+}
+
+TEST(Sketch, LargeFilledShapeIsTheDrawing) {
+  // The ink covers 80% of the page: still the drawing, because the border is paper.
+  cv::Mat page(200, 200, CV_8U, cv::Scalar(255));
+  cv::rectangle(page, cv::Rect(10, 10, 180, 180), cv::Scalar(0), cv::FILLED);
+  cv::circle(page, {100, 100}, 30, cv::Scalar(255), cv::FILLED);  // a hole: filled too
+  auto sil = SketchToSilhouette(Png(page));
+  ASSERT_TRUE(sil.ok()) << sil.status();
+  cv::Mat m(kImageSize, kImageSize, CV_8U, sil->data());
+  const cv::Rect box = cv::boundingRect(m);
+  EXPECT_NEAR(box.width, 230, 3);
+  EXPECT_NEAR(box.height, 230, 3);
+  EXPECT_NEAR(cv::countNonZero(m), box.area(), box.area() * 0.01);
 }
 
 TEST(Sketch, BadInputsAreInvalidArgument) {
