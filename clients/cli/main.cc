@@ -639,7 +639,10 @@ int RunEval(const Globals& globals, const EvalArgs& args) {
     if (reused > 0) std::printf("(%zu model(s) were already stored and reused)\n", reused);
     if (!args.matrix.empty()) std::printf("wrote distance matrix %s\n", args.matrix.c_str());
   }
-  return failures.empty() ? 0 : 1;
+  // Rows that failed to ingest are reported above and excluded by design; the evaluation
+  // itself succeeded when it scored at least one query.
+  if (report.queries == 0) return Fail("no queries: no class has two ingested members");
+  return 0;
 }
 
 int Main(int argc, char** argv) {
@@ -725,7 +728,9 @@ int Main(int argc, char** argv) {
       "are reused), query each model of a class with 2+ members (not 'misc') by its id, and "
       "print the Princeton Shape Benchmark measures (NN, FT, ST, E, DCG) overall and per class, "
       "and the mean query time. TSV: header row; columns class and model (path under --root); "
-      "optional id (else the row number) and name.");
+      "optional id (else the row number) and name. Rows that fail to ingest are listed on "
+      "stderr and excluded (exit status stays 0); --json adds k, reused, partial_answers, "
+      "ingest_failures and per_class.");
   eval_cmd->add_option("--labels", eval_args.labels, "Labelled TSV")->required();
   eval_cmd->add_option("--root", eval_args.root, "Directory the model paths are relative to")
       ->required();

@@ -22,6 +22,8 @@ std::string MeshName(const v1::MeshFile& mesh) {
 // Prefixes a library error with the mesh it concerns, keeping its code.
 absl::Status AboutMesh(const v1::MeshFile& mesh, const absl::Status& status) {
   if (status.ok()) return status;
+  const std::string quoted = absl::StrCat("'", MeshName(mesh), "'");
+  if (std::string(status.message()).find(quoted) != std::string::npos) return status;
   return absl::Status(status.code(),
                       absl::StrCat("mesh '", MeshName(mesh), "': ", std::string(status.message())));
 }

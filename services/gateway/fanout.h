@@ -53,8 +53,8 @@ class ShardClient {
                      Done<v1::ShardStatsResponse> done) = 0;
 };
 
-// A channel with Lightbone's message-size limits in both directions. Created once per
-// peer at start; gRPC reconnects it as needed.
+// A channel with Lightbone's message-size limits in both directions and a reconnect
+// backoff capped at 1 s. Created once per peer at start; gRPC reconnects it as needed.
 std::shared_ptr<grpc::Channel> MakeChannel(const std::string& address, int max_message_bytes);
 
 // A ShardClient over a gRPC channel (`address` is only for messages).
