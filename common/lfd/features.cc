@@ -17,8 +17,9 @@
 // one to kMaxDilations times until it is one 8-connected part, then the added pixels are
 // thinned away again except where they are needed to keep the parts connected (sequential
 // removal of simple points; shape pixels are never removed). If the parts are still apart
-// after kMaxDilations, they are joined by straight one-pixel bridges between the closest
-// contour points (a spanning tree grown from the largest part). The outer contour of the
+// after kMaxDilations, the groups the dilations did join are thinned back likewise and
+// joined to each other by straight one-pixel bridges between close contour points (a
+// spanning tree grown from the largest part). The outer contour of the
 // joined shape is traced (OpenCV's border following), resampled to kContourSamples points
 // equally spaced by arc length, and the distance to the shape's centroid r(t) is
 // transformed: |F_k| / |F_0|, k = 1..10, is invariant to translation, rotation, scale and
@@ -292,51 +293,59 @@ int CountParts(const cv::Mat& mask, cv::Mat* labels) {
   return cv::connectedComponents(mask, *labels, 8, CV_32S) - 1;
 }
 
-// Joins the parts of `mask` (count > 1) by straight bridges: a spanning tree grown from
-// the largest part, each step adding the part closest (between outer contour points) to
-// the joined set.
+// Joins the parts of `mask` by straight bridges: Prim's spanning tree grown from the
+// largest part, each step adding the part closest to the joined set (distance between
+// outer contour points). Contours are subsampled to about kBridgePoints points in all,
+// which bounds the work at O(kBridgePoints^2) whatever the number of parts; bridges need
+// not be the shortest possible.
 void Bridge(cv::Mat* mask) {
-  std::vector<std::vector<cv::Point>> contours;
-  cv::findContours(*mask, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
-  if (contours.size() < 2) return;
-  // Subsample long contours for the closest-pair search; bridges need not be optimal.
-  for (auto& c : contours) {
-    if (c.size() > 256) {
-      std::vector<cv::Point> s;
-      const size_t step = (c.size() + 255) / 256;
-      for (size_t i = 0; i < c.size(); i += step) s.push_back(c[i]);
-      c.swap(s);
+  constexpr size_t kBridgePoints = 2048;
+  std::vector<std::vector<cv::Point>> parts;
+  cv::findContours(*mask, parts, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
+  const size_t k = parts.size();
+  if (k < 2) return;
+  const size_t per_part = std::max<size_t>(4, kBridgePoints / k);
+  for (auto& c : parts) {
+    if (c.size() > per_part) {
+      std::vector<cv::Point> sub;
+      const double step = static_cast<double>(c.size()) / per_part;
+      for (size_t i = 0; i < per_part; ++i) sub.push_back(c[static_cast<size_t>(i * step)]);
+      c.swap(sub);
     }
   }
-  size_t largest = 0;
-  for (size_t i = 1; i < contours.size(); ++i) {
-    if (contours[i].size() > contours[largest].size()) largest = i;
-  }
-  std::vector<bool> joined(contours.size(), false);
-  joined[largest] = true;
-  for (size_t step = 1; step < contours.size(); ++step) {
-    int64_t best = INT64_MAX;
-    cv::Point pa, pb;
-    size_t best_part = 0;
-    for (size_t i = 0; i < contours.size(); ++i) {
-      if (!joined[i]) continue;
-      for (size_t j = 0; j < contours.size(); ++j) {
-        if (joined[j]) continue;
-        for (const cv::Point& a : contours[i]) {
-          for (const cv::Point& b : contours[j]) {
-            const int64_t d = int64_t{a.x - b.x} * (a.x - b.x) + int64_t{a.y - b.y} * (a.y - b.y);
-            if (d < best) {
-              best = d;
-              pa = a;
-              pb = b;
-              best_part = j;
-            }
-          }
-        }
+  struct Link {
+    int64_t d2 = INT64_MAX;
+    cv::Point from, to;
+  };
+  auto closest = [](const std::vector<cv::Point>& a, const std::vector<cv::Point>& b, Link* l) {
+    for (const cv::Point& p : a) {
+      for (const cv::Point& q : b) {
+        const int64_t dx = p.x - q.x, dy = p.y - q.y;
+        const int64_t d2 = dx * dx + dy * dy;
+        if (d2 < l->d2) *l = {d2, p, q};
       }
     }
-    joined[best_part] = true;
-    cv::line(*mask, pa, pb, cv::Scalar(255), 1, cv::LINE_8);
+  };
+  size_t largest = 0;
+  for (size_t i = 1; i < k; ++i) {
+    if (cv::contourArea(parts[i]) > cv::contourArea(parts[largest])) largest = i;
+  }
+  std::vector<bool> joined(k, false);
+  std::vector<Link> best(k);
+  joined[largest] = true;
+  for (size_t j = 0; j < k; ++j) {
+    if (!joined[j]) closest(parts[largest], parts[j], &best[j]);
+  }
+  for (size_t step = 1; step < k; ++step) {
+    size_t next = k;
+    for (size_t j = 0; j < k; ++j) {
+      if (!joined[j] && (next == k || best[j].d2 < best[next].d2)) next = j;
+    }
+    joined[next] = true;
+    cv::line(*mask, best[next].from, best[next].to, cv::Scalar(255), 1, cv::LINE_8);
+    for (size_t j = 0; j < k; ++j) {
+      if (!joined[j]) closest(parts[next], parts[j], &best[j]);
+    }
   }
 }
 
@@ -355,9 +364,10 @@ cv::Mat Joined(const uint8_t* image, int size) {
       return grown;
     }
   }
-  cv::Mat bridged = original.clone();
-  Bridge(&bridged);
-  return bridged;
+  // Still apart: keep what the dilations joined (thinned back), bridge the rest.
+  ThinAdded(original, &grown);
+  Bridge(&grown);
+  return grown;
 }
 
 }  // namespace

@@ -178,6 +178,26 @@ TEST(JoinParts, FarPartsAndSpecksJoinedByBridges) {
   }
 }
 
+TEST(JoinParts, ManyScatteredSpecksBecomeOnePart) {
+  // 144 single pixels 20 px apart: 8 dilations leave 3 px gaps, so all of them are
+  // bridged (the spanning tree's work is bounded by the contour subsampling).
+  cv::Mat img = cv::Mat::zeros(kN, kN, CV_8U);
+  for (int y = 10; y < kN - 10; y += 20) {
+    for (int x = 10; x < kN - 10; x += 20) img.at<uint8_t>(y, x) = 255;
+  }
+  std::vector<uint8_t> original(img.data, img.data + kN * kN);
+  ASSERT_EQ(CountParts(original), 144);
+  const std::vector<uint8_t> joined = internal::JoinParts(img.data, kN);
+  EXPECT_EQ(CountParts(joined), 1);
+  for (int i = 0; i < kN * kN; ++i) {
+    if (original[i] != 0) {
+      ASSERT_NE(joined[i], 0);
+    }
+  }
+  const auto f = FourierCoefficients(img.data, kN);
+  for (float v : f) EXPECT_TRUE(std::isfinite(v));
+}
+
 TEST(JoinParts, ConnectedShapeUnchanged) {
   const cv::Mat img = DrawShape(1, 30, 1, 128, 128);
   const std::vector<uint8_t> joined = internal::JoinParts(img.data, kN);
