@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <mutex>
 #include <sstream>
 #include <string>
@@ -201,13 +202,35 @@ int RunIngest(const Globals& globals, const IngestArgs& args) {
   }
   Gateway gateway(globals);
   std::vector<IngestOutcome> outcomes(files->size());
+  // Two files of one run with the same id (chair.obj and chair.stl side by side) would
+  // race for it; the later ones are refused here, naming the file that keeps the id.
+  std::vector<bool> duplicate(files->size(), false);
+  {
+    std::map<std::string, std::string> first_path;
+    for (size_t i = 0; i < files->size(); ++i) {
+      const std::string& id = (*files)[i].id;
+      if (id.empty()) continue;
+      auto [it, inserted] = first_path.emplace(id, (*files)[i].path);
+      if (!inserted) {
+        duplicate[i] = true;
+        outcomes[i].path = (*files)[i].path;
+        outcomes[i].id = id;
+        outcomes[i].status = grpc::Status(
+            grpc::StatusCode::ALREADY_EXISTS,
+            absl::StrCat("id '", id, "' is also derived from ", it->second,
+                         " in this run; ingest this file alone with --id"));
+      }
+    }
+  }
   Progress progress("ingest", files->size());
   std::mutex out_mu;
   const auto start = Clock::now();
   ParallelFor(files->size(), args.jobs, [&](size_t i) {
     const MeshFileEntry& entry = (*files)[i];
-    outcomes[i] = IngestOne(gateway, entry.path, args.id.empty() ? entry.id : args.id, args.name,
-                            args.tags, args.overwrite);
+    if (!duplicate[i]) {
+      outcomes[i] = IngestOne(gateway, entry.path, args.id.empty() ? entry.id : args.id, args.name,
+                              args.tags, args.overwrite);
+    }
     if (globals.json) {
       // One line per file as it completes, so scripts can follow a long ingest.
       const std::string line = FileLineJson(outcomes[i]).dump() + "\n";
@@ -422,6 +445,40 @@ int RunDelete(const Globals& globals, const std::string& id) {
     std::cout << nlohmann::json{{"deleted", id}}.dump() << "\n";
   } else {
     std::printf("deleted %s\n", id.c_str());
+  }
+  return 0;
+}
+
+// -------------------------------------------------------------------------- list
+
+int RunList(const Globals& globals, int page_size) {
+  Gateway gateway(globals);
+  std::string token;
+  nlohmann::ordered_json models = nlohmann::ordered_json::array();
+  size_t count = 0;
+  do {
+    v1::ListModelsRequest request;
+    request.set_limit(static_cast<uint32_t>(page_size));
+    request.set_page_token(token);
+    v1::ListModelsResponse response;
+    auto ctx = gateway.Context(kShortSeconds);
+    const grpc::Status status = gateway.stub()->ListModels(ctx.get(), request, &response);
+    if (!status.ok()) return Fail(status, "list");
+    for (const v1::ModelMeta& m : response.models()) {
+      ++count;
+      if (globals.json) {
+        models.push_back({{"id", m.id()}, {"name", m.name()}, {"filename", m.filename()},
+                          {"face_count", m.face_count()}, {"shard", m.shard()}});
+      } else {
+        std::printf("%s\t%s\t%s\t%llu faces\tshard %u\n", m.id().c_str(), m.name().c_str(),
+                    m.filename().c_str(), static_cast<unsigned long long>(m.face_count()),
+                    m.shard());
+      }
+    }
+    token = response.next_page_token();
+  } while (!token.empty());
+  if (globals.json) {
+    std::cout << nlohmann::ordered_json{{"models", models}, {"count", count}}.dump(2) << "\n";
   }
   return 0;
 }
@@ -706,6 +763,12 @@ int Main(int argc, char** argv) {
   auto* delete_cmd = app.add_subcommand("delete", "Delete a stored model.");
   delete_cmd->add_option("id", delete_id, "Model id")->required();
 
+  int list_page = 1000;
+  auto* list_cmd = app.add_subcommand(
+      "list", "Every stored model (id, name, file, faces, shard), shard by shard.");
+  list_cmd->add_option("--page", list_page, "Models fetched per call (default 1000)")
+      ->check(CLI::Range(1, 10000));
+
   auto* stats_cmd = app.add_subcommand(
       "stats", "Every shard's state and size, and the descriptor service's health (exit 1 if "
                "anything is down).");
@@ -751,6 +814,7 @@ int Main(int argc, char** argv) {
     if (search_cmd->parsed()) return RunSearch(globals, search);
     if (get_cmd->parsed()) return RunGet(globals, get);
     if (delete_cmd->parsed()) return RunDelete(globals, delete_id);
+    if (list_cmd->parsed()) return RunList(globals, list_page);
     if (stats_cmd->parsed()) return RunStats(globals);
     if (health_cmd->parsed()) return RunHealth(globals, health_addresses, health_wait, health_service);
     if (eval_cmd->parsed()) return RunEval(globals, eval_args);
