@@ -7,10 +7,15 @@
 // buffer object; the views are drawn as tiles (up to kMaxTilesPerSide^2 viewports of
 // size x size) of one large framebuffer, so a batch of views costs one clear and one
 // glFinish; each tile is copied out of OSMesa's color buffer (our own memory, rows
-// top-down with OSMESA_Y_UP = 0). No lighting, depth test, blending or culling. Measured
-// on armadillo (52k triangles, 100 views of 256^2): ~1.3-1.6 s CPU whatever
-// LP_NUM_THREADS (0, 1 or 2): llvmpipe's per-triangle cost dominates, which is why the
-// scan converter draws the descriptor's silhouettes (~0.1 s for the same model).
+// top-down with OSMESA_Y_UP = 0). No lighting, depth test, blending or culling.
+//
+// Measured CPU (getrusage-style process time, so llvmpipe's threads count) for 100
+// views of 256^2, on the shared 2-core machine under load: OSMesa 135 ms for bed1.obj
+// (6.3k triangles) and 1.3-1.6 s for armadillo (52k) whatever LP_NUM_THREADS (0, 1, 2:
+// llvmpipe's per-triangle cost dominates, threads only move it around; the default is
+// kept). The scan converter: 12 ms pig (0.9k), 25 ms bed1, 20 ms elephant (5.6k),
+// 145 ms armadillo, 400 ms for a 187k-triangle tree; so it draws the descriptor's
+// silhouettes, and OSMesa the thumbnails (a few ms each).
 //
 // Camera for direction d (pointing from the object to the camera): orthographic, x/y
 // volume [-1,1]^2, axes from ViewBasis. Depth is not tested, so the depth range is made

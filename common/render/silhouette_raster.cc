@@ -73,6 +73,9 @@ void RasterizeSilhouette(const mesh::TriangleMesh& mesh, const Vec3& d, int size
   // far outside it (their triangles still clip correctly against the bounding box of
   // the image, being convex); int64 edge functions cannot overflow at these magnitudes.
   constexpr int kSubBits = 8;
+  // Boxes at least this many pixels wide are filled by spans, narrower ones pixel by
+  // pixel (a span costs a few multiplications per edge and row).
+  constexpr int kSpanWidth = 8;
   constexpr int32_t kOne = 1 << kSubBits;
   constexpr int32_t kHalf = kOne / 2;
   const float scale = 0.5f * size * kOne;
@@ -100,22 +103,18 @@ void RasterizeSilhouette(const mesh::TriangleMesh& mesh, const Vec3& d, int size
     // (>> of a negative int is an arithmetic shift, i.e. floor division, with GCC/Clang.)
     const int32_t minx = std::min(pa[0], std::min(pb[0], pc[0]));
     const int32_t maxx = std::max(pa[0], std::max(pb[0], pc[0]));
-    int x0 = (minx - kHalf + kOne - 1) >> kSubBits;
-    int x1 = (maxx - kHalf) >> kSubBits;
-    if (x0 > x1) continue;
     const int32_t miny = std::min(pa[1], std::min(pb[1], pc[1]));
     const int32_t maxy = std::max(pa[1], std::max(pb[1], pc[1]));
-    int y0 = (miny - kHalf + kOne - 1) >> kSubBits;
-    int y1 = (maxy - kHalf) >> kSubBits;
-    if (y0 > y1) continue;
-    x0 = std::max(x0, 0);
-    x1 = std::min(x1, last);
-    y0 = std::max(y0, 0);
-    y1 = std::min(y1, last);
-    if (x0 > x1 || y0 > y1) continue;
+    int x0 = std::max((minx - kHalf + kOne - 1) >> kSubBits, 0);
+    int x1 = std::min((maxx - kHalf) >> kSubBits, last);
+    int y0 = std::max((miny - kHalf + kOne - 1) >> kSubBits, 0);
+    int y1 = std::min((maxy - kHalf) >> kSubBits, last);
     int64_t ax = pa[0], ay = pa[1], bx = pb[0], by = pb[1], cx = pc[0], cy = pc[1];
     const int64_t area = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax);
-    if (area == 0 || (one_orientation && area < 0)) continue;  // degenerate or culled
+    // One (mostly unpredictable) branch for all the reasons to skip a triangle: no
+    // pixel center in its clipped box, no area, or culled by orientation.
+    const bool skip = (x0 > x1) | (y0 > y1) | (area == 0) | (one_orientation & (area < 0));
+    if (skip) continue;
     if (area < 0) {
       std::swap(bx, cx);
       std::swap(by, cy);
@@ -130,19 +129,63 @@ void RasterizeSilhouette(const mesh::TriangleMesh& mesh, const Vec3& d, int size
     const int64_t dx0 = -(by - ay) * kOne, dy0 = (bx - ax) * kOne;
     const int64_t dx1 = -(cy - by) * kOne, dy1 = (cx - bx) * kOne;
     const int64_t dx2 = -(ay - cy) * kOne, dy2 = (ax - cx) * kOne;
-    for (int y = y0; y <= y1; ++y) {
-      int64_t e0 = row0, e1 = row1, e2 = row2;
-      uint8_t* line = image + size_t(y) * size;
-      for (int x = x0; x <= x1; ++x) {
-        // 255 when no edge function is negative (sign bit clear), without a branch.
-        line[x] |= static_cast<uint8_t>(~((e0 | e1 | e2) >> 63));
-        e0 += dx0;
-        e1 += dx1;
-        e2 += dx2;
+    if (x1 - x0 < kSpanWidth) {
+      // Narrow: test every pixel of the box row, branch-free.
+      for (int y = y0; y <= y1; ++y) {
+        int64_t e0 = row0, e1 = row1, e2 = row2;
+        uint8_t* line = image + size_t(y) * size;
+        for (int x = x0; x <= x1; ++x) {
+          // 255 when no edge function is negative (sign bit clear).
+          line[x] |= static_cast<uint8_t>(~((e0 | e1 | e2) >> 63));
+          e0 += dx0;
+          e1 += dx1;
+          e2 += dx2;
+        }
+        row0 += dy0;
+        row1 += dy1;
+        row2 += dy2;
       }
+      continue;
+    }
+    // Wide: per row, each edge bounds the inside interval from one side; find the
+    // bounds exactly and fill the span.
+    const int64_t dxs[3] = {dx0, dx1, dx2};
+    double inv[3];
+    for (int k = 0; k < 3; ++k) inv[k] = dxs[k] != 0 ? 1.0 / double(dxs[k]) : 0.0;
+    for (int y = y0; y <= y1; ++y) {
+      const int64_t es[3] = {row0, row1, row2};
       row0 += dy0;
       row1 += dy1;
       row2 += dy2;
+      int lo = x0, hi = x1;
+      for (int k = 0; k < 3 && lo <= hi; ++k) {
+        const int64_t e = es[k], dx = dxs[k];
+        if (dx > 0) {
+          if (e >= 0) continue;
+          // Smallest n with e + n dx >= 0.
+          int64_t n = static_cast<int64_t>(double(-e) * inv[k]);
+          while (e + n * dx < 0) ++n;
+          while (n > 0 && e + (n - 1) * dx >= 0) --n;
+          if (n > int64_t(hi - x0)) {
+            lo = hi + 1;
+          } else {
+            lo = std::max(lo, x0 + static_cast<int>(n));
+          }
+        } else if (dx < 0) {
+          if (e < 0) {
+            lo = hi + 1;
+            continue;
+          }
+          // Largest n with e + n dx >= 0.
+          int64_t n = static_cast<int64_t>(double(e) * -inv[k]);
+          while (e + n * dx < 0) --n;
+          while (e + (n + 1) * dx >= 0 && n < int64_t(hi - x0)) ++n;
+          if (n < int64_t(hi - x0)) hi = std::min(hi, x0 + static_cast<int>(n));
+        } else if (e < 0) {
+          lo = hi + 1;
+        }
+      }
+      if (lo <= hi) std::memset(image + size_t(y) * size + lo, 255, size_t(hi - lo + 1));
     }
   }
 }

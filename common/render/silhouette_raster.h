@@ -7,8 +7,9 @@
 // model, and llvmpipe spends ~250 ns of CPU per small triangle (vertex JIT, setup,
 // binning, tile threads) even with lighting, depth and blending off: 1.3-1.6 s of CPU
 // for a 52k-triangle model. A silhouette needs none of that machinery: project each
-// vertex with two dot products, then fill each triangle's pixel-center rows. That costs
-// ~10-20 ns per triangle, single-threaded, and is exact (tested against OSMesa).
+// vertex with two dot products, then fill each triangle's pixel centers with integer
+// edge functions (8 sub-pixel bits). That costs ~20-40 ns per triangle and view,
+// single-threaded, and agrees with OSMesa except on outline pixels (tested).
 #ifndef LIGHTBONE_COMMON_RENDER_SILHOUETTE_RASTER_H_
 #define LIGHTBONE_COMMON_RENDER_SILHOUETTE_RASTER_H_
 
