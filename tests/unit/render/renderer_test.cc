@@ -388,3 +388,39 @@ TEST(RendererTest, ThreadRendererIsPerThread) {
 
 }  // namespace
 }  // namespace lightbone::render
+
+namespace lightbone::render {
+namespace {
+
+// Worker threads of a service each use their own renderer at the same time.
+TEST(RendererTest, ConcurrentThreadsGetTheSameImages) {
+  const TriangleMesh elephant = LoadNormalized("elephant.off");
+  const std::vector<Vec3> dirs = SpiralDirections(10);
+  const std::vector<uint8_t> expected = Render(elephant, dirs, 128);
+  absl::StatusOr<std::string> expected_png = R()->RenderThumbnailPng(elephant, 96);
+  ASSERT_TRUE(expected_png.ok());
+  std::vector<std::thread> threads;
+  std::vector<int> mismatches(3, 0);
+  for (int t = 0; t < 3; ++t) {
+    threads.emplace_back([&, t] {
+      absl::StatusOr<Renderer*> r = ThreadRenderer();
+      if (!r.ok()) {
+        mismatches[t] = 1000;
+        return;
+      }
+      for (int round = 0; round < 4; ++round) {
+        std::vector<uint8_t> out;
+        if (!(*r)->RenderSilhouettes(elephant, dirs, 128, &out).ok() || out != expected) {
+          ++mismatches[t];
+        }
+        absl::StatusOr<std::string> png = (*r)->RenderThumbnailPng(elephant, 96);
+        if (!png.ok() || *png != *expected_png) ++mismatches[t];
+      }
+    });
+  }
+  for (std::thread& th : threads) th.join();
+  EXPECT_EQ(mismatches, std::vector<int>(3, 0));
+}
+
+}  // namespace
+}  // namespace lightbone::render
