@@ -108,6 +108,9 @@ absl::Status PrecheckOff(std::string_view bytes, const LoadOptions& options,
   if (t[0].find("OFF") == std::string::npos) {
     return absl::InvalidArgumentError("OFF input does not start with an OFF keyword");
   }
+  if (t.size() > 1 && t[1] == "BINARY") {
+    return absl::InvalidArgumentError("binary OFF is not supported");
+  }
   uint64_t nv = 0;
   uint64_t nf = 0;
   if (t.size() < 3 || !absl::SimpleAtoi(t[1], &nv) || !absl::SimpleAtoi(t[2], &nf)) {

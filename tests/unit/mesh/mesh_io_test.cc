@@ -321,6 +321,33 @@ TEST(MeshIoTest, OffWriterRoundTripsExactly) {
   EXPECT_FALSE(SaveOff(m, "/nonexistent-dir/x.off").ok());
 }
 
+TEST(MeshIoTest, OffVariants) {
+  const char* kVariants[] = {
+      // counts on the keyword line, CRLF, comments, colors after vertices and faces
+      "OFF 4 2 0\r\n0 0 0\r\n1 0 0\r\n0 1 0\r\n1 1 0\r\n3 0 1 2\r\n3 1 3 2\r\n",
+      "# made by hand\nCOFF\n# counts\n4 2 5\n0 0 0 255 0 0 255\n1 0 0 0 255 0 255\n"
+      "0 1 0 0 0 255 255\n1 1 0 9 9 9 255\n\n3 0 1 2 1 0 0\n3 1 3 2 # last\n",
+      // one quad, fanned into two triangles
+      "OFF\n4 1 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2 3\n",
+  };
+  for (const char* text : kVariants) {
+    absl::StatusOr<TriangleMesh> m = LoadMeshFromMemory(text, "v.off");
+    ASSERT_TRUE(m.ok()) << text << ": " << m.status();
+    EXPECT_EQ(m->VertexCount(), 4u);
+    EXPECT_EQ(m->FaceCount(), 2u);
+  }
+  // Guessed from the content without a name.
+  EXPECT_TRUE(LoadMeshFromMemory(kVariants[0], "").ok());
+  ExpectError(LoadMeshFromMemory("OFF BINARY\n1 1 0\n", "b.off"), "binary OFF", "binary");
+  ExpectError(LoadMeshFromMemory("OFF\n3 1 0\n0 0 0\n1 0\n0 1 0\n3 0 1 2\n", "s.off"),
+              "short vertex", "vertex 1");
+  ExpectError(LoadMeshFromMemory("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1\n", "f.off"),
+              "short face", "face 0");
+  ExpectError(LoadMeshFromMemory("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 -1 2\n", "n.off"),
+              "negative index", "face 0");
+  ExpectError(LoadMeshFromMemory("OFF\nx y z\n", "c.off"), "bad counts", "counts");
+}
+
 TEST(MeshIoTest, MissingFileIsNotFound) {
   absl::StatusOr<TriangleMesh> r = LoadMeshFile("/nonexistent/nothing.obj");
   EXPECT_EQ(r.status().code(), absl::StatusCode::kNotFound);
