@@ -20,8 +20,10 @@
 // thread split, heap and merge below are reused unchanged.
 #include "common/index/flat_index.h"
 
+#include <sys/mman.h>
+
 #include <algorithm>
-#include <cassert>
+#include <cstdint>
 #include <cstring>
 #include <queue>
 #include <thread>
@@ -41,6 +43,19 @@ using lfd::kDescriptorBytes;
 constexpr size_t kMinModelsPerThreadModel = 32;
 constexpr size_t kMinRecordsPerThreadSketch = 4096;
 
+// The descriptor array is the bulk of a shard's memory and is read front to back on
+// every search: ask for transparent huge pages on it (where the kernel is in madvise
+// mode), which cuts the page faults of filling it and the TLB misses of scanning it.
+void AdviseHugePages(std::vector<uint8_t>* v) {
+#ifdef MADV_HUGEPAGE
+  constexpr uintptr_t kHuge = uintptr_t{2} << 20;
+  const auto begin = reinterpret_cast<uintptr_t>(v->data());
+  const uintptr_t lo = (begin + kHuge - 1) & ~(kHuge - 1);
+  const uintptr_t hi = (begin + v->capacity()) & ~(kHuge - 1);
+  if (hi > lo) madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_HUGEPAGE);
+#endif
+}
+
 struct Scored {
   uint32_t distance;
   size_t slot;
@@ -59,8 +74,10 @@ void FlatIndex::Add(const std::string& id, const uint8_t* descriptor) {
   ids_.push_back(id);
   if (descriptors_.size() + kDescriptorBytes > descriptors_.capacity()) {
     // Grow by 1/4 rather than the vector's doubling: the array is most of a shard's
-    // memory, and doubling would leave up to half of it unused.
+    // memory, and doubling would leave up to half of it unused. (Each growth touches
+    // fresh pages, so bulk loads call Reserve first.)
     descriptors_.reserve(descriptors_.size() + descriptors_.size() / 4 + 64 * kDescriptorBytes);
+    AdviseHugePages(&descriptors_);
   }
   descriptors_.insert(descriptors_.end(), descriptor, descriptor + kDescriptorBytes);
 }
@@ -82,6 +99,15 @@ bool FlatIndex::Remove(const std::string& id) {
   ids_.pop_back();
   descriptors_.resize(ids_.size() * kDescriptorBytes);
   return true;
+}
+
+void FlatIndex::Reserve(size_t models) {
+  absl::MutexLock lock(&mu_);
+  if (models <= ids_.size()) return;
+  descriptors_.reserve(models * kDescriptorBytes);
+  AdviseHugePages(&descriptors_);
+  ids_.reserve(models);
+  slots_.reserve(models);
 }
 
 size_t FlatIndex::size() const {

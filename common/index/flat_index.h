@@ -36,6 +36,8 @@ class ShardIndex {
   virtual void Add(const std::string& id, const uint8_t* descriptor) = 0;
   // False when `id` was not indexed.
   virtual bool Remove(const std::string& id) = 0;
+  // Room for `models` without reallocating (a hint, e.g. the store's count at start-up).
+  virtual void Reserve(size_t models) {}
   virtual size_t size() const = 0;
   virtual size_t MemoryBytes() const = 0;
   // Ascending distance, ties by ascending id; at most options.k hits.
@@ -50,6 +52,7 @@ class FlatIndex final : public ShardIndex {
  public:
   void Add(const std::string& id, const uint8_t* descriptor) override;
   bool Remove(const std::string& id) override;
+  void Reserve(size_t models) override;
   size_t size() const override;
   size_t MemoryBytes() const override;
   std::vector<SearchHit> SearchModel(const uint8_t* query,

@@ -22,6 +22,9 @@ absl::StatusOr<RebuildStats> RebuildIndex(const ShardStore& store, uint32_t vers
       stats.skipped_examples.push_back(absl::StrCat(id, ": ", reason));
     }
   };
+  // One allocation up front: growing the descriptor array step by step touches several
+  // times its size in fresh pages, which dominated start-up before.
+  index->Reserve(store.ApproximateCount());
   absl::Status s = store.ForEachDescriptor(
       [&](const std::string& id, uint32_t v, std::string_view bytes) -> absl::Status {
         if (v != version) {

@@ -270,3 +270,15 @@ uint64_t ShardStore::ApproximateDiskBytes() const {
 }
 
 }  // namespace lightbone::index
+
+namespace lightbone::index {
+
+uint64_t ShardStore::ApproximateCount() const {
+  uint64_t keys = 0;
+  if (!impl_->db->GetIntProperty(impl_->cf(kDescriptor), "rocksdb.estimate-num-keys", &keys)) {
+    return 0;
+  }
+  return keys;
+}
+
+}  // namespace lightbone::index

@@ -66,6 +66,9 @@ class ShardStore {
       const std::string& start_after, size_t limit, bool* more) const;
 
   uint64_t ApproximateDiskBytes() const;
+  // RocksDB's estimate of the number of stored models (off by the overwrites and deletes
+  // not yet compacted); for sizing the index before a rebuild.
+  uint64_t ApproximateCount() const;
 
  private:
   struct Impl;

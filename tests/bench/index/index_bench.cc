@@ -8,6 +8,7 @@
 #include <benchmark/benchmark.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <filesystem>
 #include <map>
 #include <memory>
@@ -149,8 +150,12 @@ void BM_ShardStartup(benchmark::State& state) {
   const size_t n = state.range(0);
   const std::string dir = FilledStore(n);
   size_t index_bytes = 0, disk_bytes = 0, loaded = 0;
+  double open_ms = 0, rebuild_ms = 0;
   for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
     auto store = ShardStore::Open(dir);
+    open_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
+                   .count();
     if (!store.ok()) {
       state.SkipWithError(std::string(store.status().message()).c_str());
       return;
@@ -162,12 +167,15 @@ void BM_ShardStartup(benchmark::State& state) {
       return;
     }
     loaded = stats->loaded;
+    rebuild_ms += stats->milliseconds;
     state.PauseTiming();
     index_bytes = index.MemoryBytes();
     disk_bytes = (*store)->ApproximateDiskBytes();
     state.ResumeTiming();
   }
   state.counters["models"] = static_cast<double>(loaded);
+  state.counters["open_ms"] = open_ms / state.iterations();
+  state.counters["rebuild_ms"] = rebuild_ms / state.iterations();
   state.counters["index_B/model"] = static_cast<double>(index_bytes) / loaded;
   state.counters["disk_B/model"] = static_cast<double>(disk_bytes) / loaded;
   state.counters["raw_B/model"] =
@@ -178,6 +186,26 @@ BENCHMARK(BM_ShardStartup)
     ->Iterations(3)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
+
+// The store's share of start-up: the descriptor scan alone, without indexing.
+void BM_ScanDescriptors(benchmark::State& state) {
+  const std::string dir = FilledStore(state.range(0));
+  auto store = ShardStore::Open(dir);
+  if (!store.ok()) {
+    state.SkipWithError(std::string(store.status().message()).c_str());
+    return;
+  }
+  for (auto _ : state) {
+    size_t bytes = 0;
+    absl::Status s = (*store)->ForEachDescriptor(
+        [&](const std::string&, uint32_t, std::string_view d) {
+          bytes += d.size();
+          return absl::OkStatus();
+        });
+    benchmark::DoNotOptimize(bytes);
+  }
+}
+BENCHMARK(BM_ScanDescriptors)->Arg(10000)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // Latency of one acknowledged (synced) Put from a single writer.
 void BM_StorePutSynced(benchmark::State& state) {

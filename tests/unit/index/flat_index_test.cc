@@ -241,6 +241,23 @@ TEST(FlatIndexTest, MemoryBytesCountsTheDescriptorArray) {
   EXPECT_LT(full, 64 * kDescriptorBytes * 2 + 64 * 256);
 }
 
+TEST(FlatIndexTest, ReserveMakesRoomWithoutChangingContents) {
+  const Corpus c = MakeCorpus(40, 8);
+  FlatIndex index;
+  AddAll(c, &index);
+  index.Reserve(1000);
+  EXPECT_GE(index.MemoryBytes(), 1000 * kDescriptorBytes);
+  EXPECT_EQ(index.size(), 40u);
+  index.Reserve(10);  // smaller than the contents: no effect
+  EXPECT_EQ(index.size(), 40u);
+  for (int i : {0, 39}) {
+    const auto hits = index.SearchModel(c.descriptors[i].data(), Options(1, 1));
+    ASSERT_EQ(hits.size(), 1u);
+    EXPECT_EQ(hits[0].id, c.ids[i]);
+    EXPECT_EQ(hits[0].distance, 0u);
+  }
+}
+
 TEST(FlatIndexTest, ConcurrentAddRemoveAndSearch) {
   const Corpus c = MakeCorpus(100, 31);
   FlatIndex index;

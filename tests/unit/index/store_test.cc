@@ -255,6 +255,10 @@ TEST_F(StoreTest, ReopenKeepsData) {
     ExpectSameRecord(MakeRecord(id, i == 3 ? 333 : i), *got);
   }
   EXPECT_GT(store->ApproximateDiskBytes(), 19u * lfd::kDescriptorBytes);
+  // An estimate: RocksDB counts entries minus twice the deletions, so overwrites and
+  // deletions not yet compacted make it a little off either way.
+  EXPECT_GE(store->ApproximateCount(), 15u);
+  EXPECT_LE(store->ApproximateCount(), 23u);
 }
 
 TEST_F(StoreTest, SecondOpenOfSameDirIsRefusedClearly) {
