@@ -7,10 +7,12 @@
 // * (pixel area in the unit disc), with the disc centered at the shape's centroid and of
 // radius the farthest shape pixel (translation and scale invariance; |A_nm| is rotation
 // invariant). Instead of evaluating 36 radial polynomials per pixel, the image is reduced
-// to the centered, scaled geometric moments G_ab = sum u^a v^b (a + b <= 10) with one
-// pass of per-row power sums, and the complex moments sum zbar^m |z|^{2q} are expanded
-// from them binomially; A_nm is then a fixed combination of those (R_nm is a polynomial
-// in rho^2 times rho^m). Exact up to rounding, and about 20 operations per pixel.
+// to the centered, scaled geometric moments G_ab = sum u^a v^b (a + b <= 10): the shape
+// is scanned once into horizontal runs, each run's sum of u^a is a difference of column
+// prefix sums, and each row adds its sums times v^b. The complex moments
+// sum zbar^m |z|^{2q} are expanded from G binomially, and A_nm is a fixed combination of
+// those (R_nm is a polynomial in rho^2 times rho^m). Exact up to rounding; the cost is
+// per run and per row, not per pixel (~20 us for a 256 x 256 silhouette).
 //
 // Fourier descriptor of the centroid distance. Silhouettes of several parts are first
 // joined (sec. 2.4, fig. 6): the shape is dilated (the paper's erosion of the background)
@@ -133,24 +135,54 @@ const ZernikeTables& Tables() {
   return tables;
 }
 
-// Shape pixel statistics: count, centroid (pixel centers at integer coordinates) and the
-// horizontal extent of each row.
-struct ShapeStats {
-  int64_t count = 0;
-  double cx = 0, cy = 0;
+// A horizontal run of shape pixels [x0, x1] in row y.
+struct Run {
+  int y, x0, x1;
 };
 
-ShapeStats Stats(const uint8_t* image, int size) {
-  ShapeStats s;
+// Shape pixel runs, count and centroid (pixel centers at integer coordinates). The scan
+// skips 8 bytes at a time through background and through interior.
+struct Shape {
+  std::vector<Run> runs;
+  int64_t count = 0;
+  double cx = 0, cy = 0;
+  int xmin = 0, xmax = -1;
+};
+
+inline uint64_t Load64(const uint8_t* p) {
+  uint64_t v;
+  std::memcpy(&v, p, 8);
+  return v;
+}
+
+// True when no byte of v is zero.
+inline bool NoZeroByte(uint64_t v) {
+  return ((v - 0x0101010101010101ull) & ~v & 0x8080808080808080ull) == 0;
+}
+
+Shape ScanShape(const uint8_t* image, int size) {
+  Shape s;
+  if (size <= 0) return s;
   double sx = 0, sy = 0;
+  s.xmin = size;
   for (int y = 0; y < size; ++y) {
     const uint8_t* row = image + static_cast<size_t>(y) * size;
+    int x = 0;
     int64_t row_count = 0, row_sum = 0;
-    for (int x = 0; x < size; ++x) {
-      if (row[x] != 0) {
-        ++row_count;
-        row_sum += x;
-      }
+    while (x < size) {
+      while (x + 8 <= size && Load64(row + x) == 0) x += 8;
+      while (x < size && row[x] == 0) ++x;
+      if (x >= size) break;
+      const int x0 = x;
+      while (x + 8 <= size && NoZeroByte(Load64(row + x))) x += 8;
+      while (x < size && row[x] != 0) ++x;
+      const int x1 = x - 1;
+      s.runs.push_back({y, x0, x1});
+      const int64_t len = x1 - x0 + 1;
+      row_count += len;
+      row_sum += (int64_t{x0} + x1) * len / 2;
+      s.xmin = std::min(s.xmin, x0);
+      s.xmax = std::max(s.xmax, x1);
     }
     s.count += row_count;
     sx += static_cast<double>(row_sum);
@@ -167,46 +199,42 @@ ShapeStats Stats(const uint8_t* image, int size) {
 
 std::array<float, kZernike> ZernikeMagnitudes(const uint8_t* image, int size) {
   std::array<float, kZernike> out{};
-  const ShapeStats st = Stats(image, size);
-  if (st.count == 0) return out;
+  const Shape sh = ScanShape(image, size);
+  if (sh.count == 0) return out;
 
-  // Radius: the farthest shape pixel; in each row it is the leftmost or rightmost one.
+  // Radius: the farthest shape pixel, always an end of a run.
   double r2max = 0;
-  for (int y = 0; y < size; ++y) {
-    const uint8_t* row = image + static_cast<size_t>(y) * size;
-    int first = -1, last = -1;
-    for (int x = 0; x < size; ++x) {
-      if (row[x] != 0) {
-        if (first < 0) first = x;
-        last = x;
-      }
-    }
-    if (first < 0) continue;
-    const double dy = y - st.cy;
-    const double dl = first - st.cx, dr = last - st.cx;
+  for (const Run& r : sh.runs) {
+    const double dy = r.y - sh.cy, dl = r.x0 - sh.cx, dr = r.x1 - sh.cx;
     r2max = std::max(r2max, std::max(dl * dl, dr * dr) + dy * dy);
   }
   const double radius = std::max(std::sqrt(r2max), 0.5);
   const double inv_r = 1.0 / radius;
 
-  // Geometric moments of the centered, scaled coordinates u = (x - cx)/R, v = (y - cy)/R.
-  double g[kMaxOrder + 1][kMaxOrder + 1] = {};
-  for (int y = 0; y < size; ++y) {
-    const uint8_t* row = image + static_cast<size_t>(y) * size;
-    double su[kMaxOrder + 1] = {};
-    bool any = false;
-    for (int x = 0; x < size; ++x) {
-      if (row[x] == 0) continue;
-      any = true;
-      const double u = (x - st.cx) * inv_r;
-      double p = 1;
-      for (int a = 0; a <= kMaxOrder; ++a) {
-        su[a] += p;
-        p *= u;
-      }
+  // Geometric moments G_ab = sum u^a v^b of the centered, scaled coordinates
+  // u = (x - cx)/R, v = (y - cy)/R. Row sums of u^a over a run come from prefix sums of
+  // u^a over the shape's columns (|u| <= 1 there, so the differences stay accurate).
+  const int width = sh.xmax - sh.xmin + 1;
+  std::vector<double> prefix(static_cast<size_t>(kMaxOrder + 1) * (width + 1));
+  auto pre = [&](int a, int i) -> double& { return prefix[static_cast<size_t>(a) * (width + 1) + i]; };
+  for (int a = 0; a <= kMaxOrder; ++a) pre(a, 0) = 0;
+  for (int i = 0; i < width; ++i) {
+    const double u = (sh.xmin + i - sh.cx) * inv_r;
+    double p = 1;
+    for (int a = 0; a <= kMaxOrder; ++a) {
+      pre(a, i + 1) = pre(a, i) + p;
+      p *= u;
     }
-    if (!any) continue;
-    const double v = (y - st.cy) * inv_r;
+  }
+  double g[kMaxOrder + 1][kMaxOrder + 1] = {};
+  for (size_t i = 0; i < sh.runs.size();) {
+    const int y = sh.runs[i].y;
+    double su[kMaxOrder + 1] = {};
+    for (; i < sh.runs.size() && sh.runs[i].y == y; ++i) {
+      const int i0 = sh.runs[i].x0 - sh.xmin, i1 = sh.runs[i].x1 - sh.xmin + 1;
+      for (int a = 0; a <= kMaxOrder; ++a) su[a] += pre(a, i1) - pre(a, i0);
+    }
+    const double v = (y - sh.cy) * inv_r;
     double pv = 1;
     for (int b = 0; b <= kMaxOrder; ++b) {
       for (int a = 0; a + b <= kMaxOrder; ++a) g[a][b] += su[a] * pv;
@@ -349,12 +377,47 @@ void Bridge(cv::Mat* mask) {
   }
 }
 
-// `image` with its parts joined (see the file comment), 255 inside.
-cv::Mat Joined(const uint8_t* image, int size) {
-  cv::Mat original(size, size, CV_8U);
-  for (int i = 0; i < size * size; ++i) original.data[i] = image[i] != 0 ? 255 : 0;
+// Number of 8-connected parts, by union-find over the runs (runs of consecutive rows
+// touch when their column ranges overlap after widening by one).
+int CountPartsFromRuns(const std::vector<Run>& runs) {
+  std::vector<int> parent(runs.size());
+  for (size_t i = 0; i < runs.size(); ++i) parent[i] = static_cast<int>(i);
+  auto find = [&](int i) {
+    while (parent[i] != i) i = parent[i] = parent[parent[i]];
+    return i;
+  };
+  int parts = static_cast<int>(runs.size());
+  size_t prev_begin = 0, prev_end = 0;  // runs of the previous row
+  for (size_t i = 0; i < runs.size();) {
+    const int y = runs[i].y;
+    size_t end = i;
+    while (end < runs.size() && runs[end].y == y) ++end;
+    if (prev_end > prev_begin && runs[prev_begin].y == y - 1) {
+      size_t p = prev_begin;
+      for (size_t c = i; c < end; ++c) {
+        while (p < prev_end && runs[p].x1 + 1 < runs[c].x0) ++p;
+        for (size_t q = p; q < prev_end && runs[q].x0 <= runs[c].x1 + 1; ++q) {
+          const int a = find(static_cast<int>(c)), b = find(static_cast<int>(q));
+          if (a != b) {
+            parent[a] = b;
+            --parts;
+          }
+        }
+      }
+    }
+    prev_begin = i;
+    prev_end = end;
+    i = end;
+  }
+  return parts;
+}
+
+// `image` (nonzero inside) with its parts joined (see the file comment); nonzero inside.
+// A shape of one part is returned as is, without a copy.
+cv::Mat Joined(const Shape& shape, const uint8_t* image, int size) {
+  const cv::Mat original(size, size, CV_8U, const_cast<uint8_t*>(image));
+  if (CountPartsFromRuns(shape.runs) <= 1) return original;
   cv::Mat labels;
-  if (CountParts(original, &labels) <= 1) return original;
   cv::Mat grown = original.clone();
   const cv::Mat kernel = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3));
   for (int i = 0; i < kMaxDilations; ++i) {
@@ -374,10 +437,10 @@ cv::Mat Joined(const uint8_t* image, int size) {
 
 std::array<float, kFourier> FourierCoefficients(const uint8_t* image, int size) {
   std::array<float, kFourier> out{};
-  const ShapeStats st = Stats(image, size);
+  const Shape st = ScanShape(image, size);
   if (st.count == 0) return out;
 
-  cv::Mat joined = Joined(image, size);
+  const cv::Mat joined = Joined(st, image, size);
   std::vector<std::vector<cv::Point>> contours;
   cv::findContours(joined, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
   if (contours.empty()) return out;
@@ -439,8 +502,11 @@ std::array<float, kFourier> FourierCoefficients(const uint8_t* image, int size) 
 namespace internal {
 
 std::vector<uint8_t> JoinParts(const uint8_t* image, int size) {
-  const cv::Mat j = Joined(image, size);
-  return std::vector<uint8_t>(j.data, j.data + size_t{static_cast<size_t>(size)} * size);
+  if (size <= 0) return {};
+  const cv::Mat j = Joined(ScanShape(image, size), image, size);
+  std::vector<uint8_t> out(static_cast<size_t>(size) * size);
+  for (size_t i = 0; i < out.size(); ++i) out[i] = j.data[i] != 0 ? 255 : 0;
+  return out;
 }
 
 uint8_t Quantize(float value, float scale) {

@@ -198,6 +198,20 @@ TEST(JoinParts, ManyScatteredSpecksBecomeOnePart) {
   for (float v : f) EXPECT_TRUE(std::isfinite(v));
 }
 
+TEST(JoinParts, DiagonalTouchIsConnected) {
+  // Two squares meeting at one corner are one 8-connected part: nothing is added.
+  cv::Mat img = cv::Mat::zeros(kN, kN, CV_8U);
+  cv::rectangle(img, cv::Rect(40, 40, 50, 50), cv::Scalar(255), cv::FILLED);    // to (89, 89)
+  cv::rectangle(img, cv::Rect(90, 90, 50, 50), cv::Scalar(255), cv::FILLED);    // from (90, 90)
+  cv::rectangle(img, cv::Rect(150, 20, 30, 30), cv::Scalar(255), cv::FILLED);   // apart
+  const std::vector<uint8_t> joined = internal::JoinParts(img.data, kN);
+  EXPECT_EQ(CountParts(joined), 1);
+  cv::Mat two = img.clone();
+  cv::rectangle(two, cv::Rect(150, 20, 30, 30), cv::Scalar(0), cv::FILLED);
+  const std::vector<uint8_t> same = internal::JoinParts(two.data, kN);
+  EXPECT_TRUE(std::equal(same.begin(), same.end(), two.data));
+}
+
 TEST(JoinParts, ConnectedShapeUnchanged) {
   const cv::Mat img = DrawShape(1, 30, 1, 128, 128);
   const std::vector<uint8_t> joined = internal::JoinParts(img.data, kN);
