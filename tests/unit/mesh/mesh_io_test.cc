@@ -484,5 +484,36 @@ TEST(MeshIoTest, RandomBytesNeverCrash) {
   }
 }
 
+// Real files with a few random bytes changed: the parsers go deep before failing.
+TEST(MeshIoTest, MutatedFilesNeverCrash) {
+  const TriangleMesh pig = Load(testing::CgalMesh("pig.off"));
+  const std::vector<std::pair<std::string, std::string>> files = {
+      {"pig.off", ReadAll(testing::CgalMesh("pig.off"))},
+      {"pig.ply", BinaryPly(pig)},
+      {"pig.stl", BinaryStl(pig)},
+      {"pig.glb", Gltf(pig, {1, 0, 0}, true)},
+      {"pig.gltf", Gltf(pig, {1, 0, 0}, false)},
+      {"bed1.obj", ReadAll(testing::FurnitureRoot() + "/Scopia/scopia/bed1/bed1.obj")},
+  };
+  std::mt19937 rng(7);
+  for (const auto& [name, original] : files) {
+    for (int trial = 0; trial < 25; ++trial) {
+      std::string bytes = original;
+      const int changes = 1 + int(rng() % 8);
+      for (int c = 0; c < changes; ++c) {
+        // Bias toward the header, where sizes and offsets live.
+        const size_t span = (trial % 2 == 0) ? std::min<size_t>(bytes.size(), 400) : bytes.size();
+        bytes[rng() % span] = static_cast<char>(rng());
+      }
+      absl::StatusOr<TriangleMesh> r = LoadMeshFromMemory(bytes, name);
+      if (r.ok()) {
+        EXPECT_TRUE(Validate(*r).ok()) << name << " trial " << trial;
+      } else {
+        ExpectError(r, absl::StrCat(name, " mutation ", trial));
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace lightbone::mesh
