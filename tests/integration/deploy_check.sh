@@ -113,12 +113,20 @@ closure="$(apt-cache depends --recurse --no-recommends --no-suggests --no-confli
 check "apt-cache resolves the runtime packages" test "$(wc -l <<<"$closure")" -gt 20
 bins=("$BIN"/lightbone*)
 check "binaries to inspect: ${#bins[@]}" test -x "${bins[0]}"
-uncovered=""
-for lib in $(ldd "${bins[@]}" 2>/dev/null | awk '/=> \// { print $3 }' | sort -u); do
+# One dpkg -S for every library under each name it may be registered as (merged /usr).
+libs="$(ldd "${bins[@]}" 2>/dev/null | awk '/=> \// { print $3 }' | sort -u)"
+names="$(for lib in $libs; do
   real="$(readlink -f "$lib")"
-  pkg="$(dpkg -S "$lib" 2>/dev/null || dpkg -S "$real" 2>/dev/null || true)"
-  pkg="$(head -n 1 <<<"$pkg" | cut -d: -f1)"
+  printf '%s %s\n' "$lib" "$lib" "$lib" "/usr$lib" "$lib" "$real" "$lib" "/usr$real"
+done | sed 's#^\(/[^ ]*\) /usr/usr/#\1 /usr/#')"
+# shellcheck disable=SC2046  # one argument per candidate path
+owners="$(dpkg -S $(awk '{ print $2 }' <<<"$names" | sort -u) 2>/dev/null | sed 's/:[a-z0-9]*: /: /')"
+uncovered=""
+for lib in $libs; do
+  pkg="$(awk -v l="$lib" '$1 == l { print $2 }' <<<"$names" | while read -r cand; do
+           awk -v c="$cand" -F': ' '$2 == c { print $1; exit }' <<<"$owners"; done | head -n 1)"
   if [ -z "$pkg" ]; then uncovered+=" $lib(no package)"; continue; fi
   grep -qx "$pkg" <<<"$closure" || uncovered+=" $lib($pkg)"
 done
+check "libraries inspected: $(wc -w <<<"$libs")" test -n "$libs"
 check_eq "libraries not covered by the runtime image" "" "$uncovered"

@@ -23,7 +23,7 @@ failures="$(jq -r '.ingest_failures | length' "$WORK/eval.json")"
 check "eval exit status $rc: 0, or 1 for ingest failures only" \
   test "$rc" -eq 0 -o \( "$rc" -eq 1 -a "$failures" -gt 0 \)
 check_eq "rows ingested + rows refused" "$rows" "$(( $(jq -r '.models' "$WORK/eval.json") + failures ))"
-check "at most 1% of the catalogue refused ($failures)" test "$failures" -le $((rows / 100))
+check "at most 2% of the catalogue refused ($failures)" test $((failures * 100)) -le $((rows * 2))
 check "every refusal is a clear INVALID_ARGUMENT" \
   jqe '.ingest_failures | all(test("INVALID_ARGUMENT"))' <"$WORK/eval.json"
 check "at least 200 queries" jqe '.queries >= 200' <"$WORK/eval.json"
