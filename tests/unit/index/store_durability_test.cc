@@ -171,10 +171,14 @@ TEST(StoreDurabilityTest, AcknowledgedPutsSurviveSigkill) {
     for (const auto& [id, meta] : *all) {
       auto got = (*store)->Get(id, ReadParts{true, true, true});
       ASSERT_TRUE(got.ok()) << id;
-      const ModelRecord want = RecordFor(id, std::stoul(meta.substr(5)));
+      const uint32_t stored_seed = std::stoul(meta.substr(5));
+      const ModelRecord want = RecordFor(id, stored_seed);
       EXPECT_EQ(got->original, want.original) << id;
       EXPECT_EQ(got->descriptor, want.descriptor) << id;
       EXPECT_EQ(got->thumbnail, want.thumbnail) << id;
+      // The in-flight write made it: from now on it is as good as acknowledged.
+      uint32_t& known = acked[id];
+      known = std::max(known, stored_seed);
     }
   }
   std::cout << acked.size() << " models acknowledged over 3 SIGKILLed writers\n";
