@@ -30,6 +30,8 @@ RUN apt-get update \
  && mkdir -p /var/lib/lightbone/shard \
  && chown -R lightbone:lightbone /var/lib/lightbone
 COPY --from=build /src/build/bin/lightbone* /usr/local/bin/
+# llvmpipe needs no disk cache, and the root filesystem may be read only (k8s).
+ENV MESA_SHADER_CACHE_DISABLE=true
 USER 10001:10001
 WORKDIR /var/lib/lightbone
 # gateway 50051, descriptor 50052, shard 50053 (the binaries' defaults, bound on all

@@ -94,7 +94,18 @@ section "4/4 tests (ctest -j$JOBS)"
 export LIGHTBONE_BIN="$BUILD/bin"
 # Tests never need a terminal: stdin is closed.
 rc=0
+STAMP="$BUILD/.tests-started"
+: >"$STAMP"
 # shellcheck disable=SC2086  # CTEST_ARGS is a list of words on purpose
 ctest --test-dir "$BUILD" --output-on-failure -j"$JOBS" ${CTEST_ARGS:-} </dev/null || rc=$?
+# The shared folder is read only for everyone (and in CI): no test may write there.
+if [ -n "${LIGHTBONE_SHARED:-}" ]; then
+  written="$(find "$LIGHTBONE_SHARED" -newer "$STAMP" 2>/dev/null | head -n 5)"
+  if [ -n "$written" ]; then
+    echo "tests wrote into the read-only shared folder $LIGHTBONE_SHARED:"
+    echo "$written"
+    [ "$rc" -ne 0 ] || rc=1
+  fi
+fi
 echo "    (tests took $((SECONDS - STEP_START)) s; whole run $((SECONDS - RUN_START)) s)"
 exit "$rc"

@@ -132,8 +132,10 @@ finish() {
   if [ $FAILED -gt 0 ]; then
     dump_logs
     echo "work folder kept: $WORK"
+    touch "$WORK/.keep"
   elif [ "${LIGHTBONE_KEEP:-0}" = 1 ]; then
     echo "work folder kept: $WORK"
+    touch "$WORK/.keep"
   else
     rm -rf "$WORK"
   fi
@@ -142,6 +144,15 @@ finish() {
   exit $?
 }
 trap finish EXIT
+trap 'exit 143' TERM
+trap 'exit 130' INT
+# If this script is killed outright (ctest's timeout), a watchdog stops the stack anyway.
+(
+  trap '' TERM INT
+  while kill -0 $$ 2>/dev/null; do sleep 1; done
+  [ -d "$STACK_DIR/run" ] && "$STACK_SH" down --data "$STACK_DIR" --grace 2 >/dev/null 2>&1
+  [ -d "$WORK" ] && [ ! -f "$WORK/.keep" ] && rm -rf "$WORK"
+) </dev/null >/dev/null 2>&1 &
 
 need_file "$CLI" "build the project first"
 command -v jq >/dev/null || fatal "jq is missing: run deploy/install-deps.sh"
