@@ -49,9 +49,13 @@ constexpr int kContourSamples = 128;
 constexpr double kPi = 3.14159265358979323846;
 
 // Quantization scales: the value mapped to 255, per coefficient, in the order of the
-// record. Measured by tools/lfd/lfd_scales.cc on the CGAL sample meshes (not on the
-// furniture catalogue, which is the evaluation set): the 99th percentile of each
-// coefficient over all 100 silhouettes of each mesh. See that tool for the figures.
+// record. Measured by `lightbone-lfd-scales data/cgal/meshes/*.off` (tools/lfd/
+// lfd_scales.cc) on the CGAL sample meshes, not on the furniture catalogue (the
+// evaluation set): the 99th percentile of each coefficient over the 13,800 silhouettes
+// of 138 meshes. Scaling each coefficient to its own robust range makes every coefficient
+// weigh about equally in the L1 sum (35 Zernike : 10 Fourier). On furniture-dev the
+// choice matters little: p95 / p99 / p99.9 per coefficient, one pooled p99 per feature
+// group, or Fourier weighted x2 or x0.5 all stay within +-0.015 of each PSB measure.
 constexpr float kZernikeScale[kZernike] = {
     0.9971f, 0.6898f, 0.3274f, 0.1303f, 0.1842f, 0.506f, 0.3417f, 0.2224f, 0.1764f, 0.2594f, 0.1331f, 0.3087f, 0.2334f, 0.2954f, 0.1671f, 0.1638f, 0.1767f, 0.176f, 0.09679f, 0.2657f, 0.199f, 0.2522f, 0.1832f, 0.1294f, 0.1565f, 0.1559f, 0.1786f, 0.1368f, 0.07873f, 0.2103f, 0.166f, 0.1954f, 0.1659f, 0.1431f, 0.1101f
 };

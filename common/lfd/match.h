@@ -33,7 +33,8 @@ uint32_t ModelDistanceScalar(const uint8_t* a, const uint8_t* b);
 // The table path with SSE2 only, and with AVX2 (falls back to SSE2 without AVX2).
 uint32_t ModelDistanceSse2(const uint8_t* a, const uint8_t* b);
 uint32_t ModelDistanceAvx2(const uint8_t* a, const uint8_t* b);
-// Whether the CPU has AVX2 (and LIGHTBONE_LFD_NO_AVX2 is not set).
+// Whether ModelDistance uses AVX2: the CPU has it and the environment variable
+// LIGHTBONE_LFD_NO_AVX2 is unset or 0 (read once).
 bool HasAvx2();
 }  // namespace internal
 
