@@ -67,8 +67,7 @@ void FlatIndex::Add(const std::string& id, const uint8_t* descriptor) {
   absl::MutexLock lock(&mu_);
   auto [it, inserted] = slots_.try_emplace(id, ids_.size());
   if (!inserted) {
-    std::memcpy(descriptors_.data() + it->second * kDescriptorBytes, descriptor,
-                kDescriptorBytes);
+    std::memcpy(descriptors_.data() + it->second * kDescriptorBytes, descriptor, kDescriptorBytes);
     return;
   }
   ids_.push_back(id);
@@ -196,9 +195,8 @@ std::vector<SearchHit> FlatIndex::Scan(const SearchOptions& options, size_t min_
 
 std::vector<SearchHit> FlatIndex::SearchModel(const uint8_t* query,
                                               const SearchOptions& options) const {
-  return Scan(options, kMinModelsPerThreadModel, [query](const uint8_t* model) {
-    return lfd::ModelDistance(query, model);
-  });
+  return Scan(options, kMinModelsPerThreadModel,
+              [query](const uint8_t* model) { return lfd::ModelDistance(query, model); });
 }
 
 std::vector<SearchHit> FlatIndex::SearchSketch(const uint8_t* sketch, int count,

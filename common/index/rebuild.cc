@@ -39,8 +39,8 @@ absl::StatusOr<RebuildStats> RebuildIndex(const ShardStore& store, uint32_t vers
         return absl::OkStatus();
       });
   if (!s.ok()) return s;
-  stats.milliseconds = std::chrono::duration<double, std::milli>(
-                           std::chrono::steady_clock::now() - start).count();
+  stats.milliseconds =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   return stats;
 }
 

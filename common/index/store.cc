@@ -150,17 +150,14 @@ absl::Status ShardStore::Put(const ModelRecord& record, bool overwrite, bool* re
   return absl::OkStatus();
 }
 
-absl::StatusOr<ModelRecord> ShardStore::Get(const std::string& id,
-                                            const ReadParts& parts) const {
+absl::StatusOr<ModelRecord> ShardStore::Get(const std::string& id, const ReadParts& parts) const {
   // One snapshot for all parts: a concurrent overwrite is seen wholly or not at all.
   const rocksdb::Snapshot* snapshot = impl_->db->GetSnapshot();
   rocksdb::ReadOptions ro;
   ro.snapshot = snapshot;
   ModelRecord record;
   record.id = id;
-  auto read = [&](Family f, std::string* out) {
-    return impl_->db->Get(ro, impl_->cf(f), id, out);
-  };
+  auto read = [&](Family f, std::string* out) { return impl_->db->Get(ro, impl_->cf(f), id, out); };
   rocksdb::Status s = read(kMeta, &record.meta);
   if (s.ok() && parts.original) s = read(kOriginal, &record.original);
   if (s.ok() && parts.thumbnail) s = read(kThumbnail, &record.thumbnail);

@@ -23,10 +23,10 @@ namespace lightbone::index {
 struct ModelRecord {
   std::string id;
   std::string meta;
-  std::string original;     // the file as ingested
-  std::string descriptor;   // kDescriptorBytes
+  std::string original;    // the file as ingested
+  std::string descriptor;  // kDescriptorBytes
   uint32_t descriptor_version = 0;
-  std::string thumbnail;    // PNG
+  std::string thumbnail;  // PNG
 };
 
 // Which parts Get reads; meta is always read.

@@ -26,13 +26,11 @@ absl::Status ValidateDescriptor(const v1::LightFieldDescriptor& lfd) {
   if (lfd.data().size() != kDescriptorBytes) {
     return absl::InvalidArgumentError(absl::StrCat(
         "descriptor has ", lfd.data().size(), " bytes, expected ", kDescriptorBytes, " (",
-        lfd::kLightFields, " light fields x ", lfd::kViews, " views x ", kImageStride,
-        " bytes)"));
+        lfd::kLightFields, " light fields x ", lfd::kViews, " views x ", kImageStride, " bytes)"));
   }
   if (lfd.version() != kDescriptorVersion) {
-    return absl::InvalidArgumentError(absl::StrCat("descriptor version ", lfd.version(),
-                                                   ", this shard serves version ",
-                                                   kDescriptorVersion));
+    return absl::InvalidArgumentError(absl::StrCat(
+        "descriptor version ", lfd.version(), ", this shard serves version ", kDescriptorVersion));
   }
   return absl::OkStatus();
 }
@@ -40,19 +38,17 @@ absl::Status ValidateDescriptor(const v1::LightFieldDescriptor& lfd) {
 absl::Status ValidateSketch(const v1::SketchDescriptor& sketch) {
   if (sketch.image_count() < 1 || sketch.image_count() > kMaxSketchImages) {
     return absl::InvalidArgumentError(absl::StrCat("sketch has ", sketch.image_count(),
-                                                   " images, expected 1..",
-                                                   kMaxSketchImages));
+                                                   " images, expected 1..", kMaxSketchImages));
   }
   const size_t want = size_t{sketch.image_count()} * kImageStride;
   if (sketch.data().size() != want) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "sketch data has ", sketch.data().size(), " bytes, expected ", want, " (",
-        sketch.image_count(), " images x ", kImageStride, " bytes)"));
+    return absl::InvalidArgumentError(
+        absl::StrCat("sketch data has ", sketch.data().size(), " bytes, expected ", want, " (",
+                     sketch.image_count(), " images x ", kImageStride, " bytes)"));
   }
   if (sketch.version() != kDescriptorVersion) {
-    return absl::InvalidArgumentError(absl::StrCat("sketch version ", sketch.version(),
-                                                   ", this shard serves version ",
-                                                   kDescriptorVersion));
+    return absl::InvalidArgumentError(absl::StrCat(
+        "sketch version ", sketch.version(), ", this shard serves version ", kDescriptorVersion));
   }
   return absl::OkStatus();
 }
@@ -94,8 +90,8 @@ absl::StatusOr<std::unique_ptr<ShardState>> OpenShard(const std::string& data_di
   LB_ASSIGN_OR_RETURN(state->store, index::ShardStore::Open(data_dir));
   LB_ASSIGN_OR_RETURN(state->rebuild,
                       index::RebuildIndex(*state->store, kDescriptorVersion, &state->index));
-  state->startup_ms = std::chrono::duration<double, std::milli>(
-                          std::chrono::steady_clock::now() - start).count();
+  state->startup_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   return state;
 }
 
@@ -106,8 +102,7 @@ absl::Status HandlePut(ShardState* state, const v1::PutRequest& request,
   if (!request.has_lfd()) return absl::InvalidArgumentError("put of '" + id + "' has no lfd");
   LB_RETURN_IF_ERROR(ValidateDescriptor(request.lfd()));
   if (request.thumbnail_png().size() > kMaxThumbnailBytes) {
-    return absl::InvalidArgumentError(absl::StrCat("thumbnail has ",
-                                                   request.thumbnail_png().size(),
+    return absl::InvalidArgumentError(absl::StrCat("thumbnail has ", request.thumbnail_png().size(),
                                                    " bytes, at most ", kMaxThumbnailBytes));
   }
   index::ModelRecord record;
@@ -156,20 +151,19 @@ absl::Status HandleDelete(ShardState* state, const v1::DeleteRequest& request,
 absl::Status HandleSearch(ShardState* state, const v1::ShardSearchRequest& request,
                           v1::ShardSearchResponse* response) {
   if (request.k() < 1 || request.k() > kMaxK) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("k is ", request.k(), ", expected 1..", kMaxK));
+    return absl::InvalidArgumentError(absl::StrCat("k is ", request.k(), ", expected 1..", kMaxK));
   }
   if (static_cast<size_t>(request.exclude_ids_size()) > kMaxExcludeIds) {
-    return absl::InvalidArgumentError(absl::StrCat("", request.exclude_ids_size(),
-                                                   " exclude_ids, at most ", kMaxExcludeIds));
+    return absl::InvalidArgumentError(
+        absl::StrCat("", request.exclude_ids_size(), " exclude_ids, at most ", kMaxExcludeIds));
   }
   index::SearchOptions options;
   options.k = request.k();
   options.threads = state->search_threads;
   for (const auto& id : request.exclude_ids()) {
     if (id.size() > kMaxIdBytes) {
-      return absl::InvalidArgumentError(absl::StrCat("exclude id has ", id.size(),
-                                                     " bytes, at most ", kMaxIdBytes));
+      return absl::InvalidArgumentError(
+          absl::StrCat("exclude id has ", id.size(), " bytes, at most ", kMaxIdBytes));
     }
     options.exclude_ids.insert(id);
   }
@@ -185,14 +179,13 @@ absl::Status HandleSearch(ShardState* state, const v1::ShardSearchRequest& reque
     case v1::ShardSearchRequest::kSketch:
       LB_RETURN_IF_ERROR(ValidateSketch(request.sketch()));
       hits = state->index.SearchSketch(Bytes(request.sketch().data()),
-                                       static_cast<int>(request.sketch().image_count()),
-                                       options);
+                                       static_cast<int>(request.sketch().image_count()), options);
       break;
     default:
       return absl::InvalidArgumentError("search has no query: set lfd or sketch");
   }
-  const double search_ms = std::chrono::duration<double, std::milli>(
-                               std::chrono::steady_clock::now() - start).count();
+  const double search_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
 
   // Names come from the stored metadata, so the gateway needs no second round trip. A
   // model deleted since the scan keeps its hit, without a name.
@@ -220,8 +213,8 @@ absl::Status HandleList(ShardState* state, const v1::ListRequest& request,
         absl::StrCat("limit is ", request.limit(), ", expected 0..", kMaxListLimit));
   }
   if (request.start_after().size() > kMaxIdBytes) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "start_after has ", request.start_after().size(), " bytes, at most ", kMaxIdBytes));
+    return absl::InvalidArgumentError(absl::StrCat("start_after has ", request.start_after().size(),
+                                                   " bytes, at most ", kMaxIdBytes));
   }
   bool more = false;
   LB_ASSIGN_OR_RETURN(auto page, state->store->ListMeta(request.start_after(), limit, &more));

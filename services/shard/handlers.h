@@ -54,10 +54,8 @@ absl::StatusOr<std::unique_ptr<ShardState>> OpenShard(const std::string& data_di
 // InvalidArgument naming the problem, or OK.
 absl::Status ValidateId(const std::string& id);
 
-absl::Status HandlePut(ShardState* state, const v1::PutRequest& request,
-                       v1::PutResponse* response);
-absl::Status HandleGet(ShardState* state, const v1::GetRequest& request,
-                       v1::GetResponse* response);
+absl::Status HandlePut(ShardState* state, const v1::PutRequest& request, v1::PutResponse* response);
+absl::Status HandleGet(ShardState* state, const v1::GetRequest& request, v1::GetResponse* response);
 absl::Status HandleDelete(ShardState* state, const v1::DeleteRequest& request,
                           v1::DeleteResponse* response);
 absl::Status HandleSearch(ShardState* state, const v1::ShardSearchRequest& request,

@@ -33,8 +33,7 @@ int main(int argc, char** argv) {
   // flags by the program's file name, which is not main.cc's).
   absl::FlagsUsageConfig usage;
   usage.contains_help_flags = [](absl::string_view file) {
-    return absl::StrContains(file, "services/shard/") ||
-           absl::StrContains(file, "common/service/");
+    return absl::StrContains(file, "services/shard/") || absl::StrContains(file, "common/service/");
   };
   usage.contains_helpshort_flags = usage.contains_help_flags;
   absl::SetFlagsUsageConfig(usage);

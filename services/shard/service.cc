@@ -32,8 +32,7 @@ grpc::Status ShardServiceImpl::Get(grpc::ServerContext* ctx, const v1::GetReques
   return log.Done(ToGrpcStatus(HandleGet(state_, *request, response)));
 }
 
-grpc::Status ShardServiceImpl::Delete(grpc::ServerContext* ctx,
-                                      const v1::DeleteRequest* request,
+grpc::Status ShardServiceImpl::Delete(grpc::ServerContext* ctx, const v1::DeleteRequest* request,
                                       v1::DeleteResponse* response) {
   RequestLog log(kService, "Delete", ctx);
   log.Add("id", request->id().substr(0, kMaxIdBytes));
@@ -62,8 +61,7 @@ grpc::Status ShardServiceImpl::List(grpc::ServerContext* ctx, const v1::ListRequ
   return log.Done(status);
 }
 
-grpc::Status ShardServiceImpl::Stats(grpc::ServerContext* ctx,
-                                     const v1::ShardStatsRequest* request,
+grpc::Status ShardServiceImpl::Stats(grpc::ServerContext* ctx, const v1::ShardStatsRequest* request,
                                      v1::ShardStatsResponse* response) {
   RequestLog log(kService, "Stats", ctx);
   return log.Done(ToGrpcStatus(HandleStats(state_, *request, response)));

@@ -47,7 +47,8 @@ const FlatIndex& IndexOf(size_t n) {
   if (!slot) {
     slot = std::make_unique<FlatIndex>();
     std::mt19937 rng(static_cast<uint32_t>(n));
-    for (size_t i = 0; i < n; ++i) slot->Add("model-" + std::to_string(i), Bytes(RandomDescriptor(&rng)));
+    for (size_t i = 0; i < n; ++i)
+      slot->Add("model-" + std::to_string(i), Bytes(RandomDescriptor(&rng)));
   }
   return *slot;
 }
@@ -105,10 +106,10 @@ std::string FilledStore(size_t n) {
   static std::map<size_t, std::string> made;
   auto it = made.find(n);
   if (it != made.end()) return it->second;
-  const std::string dir = (std::filesystem::temp_directory_path() /
-                           ("lightbone_bench_index_" + std::to_string(::getpid()) + "_" +
-                            std::to_string(n)))
-                              .string();
+  const std::string dir =
+      (std::filesystem::temp_directory_path() /
+       ("lightbone_bench_index_" + std::to_string(::getpid()) + "_" + std::to_string(n)))
+          .string();
   std::filesystem::remove_all(dir);
   {
     auto store = ShardStore::Open(dir);
@@ -154,8 +155,8 @@ void BM_ShardStartup(benchmark::State& state) {
   for (auto _ : state) {
     const auto t0 = std::chrono::steady_clock::now();
     auto store = ShardStore::Open(dir);
-    open_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
-                   .count();
+    open_ms +=
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     if (!store.ok()) {
       state.SkipWithError(std::string(store.status().message()).c_str());
       return;
@@ -181,11 +182,7 @@ void BM_ShardStartup(benchmark::State& state) {
   state.counters["raw_B/model"] =
       static_cast<double>(kDescriptorBytes + 4 + kOriginalBytes + kThumbBytes + 120);
 }
-BENCHMARK(BM_ShardStartup)
-    ->Arg(10000)
-    ->Iterations(3)
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
+BENCHMARK(BM_ShardStartup)->Arg(10000)->Iterations(3)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // The store's share of start-up: the descriptor scan alone, without indexing.
 void BM_ScanDescriptors(benchmark::State& state) {
@@ -197,8 +194,8 @@ void BM_ScanDescriptors(benchmark::State& state) {
   }
   for (auto _ : state) {
     size_t bytes = 0;
-    absl::Status s = (*store)->ForEachDescriptor(
-        [&](const std::string&, uint32_t, std::string_view d) {
+    absl::Status s =
+        (*store)->ForEachDescriptor([&](const std::string&, uint32_t, std::string_view d) {
           bytes += d.size();
           return absl::OkStatus();
         });

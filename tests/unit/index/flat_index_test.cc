@@ -110,9 +110,8 @@ TEST(FlatIndexTest, EqualsBruteForceRankingForOneAndFourThreads) {
   for (int q = 0; q < 3; ++q) {
     const auto query = RandomDescriptor(&rng);
     for (size_t k : {size_t{1}, size_t{17}, size_t{300}, size_t{1000}}) {
-      const auto want = BruteForce(c, k, [&](const uint8_t* m) {
-        return lfd::ModelDistance(query.data(), m);
-      });
+      const auto want =
+          BruteForce(c, k, [&](const uint8_t* m) { return lfd::ModelDistance(query.data(), m); });
       const auto one = index.SearchModel(query.data(), Options(k, 1));
       const auto four = index.SearchModel(query.data(), Options(k, 4));
       ExpectSameHits(want, one);
@@ -181,10 +180,10 @@ TEST(FlatIndexTest, RemoveKeepsTheOthersFindable) {
     EXPECT_EQ(hits[0].distance, 0u);
   }
   const auto everything = index.SearchModel(c.descriptors[0].data(), Options(1000, 4));
-  ExpectSameHits(BruteForce(rest, 1000, [&](const uint8_t* m) {
-                   return lfd::ModelDistance(c.descriptors[0].data(), m);
-                 }),
-                 everything);
+  ExpectSameHits(
+      BruteForce(rest, 1000,
+                 [&](const uint8_t* m) { return lfd::ModelDistance(c.descriptors[0].data(), m); }),
+      everything);
   // A removed id can come back.
   index.Add(c.ids[0], c.descriptors[0].data());
   const auto back = index.SearchModel(c.descriptors[0].data(), Options(1, 1));
@@ -218,9 +217,8 @@ TEST(FlatIndexTest, SketchSearchEqualsBruteForce) {
   std::copy_n(c.descriptors[33].data() + 5 * kImageStride, kImageStride, sketch.data());
   std::copy_n(c.descriptors[33].data() + 71 * kImageStride, kImageStride,
               sketch.data() + kImageStride);
-  const auto want = BruteForce(c, 25, [&](const uint8_t* m) {
-    return lfd::SketchDistance(sketch.data(), 2, m);
-  });
+  const auto want =
+      BruteForce(c, 25, [&](const uint8_t* m) { return lfd::SketchDistance(sketch.data(), 2, m); });
   for (int threads : {1, 4}) {
     const auto hits = index.SearchSketch(sketch.data(), 2, Options(25, threads));
     ExpectSameHits(want, hits);

@@ -85,8 +85,8 @@ std::string IdFor(uint32_t n) {
 }();
 
 TEST(StoreDurabilityTest, AcknowledgedPutsSurviveSigkill) {
-  const fs::path dir = fs::temp_directory_path() /
-                       ("lightbone_durability_" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("lightbone_durability_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   std::map<std::string, uint32_t> acked;  // id -> seed of its last acknowledged write
   std::mt19937 rng(1234);
@@ -99,8 +99,8 @@ TEST(StoreDurabilityTest, AcknowledgedPutsSurviveSigkill) {
     ASSERT_GE(child, 0);
     if (child == 0) {
       close(fds[0]);
-      const std::string spec = std::to_string(fds[1]) + " " + std::to_string(next_seed) +
-                               " " + dir.string();
+      const std::string spec =
+          std::to_string(fds[1]) + " " + std::to_string(next_seed) + " " + dir.string();
       setenv("LIGHTBONE_DURABILITY_WRITER", spec.c_str(), 1);
       execl("/proc/self/exe", "store_durability_writer", static_cast<char*>(nullptr));
       _exit(127);
@@ -142,8 +142,8 @@ TEST(StoreDurabilityTest, AcknowledgedPutsSurviveSigkill) {
     ASSERT_TRUE(store.ok()) << "round " << round << ": " << store.status();
     for (const auto& [id, seed] : acked) {
       auto got = (*store)->Get(id, ReadParts{true, true, true});
-      ASSERT_TRUE(got.ok()) << "round " << round << ": acknowledged " << id << " lost: "
-                            << got.status();
+      ASSERT_TRUE(got.ok()) << "round " << round << ": acknowledged " << id
+                            << " lost: " << got.status();
       // The newest acknowledged write, or the in-flight overwrite after it.
       const uint32_t stored_seed = std::stoul(got->meta.substr(5));
       EXPECT_GE(stored_seed, seed) << id;

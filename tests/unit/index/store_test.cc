@@ -2,7 +2,6 @@
 #include "common/index/store.h"
 
 #include <gtest/gtest.h>
-
 #include <unistd.h>
 
 #include <algorithm>
@@ -119,7 +118,8 @@ TEST_F(StoreTest, OverwriteReplacesEveryPart) {
 TEST_F(StoreTest, GetMetasInRequestOrderWithGaps) {
   auto store = OpenOrDie();
   ASSERT_NE(store, nullptr);
-  for (const char* id : {"p", "q", "r"}) ASSERT_TRUE(store->Put(MakeRecord(id, 1), false, nullptr).ok());
+  for (const char* id : {"p", "q", "r"})
+    ASSERT_TRUE(store->Put(MakeRecord(id, 1), false, nullptr).ok());
   const auto metas = store->GetMetas({"r", "ghost", "p", "r"});
   ASSERT_EQ(metas.size(), 4u);
   EXPECT_EQ(metas[0], std::optional<std::string>("meta of r"));
@@ -147,11 +147,13 @@ TEST_F(StoreTest, DeleteRemovesEveryPart) {
   EXPECT_EQ(store->Get("a", kAll).status().code(), absl::StatusCode::kNotFound);
   EXPECT_EQ(store->Delete("a").code(), absl::StatusCode::kNotFound);
   int descriptors = 0;
-  ASSERT_TRUE(store->ForEachDescriptor([&](const std::string& id, uint32_t, std::string_view) {
-                     EXPECT_EQ(id, "b");
-                     ++descriptors;
-                     return absl::OkStatus();
-                   }).ok());
+  ASSERT_TRUE(store
+                  ->ForEachDescriptor([&](const std::string& id, uint32_t, std::string_view) {
+                    EXPECT_EQ(id, "b");
+                    ++descriptors;
+                    return absl::OkStatus();
+                  })
+                  .ok());
   EXPECT_EQ(descriptors, 1);
   // The id can be used again.
   ASSERT_TRUE(store->Put(MakeRecord("a", 9), false, nullptr).ok());
@@ -171,15 +173,15 @@ TEST_F(StoreTest, ForEachDescriptorInIdOrderWithVersion) {
     ASSERT_TRUE(store->Put(r, false, nullptr).ok());
   }
   std::vector<std::string> seen;
-  ASSERT_TRUE(store
-                  ->ForEachDescriptor([&](const std::string& id, uint32_t version,
-                                          std::string_view bytes) {
-                    seen.push_back(id);
-                    EXPECT_EQ(bytes.size(), lfd::kDescriptorBytes);
-                    EXPECT_EQ(version, id == "zz" ? 77u : lfd::kDescriptorVersion);
-                    return absl::OkStatus();
-                  })
-                  .ok());
+  ASSERT_TRUE(
+      store
+          ->ForEachDescriptor([&](const std::string& id, uint32_t version, std::string_view bytes) {
+            seen.push_back(id);
+            EXPECT_EQ(bytes.size(), lfd::kDescriptorBytes);
+            EXPECT_EQ(version, id == "zz" ? 77u : lfd::kDescriptorVersion);
+            return absl::OkStatus();
+          })
+          .ok());
   std::vector<std::string> sorted = ids;
   std::sort(sorted.begin(), sorted.end());  // bytewise, as RocksDB's default comparator
   EXPECT_EQ(seen, sorted);
@@ -282,7 +284,10 @@ TEST_F(StoreTest, OpenOfAFileIsAnError) {
 }
 
 TEST_F(StoreTest, CorruptCurrentFileIsDataLossOrInternal) {
-  { auto store = OpenOrDie(); ASSERT_NE(store, nullptr); }
+  {
+    auto store = OpenOrDie();
+    ASSERT_NE(store, nullptr);
+  }
   // CURRENT names the manifest; pointing it at garbage makes the DB unopenable.
   { std::ofstream(dir_ / "CURRENT", std::ios::trunc) << "MANIFEST-999999\n"; }
   auto store = ShardStore::Open(dir_.string());

@@ -29,16 +29,16 @@ TEST(MergeTopKTest, MergesTwoShardsOfThree) {
 TEST(MergeTopKTest, UnsortedInputIsRanked) {
   Hits a = {{"z", 7}, {"y", 1}, {"x", 4}};
   auto merged = MergeTopK({a}, 3);
-  EXPECT_EQ(Flat(merged), (std::vector<std::pair<std::string, uint32_t>>{
-                              {"y", 1}, {"x", 4}, {"z", 7}}));
+  EXPECT_EQ(Flat(merged),
+            (std::vector<std::pair<std::string, uint32_t>>{{"y", 1}, {"x", 4}, {"z", 7}}));
 }
 
 TEST(MergeTopKTest, TiesBreakByAscendingId) {
   Hits a = {{"m", 2}, {"c", 2}};
   Hits b = {{"k", 2}, {"a", 2}};
   auto merged = MergeTopK({a, b}, 3);
-  EXPECT_EQ(Flat(merged), (std::vector<std::pair<std::string, uint32_t>>{
-                              {"a", 2}, {"c", 2}, {"k", 2}}));
+  EXPECT_EQ(Flat(merged),
+            (std::vector<std::pair<std::string, uint32_t>>{{"a", 2}, {"c", 2}, {"k", 2}}));
 }
 
 TEST(MergeTopKTest, DuplicateIdKeptOnceWithSmallestDistance) {
@@ -47,16 +47,16 @@ TEST(MergeTopKTest, DuplicateIdKeptOnceWithSmallestDistance) {
   Hits b = {{"dup", 2}, {"q", 7}};
   Hits c = {{"dup", 5}};
   auto merged = MergeTopK({a, b, c}, 10);
-  EXPECT_EQ(Flat(merged), (std::vector<std::pair<std::string, uint32_t>>{
-                              {"dup", 2}, {"p", 6}, {"q", 7}}));
+  EXPECT_EQ(Flat(merged),
+            (std::vector<std::pair<std::string, uint32_t>>{{"dup", 2}, {"p", 6}, {"q", 7}}));
 }
 
 TEST(MergeTopKTest, DuplicateDoesNotTakeASlot) {
   Hits a = {{"d", 1}, {"e", 3}};
   Hits b = {{"d", 2}, {"f", 4}};
   auto merged = MergeTopK({a, b}, 3);
-  EXPECT_EQ(Flat(merged), (std::vector<std::pair<std::string, uint32_t>>{
-                              {"d", 1}, {"e", 3}, {"f", 4}}));
+  EXPECT_EQ(Flat(merged),
+            (std::vector<std::pair<std::string, uint32_t>>{{"d", 1}, {"e", 3}, {"f", 4}}));
 }
 
 TEST(MergeTopKTest, KLargerThanTotalReturnsAll) {

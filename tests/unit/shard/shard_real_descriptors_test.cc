@@ -1,8 +1,8 @@
 // The shard service on real LightField descriptors: CGAL sample meshes described with
 // common/lfd, stored through the RPCs with their original files, then found again after a
 // restart — by their own descriptor and by a rotated, scaled, moved copy's.
-#include <gtest/gtest.h>
 #include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
@@ -24,7 +24,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const std::vector<std::string> kMeshes = {"pig.off", "cow.off", "camel.off",
+const std::vector<std::string> kMeshes = {"pig.off",      "cow.off",  "camel.off",
                                           "elephant.off", "bull.off", "hand.off"};
 
 std::string ReadFile(const std::string& path) {
@@ -73,8 +73,8 @@ class Shard {
 };
 
 TEST(ShardRealDescriptorsTest, StoredMeshesAreFoundAgainAfterRestart) {
-  const fs::path dir = fs::temp_directory_path() /
-                       ("lightbone_shard_real_" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("lightbone_shard_real_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   std::vector<std::string> descriptors;
   {
@@ -101,49 +101,52 @@ TEST(ShardRealDescriptorsTest, StoredMeshesAreFoundAgainAfterRestart) {
     }
   }
 
-  Shard shard(dir.string());
-  EXPECT_EQ(shard.state().rebuild.loaded, kMeshes.size());
-  // Each model's own descriptor finds it first, at distance 0.
-  for (size_t i = 0; i < kMeshes.size(); ++i) {
-    v1::ShardSearchRequest req;
-    req.mutable_lfd()->set_data(descriptors[i]);
-    req.mutable_lfd()->set_version(lfd::kDescriptorVersion);
-    req.set_k(3);
+  {
+    Shard shard(dir.string());
+    EXPECT_EQ(shard.state().rebuild.loaded, kMeshes.size());
+    // Each model's own descriptor finds it first, at distance 0.
+    for (size_t i = 0; i < kMeshes.size(); ++i) {
+      v1::ShardSearchRequest req;
+      req.mutable_lfd()->set_data(descriptors[i]);
+      req.mutable_lfd()->set_version(lfd::kDescriptorVersion);
+      req.set_k(3);
+      grpc::ClientContext ctx;
+      v1::ShardSearchResponse resp;
+      ASSERT_TRUE(shard.stub->Search(&ctx, req, &resp).ok());
+      ASSERT_EQ(resp.hits_size(), 3);
+      EXPECT_EQ(resp.hits(0).id(), "cgal#" + kMeshes[i]);
+      EXPECT_EQ(resp.hits(0).name(), kMeshes[i]);
+      EXPECT_EQ(resp.hits(0).distance(), 0);
+      EXPECT_GT(resp.hits(1).distance(), 0);
+    }
+    // A copy turned 90 degrees about z, scaled by 3 and moved is described anew: not
+    // bit-identical, but its nearest stored model is the original.
+    for (size_t i : {size_t{0}, size_t{2}, size_t{4}}) {
+      auto m = mesh::LoadMeshFile(testing::CgalMesh(kMeshes[i]));
+      ASSERT_TRUE(m.ok());
+      mesh::Transform({0, -3, 0, 3, 0, 0, 0, 0, 3}, {5, -2, 7}, &*m);
+      v1::ShardSearchRequest req;
+      req.mutable_lfd()->set_data(Describe(*m));
+      req.mutable_lfd()->set_version(lfd::kDescriptorVersion);
+      req.set_k(2);
+      grpc::ClientContext ctx;
+      v1::ShardSearchResponse resp;
+      ASSERT_TRUE(shard.stub->Search(&ctx, req, &resp).ok());
+      ASSERT_EQ(resp.hits_size(), 2);
+      EXPECT_EQ(resp.hits(0).id(), "cgal#" + kMeshes[i]);
+      EXPECT_LT(resp.hits(0).distance(), resp.hits(1).distance());
+    }
+    // The original file comes back byte for byte.
+    v1::GetRequest get;
+    get.set_id("cgal#pig.off");
+    get.set_want_original(true);
     grpc::ClientContext ctx;
-    v1::ShardSearchResponse resp;
-    ASSERT_TRUE(shard.stub->Search(&ctx, req, &resp).ok());
-    ASSERT_EQ(resp.hits_size(), 3);
-    EXPECT_EQ(resp.hits(0).id(), "cgal#" + kMeshes[i]);
-    EXPECT_EQ(resp.hits(0).name(), kMeshes[i]);
-    EXPECT_EQ(resp.hits(0).distance(), 0);
-    EXPECT_GT(resp.hits(1).distance(), 0);
-  }
-  // A copy turned 90 degrees about z, scaled by 3 and moved is described anew: not
-  // bit-identical, but its nearest stored model is the original.
-  for (size_t i : {size_t{0}, size_t{2}, size_t{4}}) {
-    auto m = mesh::LoadMeshFile(testing::CgalMesh(kMeshes[i]));
-    ASSERT_TRUE(m.ok());
-    mesh::Transform({0, -3, 0, 3, 0, 0, 0, 0, 3}, {5, -2, 7}, &*m);
-    v1::ShardSearchRequest req;
-    req.mutable_lfd()->set_data(Describe(*m));
-    req.mutable_lfd()->set_version(lfd::kDescriptorVersion);
-    req.set_k(2);
-    grpc::ClientContext ctx;
-    v1::ShardSearchResponse resp;
-    ASSERT_TRUE(shard.stub->Search(&ctx, req, &resp).ok());
-    ASSERT_EQ(resp.hits_size(), 2);
-    EXPECT_EQ(resp.hits(0).id(), "cgal#" + kMeshes[i]);
-    EXPECT_LT(resp.hits(0).distance(), resp.hits(1).distance());
-  }
-  // The original file comes back byte for byte.
-  v1::GetRequest get;
-  get.set_id("cgal#pig.off");
-  get.set_want_original(true);
-  grpc::ClientContext ctx;
-  v1::GetResponse got;
-  ASSERT_TRUE(shard.stub->Get(&ctx, get, &got).ok());
-  EXPECT_EQ(got.original(), ReadFile(testing::CgalMesh("pig.off")));
-  fs::remove_all(dir);
+    v1::GetResponse got;
+    ASSERT_TRUE(shard.stub->Get(&ctx, get, &got).ok());
+    EXPECT_EQ(got.original(), ReadFile(testing::CgalMesh("pig.off")));
+  }  // the shard (and its RocksDB) closes before its folder goes
+  std::error_code ec;
+  fs::remove_all(dir, ec);
 }
 
 }  // namespace

@@ -1,8 +1,8 @@
 // The shard service end to end in one process: a real gRPC server (service::StartServer)
 // over a real RocksDB in a temporary folder, called through a generated stub on the
 // server's in-process channel. Covers every RPC, bad requests, and restart.
-#include <gtest/gtest.h>
 #include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
 
 #include <algorithm>
 #include <atomic>
@@ -211,10 +211,9 @@ TEST_F(ShardServiceTest, SearchRanksLikeModelDistanceAndNamesHits) {
   // The reference ranking, by hand.
   std::vector<std::pair<uint32_t, std::string>> want;
   for (int i = 0; i < 80; ++i) {
-    want.emplace_back(
-        lfd::ModelDistance(reinterpret_cast<const uint8_t*>(query.data()),
-                           reinterpret_cast<const uint8_t*>(descriptors[i].data())),
-        "m" + std::to_string(i));
+    want.emplace_back(lfd::ModelDistance(reinterpret_cast<const uint8_t*>(query.data()),
+                                         reinterpret_cast<const uint8_t*>(descriptors[i].data())),
+                      "m" + std::to_string(i));
   }
   std::sort(want.begin(), want.end());
   for (int r = 0; r < 10; ++r) {
@@ -306,7 +305,8 @@ TEST_F(ShardServiceTest, ListPagesThroughAllModelsInIdOrder) {
 
 TEST_F(ShardServiceTest, StatsCountModelsAndBytes) {
   std::mt19937 rng(8);
-  for (int i = 0; i < 12; ++i) ASSERT_TRUE(Put(MakePut("t" + std::to_string(i), RandomDescriptor(&rng))).ok());
+  for (int i = 0; i < 12; ++i)
+    ASSERT_TRUE(Put(MakePut("t" + std::to_string(i), RandomDescriptor(&rng))).ok());
   const auto stats = Stats();
   EXPECT_EQ(stats.model_count(), 12u);
   EXPECT_GE(stats.index_bytes(), 12 * kDescriptorBytes);
