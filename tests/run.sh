@@ -82,7 +82,8 @@ if ! cmake --build "$BUILD" -j"$JOBS" >"$BUILD/build.log" 2>&1; then
   echo "build FAILED (full log: $BUILD/build.log)"
   exit 1
 fi
-grep -c 'warning:' "$BUILD/build.log" | xargs -I{} echo "build: ok, {} warning lines (log: $BUILD/build.log)"
+warnings="$(grep -c 'warning:' "$BUILD/build.log" || true)"
+echo "build: ok, $warnings warning lines (log: $BUILD/build.log)"
 bins=()
 for f in "$BUILD"/bin/*; do [ -f "$f" ] && [ -x "$f" ] && bins+=("$(basename "$f")"); done
 echo "binaries: ${bins[*]:-none}"
