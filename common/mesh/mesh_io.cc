@@ -1,13 +1,17 @@
 // File: mesh_io.cc
 //
-// Loading goes through assimp. Before assimp sees the bytes, the headers of formats that
-// declare their sizes (OFF, PLY) are checked against the limits and the input length,
-// because assimp allocates what a header declares: a 40-byte OFF claiming 10^12 vertices
-// must be refused here, not by the allocator. After the import (with node transforms
+// OFF and PLY are read by Lightbone's own strict readers (OFF below, PLY in
+// ply_reader.cc): assimp 5.2 clamps bad OFF indices, fills truncated PLY bodies with
+// zeros, and crashes or hangs on some malformed PLY headers. Both readers check the
+// declared sizes against the limits and the input length before allocating (a 40-byte
+// OFF claiming 10^12 vertices is refused, not handed to the allocator). Every other
+// format goes through assimp. After the import (with node transforms
 // applied by aiProcess_PreTransformVertices), the sizes are checked again before our own
 // buffers are allocated, every triangle of every part is merged into one mesh, and the
 // result is validated.
 #include "common/mesh/mesh_io.h"
+
+#include "common/mesh/ply_reader.h"
 
 #include <assimp/IOStream.hpp>
 #include <assimp/IOSystem.hpp>
@@ -262,62 +266,6 @@ absl::StatusOr<TriangleMesh> ParseOff(std::string_view bytes, const LoadOptions&
   return mesh;
 }
 
-// PLY: "element vertex N" and "element face M" lines up to "end_header".
-absl::Status PrecheckPly(std::string_view bytes, const LoadOptions& options,
-                         uint64_t* declared_faces) {
-  const size_t end = bytes.find("end_header");
-  if (end == std::string_view::npos) {
-    return absl::InvalidArgumentError("PLY header has no end_header line (truncated?)");
-  }
-  uint64_t nv = 0;
-  uint64_t nf = 0;
-  uint64_t elements = 0;
-  bool ascii = false;
-  for (absl::string_view line : absl::StrSplit(absl::string_view(bytes.data(), end), '\n')) {
-    std::vector<absl::string_view> w =
-        absl::StrSplit(line, absl::ByAnyChar(" \t\r"), absl::SkipEmpty());
-    if (w.size() == 3 && w[0] == "element") {
-      uint64_t count = 0;
-      if (!absl::SimpleAtoi(w[2], &count)) {
-        return absl::InvalidArgumentError(
-            absl::StrCat("PLY element '", std::string(w[1]), "' has a bad count"));
-      }
-      if (w[1] == "vertex") nv = count;
-      if (w[1] == "face") nf = count;
-      elements += count;
-    }
-    if (w.size() >= 2 && w[0] == "format" && w[1] == "ascii") ascii = true;
-  }
-  *declared_faces = nf;
-  if (absl::Status s = CheckDeclaredCounts("PLY", nv, nf, bytes.size() - end, options);
-      !s.ok()) {
-    return s;
-  }
-  // ASCII PLY holds one element per line; assimp fills missing ones with zeros, so a
-  // truncated file is caught here.
-  if (ascii) {
-    const size_t body = bytes.find('\n', end);
-    uint64_t lines = 0;
-    bool in_line = false;
-    for (size_t i = body == std::string_view::npos ? bytes.size() : body + 1; i < bytes.size();
-         ++i) {
-      const char c = bytes[i];
-      if (c == '\n') {
-        in_line = false;
-      } else if (!in_line && !std::isspace(static_cast<unsigned char>(c))) {
-        in_line = true;
-        ++lines;
-      }
-    }
-    if (lines < elements) {
-      return absl::InvalidArgumentError(absl::StrCat("PLY declares ", elements,
-                                                     " elements but holds ", lines,
-                                                     " lines (truncated?)"));
-    }
-  }
-  return absl::OkStatus();
-}
-
 // assimp's OBJ number parser reads "nan" or "inf" as ordinary values; a vertex line
 // whose coordinates are not finite numbers is refused here, naming the line.
 absl::Status PrecheckObjVertices(std::string_view bytes) {
@@ -438,14 +386,7 @@ absl::StatusOr<TriangleMesh> Load(std::string_view bytes, std::string_view filen
   if (ext == "obj") {
     if (absl::Status s = PrecheckObjVertices(bytes); !s.ok()) return s;
   }
-  uint64_t ply_faces = 0;
-  const bool is_ply = ext == "ply" || (ext.empty() && LooksLikePly(bytes));
-  if (is_ply) {
-    if (!LooksLikePly(bytes)) {
-      return absl::InvalidArgumentError("PLY input does not start with 'ply'");
-    }
-    if (absl::Status s = PrecheckPly(bytes, options, &ply_faces); !s.ok()) return s;
-  }
+  if (ext == "ply" || (ext.empty() && LooksLikePly(bytes))) return ParsePly(bytes, options);
 
   // Assimp logs through DefaultLogger, a NullLogger until someone calls
   // DefaultLogger::create; Lightbone never does, so parsing stays quiet. Problems reach
@@ -465,19 +406,6 @@ absl::StatusOr<TriangleMesh> Load(std::string_view bytes, std::string_view filen
       return absl::InvalidArgumentError(
           absl::StrCat("cannot parse mesh '", std::string(filename), "': ",
                        ImporterError(importer)));
-    }
-    // Faces as the file declares them, before triangulation: a PLY with fewer faces than
-    // its header says is truncated (assimp stops quietly at the end of the input).
-    if (is_ply) {
-      uint64_t raw_faces = 0;
-      for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
-        if (scene->mMeshes[m] != nullptr) raw_faces += scene->mMeshes[m]->mNumFaces;
-      }
-      if (raw_faces < ply_faces) {
-        return absl::InvalidArgumentError(absl::StrCat("PLY declares ", ply_faces,
-                                                       " faces but holds ", raw_faces,
-                                                       " (truncated?)"));
-      }
     }
     scene = importer.ApplyPostProcessing(kPostProcess);
     if (scene == nullptr) {

@@ -268,6 +268,71 @@ TEST(MeshIoTest, PlyFiles) {
   }
 }
 
+TEST(MeshIoTest, PlyVariants) {
+  // Big endian, double coordinates with normals, a ushort-counted uchar index list on
+  // quads, an extra element before and after, extra list property on faces.
+  std::string be =
+      "ply\nformat binary_big_endian 1.0\ncomment hand made\nelement camera 1\n"
+      "property float f\nelement vertex 4\nproperty double x\nproperty double y\n"
+      "property double z\nproperty float nx\nelement face 1\n"
+      "property list ushort uchar vertex_index\nproperty list uchar int flags\n"
+      "element material 2\nproperty uchar r\nend_header\n";
+  auto put = [&be](const void* p, size_t n) {
+    const char* c = static_cast<const char*>(p);
+    for (size_t i = n; i-- > 0;) be.push_back(c[i]);  // host little endian -> big
+  };
+  const float cam = 1.5f;
+  put(&cam, 4);
+  const double xyz[4][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}};
+  for (const auto& v : xyz) {
+    for (double c : v) put(&c, 8);
+    const float nx = 0;
+    put(&nx, 4);
+  }
+  const uint16_t four = 4;
+  put(&four, 2);
+  for (uint8_t i : {0, 1, 2, 3}) be.push_back(char(i));
+  be.push_back(char(2));  // flags list: two ints
+  const int32_t flag = 7;
+  put(&flag, 4);
+  put(&flag, 4);
+  be += "ab";  // the two materials
+  absl::StatusOr<TriangleMesh> m = LoadMeshFromMemory(be, "q.ply");
+  ASSERT_TRUE(m.ok()) << m.status();
+  EXPECT_EQ(m->VertexCount(), 4u);
+  ASSERT_EQ(m->FaceCount(), 2u);
+  EXPECT_EQ(m->vertices[2], (Vec3{1, 1, 0}));
+  EXPECT_EQ(m->faces[1], (Face{0, 2, 3}));
+  ExpectError(LoadMeshFromMemory(be.substr(0, be.size() - 1), "q.ply"), "material cut",
+              "truncated");
+
+  // Headers that made assimp 5.2 crash or hang.
+  const std::string tail = "element face 1\nproperty list uchar int vertex_indices\n"
+                           "end_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+  ExpectError(LoadMeshFromMemory("ply\nformat ascii 1.0\nelement vertex 3\n"
+                                 "property floOt x\nproperty float y\nproperty float z\n" +
+                                     tail, "t.ply"),
+              "unknown type", "floOt");
+  ExpectError(LoadMeshFromMemory("ply\nformat ascii 1.0\nelement vertex 3\n"
+                                 "propertygfloat x\nproperty float y\nproperty float z\n" +
+                                     tail, "t.ply"),
+              "mangled keyword", "propertygfloat");
+  ExpectError(LoadMeshFromMemory("ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"
+                                 "property float y\nproperty float z\nelement face 1\n"
+                                 "proerty list uchar int vertex_indices.end_header\n0 0 0\n",
+                                 "t.ply"),
+              "no end_header", "proerty");
+  // The same file, well formed, loads.
+  ASSERT_TRUE(LoadMeshFromMemory("ply\nformat ascii 1.0\nelement vertex 3\n"
+                                 "property float x\nproperty float y\nproperty float z\n" +
+                                     tail, "t.ply").ok());
+  ExpectError(LoadMeshFromMemory("ply\nformat ascii 1.0\nelement vertex 3\n"
+                                 "property float x\nproperty float y\nproperty float z\n"
+                                 "element face 1\nproperty list uchar int vertex_indices\n"
+                                 "end_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 5\n", "t.ply"),
+              "bad index", "index 5");
+}
+
 TEST(MeshIoTest, StlRoundTrip) {
   const TriangleMesh pig = Load(testing::CgalMesh("pig.off"));
   for (bool binary : {false, true}) {
