@@ -11,30 +11,29 @@
 // result is validated.
 #include "common/mesh/mesh_io.h"
 
-#include "common/mesh/ply_reader.h"
-
 #include <assimp/IOStream.hpp>
 #include <assimp/IOSystem.hpp>
 #include <assimp/Importer.hpp>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 
+#include <algorithm>
 #include <cctype>
-#include <cmath>
 #include <charconv>
-#include <type_traits>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <string>
+#include <type_traits>
+#include <vector>
 
 #include "absl/strings/ascii.h"
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
-#include "absl/strings/str_split.h"
+#include "common/mesh/ply_reader.h"
 
 namespace lightbone::mesh {
 namespace {
