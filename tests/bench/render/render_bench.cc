@@ -4,7 +4,12 @@
 //
 //   lightbone-bench-render [--benchmark_filter=...]
 //   LP_NUM_THREADS=0|1|2 lightbone-bench-render   (llvmpipe threads; see renderer.cc)
+#include <time.h>
+
+#include <algorithm>
 #include <cmath>
+#include <fstream>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -84,6 +89,68 @@ void BM_Thumbnail256(benchmark::State& state, const std::string& path) {
   }
   state.counters["triangles"] = double(m->FaceCount());
 }
+
+double ProcessCpuMs() {
+  timespec ts;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+}
+
+// The whole labelled furniture catalogue (furniture-dev.tsv, ~400 models): process CPU
+// per model for 100 silhouettes of 256^2 (loading excluded, measured separately), and the
+// load + normalize time; reported as median, p90 and max over the models.
+void BM_FurnitureCatalogue(benchmark::State& state) {
+  std::ifstream tsv(testing::FurnitureLabels());
+  if (!tsv) {
+    state.SkipWithError("missing furniture-dev.tsv");
+    return;
+  }
+  std::vector<std::string> paths;
+  std::string line;
+  std::getline(tsv, line);  // header
+  while (std::getline(tsv, line)) {
+    const size_t tab = line.rfind('\t');
+    if (tab != std::string::npos) paths.push_back(testing::FurnitureRoot() + "/" + line.substr(tab + 1));
+  }
+  absl::StatusOr<Renderer*> r = ThreadRenderer();
+  if (!r.ok()) {
+    state.SkipWithError("no renderer");
+    return;
+  }
+  const std::vector<mesh::Vec3> dirs = HundredDirections();
+  std::vector<double> render_ms, load_ms, triangles;
+  for (auto _ : state) {
+    render_ms.clear();
+    load_ms.clear();
+    triangles.clear();
+    for (const std::string& path : paths) {
+      const double t0 = ProcessCpuMs();
+      absl::StatusOr<mesh::TriangleMesh> m = mesh::LoadMeshFile(path);
+      if (!m.ok() || !mesh::NormalizeToUnitSphere(&*m).ok()) continue;
+      const double t1 = ProcessCpuMs();
+      std::vector<uint8_t> out;
+      if (!(*r)->RenderSilhouettes(*m, dirs, 256, &out).ok()) continue;
+      const double t2 = ProcessCpuMs();
+      load_ms.push_back(t1 - t0);
+      render_ms.push_back(t2 - t1);
+      triangles.push_back(double(m->FaceCount()));
+    }
+  }
+  auto quantile = [](std::vector<double> v, double q) {
+    if (v.empty()) return 0.0;
+    std::sort(v.begin(), v.end());
+    return v[std::min(v.size() - 1, size_t(q * (v.size() - 1) + 0.5))];
+  };
+  state.counters["models"] = double(render_ms.size());
+  state.counters["render_median_ms"] = quantile(render_ms, 0.5);
+  state.counters["render_p90_ms"] = quantile(render_ms, 0.9);
+  state.counters["render_max_ms"] = quantile(render_ms, 1.0);
+  state.counters["load_median_ms"] = quantile(load_ms, 0.5);
+  state.counters["load_p90_ms"] = quantile(load_ms, 0.9);
+  state.counters["tris_median"] = quantile(triangles, 0.5);
+  state.counters["tris_max"] = quantile(triangles, 1.0);
+}
+BENCHMARK(BM_FurnitureCatalogue)->Iterations(1)->Unit(benchmark::kMillisecond);
 
 const std::string kBed = testing::FurnitureRoot() + "/Scopia/scopia/bed1/bed1.obj";
 const std::string kMaple =
