@@ -111,7 +111,12 @@ check "runtime package list found" test -n "$runtime_pkgs"
 closure="$(apt-cache depends --recurse --no-recommends --no-suggests --no-conflicts --no-breaks \
              --no-replaces --no-enhances $runtime_pkgs 2>/dev/null | grep -v '^ ' | sed 's/:.*//' | sort -u)"
 check "apt-cache resolves the runtime packages" test "$(wc -l <<<"$closure")" -gt 20
-bins=("$BIN"/lightbone*)
+# What the image ships: build/bin/lightbone* of a build with tests and benchmarks off, so
+# every binary here except the benchmarks (lightbone-bench-*, built only with tests on).
+bins=()
+for b in "$BIN"/lightbone*; do
+  case "$(basename "$b")" in lightbone-bench-*) ;; *) [ -x "$b" ] && bins+=("$b") ;; esac
+done
 check "binaries to inspect: ${#bins[@]}" test -x "${bins[0]}"
 # One dpkg -S for every library under each name it may be registered as (merged /usr).
 libs="$(ldd "${bins[@]}" 2>/dev/null | awk '/=> \// { print $3 }' | sort -u)"
