@@ -189,6 +189,24 @@ cmd_up() {
   [ ${#missing[@]} -eq 0 ] || die "missing binaries: ${missing[*]}
 build them first: cmake -S $REPO -B ${LIGHTBONE_BUILD:-$REPO/build} && cmake --build ${LIGHTBONE_BUILD:-$REPO/build} -j2"
 
+  if [ -n "$CONF_PORT" ] && [ "$CONF_PORT" != "$BASE_PORT" ]; then
+    for svc in "${SERVICES[@]}"; do
+      running_pid "$svc" >/dev/null &&
+        die "the stack in $DATA runs on base port $CONF_PORT; stop it (down) before moving it to $BASE_PORT"
+    done
+  fi
+
+  # A port some other program listens on would make that service exit at start: say so first.
+  local busy=()
+  for svc in "${SERVICES[@]}"; do
+    running_pid "$svc" >/dev/null && continue
+    if (exec 3<>"/dev/tcp/127.0.0.1/$(port_of "$svc")") 2>/dev/null; then
+      busy+=("$svc:$(port_of "$svc")")
+    fi
+  done
+  [ ${#busy[@]} -eq 0 ] || die "port already in use by another program: ${busy[*]}
+(choose another --base-port; this stack uses $BASE_PORT..$((BASE_PORT + 1 + SHARDS)))"
+
   if [ ! -f "$CONF" ]; then
     printf '# Lightbone local stack. The shard count must not change once models are stored.\nshards=%s\nbase_port=%s\n' \
       "$SHARDS" "$BASE_PORT" >"$CONF"

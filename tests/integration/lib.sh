@@ -79,7 +79,8 @@ start_stack() {
       return 0
     fi
     stack down --grace 5 >/dev/null 2>&1
-    if grep -q -i -E 'address already in use|failed to bind|bind' "$STACK_DIR"/logs/*.log 2>/dev/null; then
+    if grep -q -i 'already in use' <<<"$out" ||
+       grep -q -i 'already in use' "$STACK_DIR"/logs/*.log 2>/dev/null; then
       log "ports $p.. taken (attempt $attempt), retrying"
       rm -rf "$STACK_DIR"
       continue
