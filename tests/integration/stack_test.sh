@@ -64,6 +64,10 @@ log "sketch search with a drawn chair"
 ans="$(cli --json search --sketch "$WORK/chair-sketch.png" -k 5)"
 check_eq "sketch search returns 5 hits" 5 "$(jq '.results | length' <<<"$ans")"
 check_eq "sketch search not partial" false "$(jq -r '.partial' <<<"$ans")"
+chair_ranking="$(jq -c '[.results[].id]' <<<"$ans")"
+ans="$(cli --json search --sketch "$WORK/disc-sketch.png" -k 5)"
+check "a different drawing ranks the models differently" \
+  test "$chair_ranking" != "$(jq -c '[.results[].id]' <<<"$ans")"
 ans="$(cli --json search --sketch "$WORK/chair-sketch.png" "$WORK/disc-sketch.png" -k 3)"
 check_eq "two-sketch search returns 3 hits" 3 "$(jq '.results | length' <<<"$ans")"
 
