@@ -30,9 +30,6 @@ services:
     command: ["lightbone-shard", "--addr=0.0.0.0:50053", "--data_dir=/var/lib/lightbone/shard", "--grace_ms=10000"]
     volumes:
       - shard-0:/var/lib/lightbone/shard
-    depends_on:
-      descriptor:
-        condition: service_started
     healthcheck:
       test: ["CMD", "lightbone", "health", "127.0.0.1:50053"]
       interval: 5s
@@ -45,9 +42,6 @@ services:
     command: ["lightbone-shard", "--addr=0.0.0.0:50053", "--data_dir=/var/lib/lightbone/shard", "--grace_ms=10000"]
     volumes:
       - shard-1:/var/lib/lightbone/shard
-    depends_on:
-      descriptor:
-        condition: service_started
     healthcheck:
       test: ["CMD", "lightbone", "health", "127.0.0.1:50053"]
       interval: 5s

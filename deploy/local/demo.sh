@@ -72,6 +72,15 @@ awk -v ax=90 -v ay=0 -v az=35 -v s=0.3 -f "$REPO/tests/integration/transform_mes
 step "search: the same chair, rotated and scaled (written to $TURNED)"
 lb search "$TURNED" -k 5
 
+# A drawing as the query: a side view of a chair, drawn by the test helper when built.
+if [ -x "$BUILD/bin/tests/draw_sketch" ]; then
+  SKETCH="$(mktemp "${TMPDIR:-/tmp}/lightbone-demo-sketch.XXXXXX.png")"
+  trap 'rm -f "$TURNED" "$SKETCH"' EXIT
+  "$BUILD/bin/tests/draw_sketch" "$SKETCH" chair 256
+  step "search by sketch: a chair drawn from the side ($SKETCH)"
+  lb search --sketch "$SKETCH" -k 5
+fi
+
 cat <<EOF
 
 ==> done. The stack keeps running.
