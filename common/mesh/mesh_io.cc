@@ -5,27 +5,41 @@
 // zeros, and crashes or hangs on some malformed PLY headers. Both readers check the
 // declared sizes against the limits and the input length before allocating (a 40-byte
 // OFF claiming 10^12 vertices is refused, not handed to the allocator). Every other
-// format goes through assimp. After the import (with node transforms
+// format goes through assimp: OBJ, STL and glTF in process (with only their own
+// importers), the rest in a sandboxed child process (see RunIsolated). After the import (with node transforms
 // applied by aiProcess_PreTransformVertices), the sizes are checked again before our own
 // buffers are allocated, every triangle of every part is merged into one mesh, and the
 // result is validated.
 #include "common/mesh/mesh_io.h"
 
+#include <assimp/BaseImporter.h>
 #include <assimp/IOStream.hpp>
 #include <assimp/IOSystem.hpp>
 #include <assimp/Importer.hpp>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
+#include <chrono>
 #include <cctype>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <exception>
 #include <filesystem>
 #include <fstream>
+#include <memory>
+#include <set>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -370,28 +384,41 @@ absl::StatusOr<TriangleMesh> SceneToMesh(const aiScene* scene, const LoadOptions
   return out;
 }
 
-// Shared by both entry points: `path` non-empty means read from disk (sidecar files
-// visible), otherwise from `bytes`.
-absl::StatusOr<TriangleMesh> Load(std::string_view bytes, std::string_view filename,
-                                  const std::string& path, const LoadOptions& options) {
-  if (bytes.empty()) return absl::InvalidArgumentError("mesh input is empty");
-  if (bytes.size() > options.max_file_bytes) {
-    return absl::ResourceExhaustedError(absl::StrCat("mesh input has ", bytes.size(),
-                                                     " bytes, limit is ",
-                                                     options.max_file_bytes));
-  }
-  std::string ext = LowerExtension(filename);
-  if (ext == "off" || (ext.empty() && LooksLikeOff(bytes))) return ParseOff(bytes, options);
-  if (ext == "obj") {
-    if (absl::Status s = PrecheckObjVertices(bytes); !s.ok()) return s;
-  }
-  if (ext == "ply" || (ext.empty() && LooksLikePly(bytes))) return ParsePly(bytes, options);
+// Formats whose assimp importers are run in this process: the common ones, whose
+// readers survived mutation testing of real files (tests/unit/mesh MutatedFiles...).
+// Only the importers registered for the extension are kept, so a hostile file named
+// .obj cannot reach another importer through assimp's detection by content.
+bool TrustedInProcess(const std::string& ext) {
+  return ext == "obj" || ext == "stl" || ext == "gltf" || ext == "glb";
+}
 
+// Parses with assimp in this process: from disk when `path` is set (sidecar files
+// visible), otherwise from `bytes` with no file access at all. With `only_ext`, every
+// importer not registered for `ext` is removed first.
+absl::StatusOr<TriangleMesh> ImportWithAssimp(std::string_view bytes, std::string ext,
+                                              std::string_view filename,
+                                              const std::string& path, bool only_ext,
+                                              const LoadOptions& options) {
   // Assimp logs through DefaultLogger, a NullLogger until someone calls
   // DefaultLogger::create; Lightbone never does, so parsing stays quiet. Problems reach
   // the caller through the returned status (assimp's own error string included).
   Assimp::Importer importer;
-  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
+  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE,
+                              aiPrimitiveType_POINT | aiPrimitiveType_LINE);
+  std::vector<std::unique_ptr<Assimp::BaseImporter>> removed;  // ours once unregistered
+  if (only_ext) {
+    std::vector<Assimp::BaseImporter*> others;
+    for (size_t i = 0; i < importer.GetImporterCount(); ++i) {
+      Assimp::BaseImporter* imp = importer.GetImporter(i);
+      if (imp == nullptr) continue;
+      std::set<std::string> extensions;
+      imp->GetExtensionList(extensions);
+      if (extensions.count(ext) == 0) others.push_back(imp);
+    }
+    for (Assimp::BaseImporter* imp : others) {
+      if (importer.UnregisterLoader(imp) == aiReturn_SUCCESS) removed.emplace_back(imp);
+    }
+  }
   const aiScene* scene = nullptr;
   try {
     if (!path.empty()) {
@@ -423,6 +450,181 @@ absl::StatusOr<TriangleMesh> Load(std::string_view bytes, std::string_view filen
     return absl::InvalidArgumentError(
         absl::StrCat("cannot parse mesh '", std::string(filename), "'"));
   }
+}
+
+// --- Running an importer in a child process -------------------------------------------
+//
+// assimp's importers are not hardened against hostile input: mutating valid files made
+// its COLLADA reader spin forever and its PLY reader crash. So every assimp import other
+// than the TrustedInProcess formats runs in a forked child with a CPU and address-space limit and a wall-clock deadline; the
+// mesh (already validated) comes back through a pipe. A crash, hang or memory bomb in
+// the importer becomes an error status here instead of taking the server down. The
+// child only parses, writes the pipe and _exit()s: it touches no lock another thread of
+// the parent could have held except malloc's, which glibc makes safe across fork.
+
+bool WriteAll(int fd, const void* data, size_t n) {
+  const char* p = static_cast<const char*>(data);
+  while (n > 0) {
+    const ssize_t w = ::write(fd, p, n);
+    if (w < 0 && errno == EINTR) continue;
+    if (w <= 0) return false;
+    p += w;
+    n -= static_cast<size_t>(w);
+  }
+  return true;
+}
+
+void ChildReport(int fd, const absl::StatusOr<TriangleMesh>& result) {
+  const int32_t code = static_cast<int32_t>(result.status().code());
+  const std::string message(result.status().message().substr(0, 4000));
+  const uint32_t len = static_cast<uint32_t>(message.size());
+  const uint64_t nv = result.ok() ? result->vertices.size() : 0;
+  const uint64_t nf = result.ok() ? result->faces.size() : 0;
+  bool ok = WriteAll(fd, &code, 4) && WriteAll(fd, &len, 4) &&
+            WriteAll(fd, message.data(), len) && WriteAll(fd, &nv, 8) && WriteAll(fd, &nf, 8);
+  if (ok && result.ok()) {
+    ok = WriteAll(fd, result->vertices.data(), nv * sizeof(Vec3)) &&
+         WriteAll(fd, result->faces.data(), nf * sizeof(Face));
+  }
+  (void)ok;
+}
+
+size_t CurrentAddressSpaceBytes() {
+  std::ifstream statm("/proc/self/statm");
+  size_t pages = 0;
+  statm >> pages;
+  return pages * static_cast<size_t>(::sysconf(_SC_PAGESIZE));
+}
+
+template <typename Work>
+absl::StatusOr<TriangleMesh> RunIsolated(Work work, std::string_view filename,
+                                         const LoadOptions& options) {
+  const std::string name(filename);
+  int fds[2];
+  if (::pipe2(fds, O_CLOEXEC) != 0) {
+    return absl::InternalError(absl::StrCat("pipe: ", std::strerror(errno)));
+  }
+  const size_t address_space = CurrentAddressSpaceBytes() + options.importer_memory_bytes;
+  const pid_t pid = ::fork();
+  if (pid < 0) {
+    ::close(fds[0]);
+    ::close(fds[1]);
+    return absl::ResourceExhaustedError(absl::StrCat("fork: ", std::strerror(errno)));
+  }
+  if (pid == 0) {  // child
+    ::close(fds[0]);
+    rlimit cpu{};
+    cpu.rlim_cur = cpu.rlim_max =
+        static_cast<rlim_t>(std::max(1.0, std::ceil(options.importer_timeout_seconds)));
+    ::setrlimit(RLIMIT_CPU, &cpu);
+    rlimit as{};
+    as.rlim_cur = as.rlim_max = address_space;
+    ::setrlimit(RLIMIT_AS, &as);
+    ChildReport(fds[1], work());
+    ::_exit(0);
+  }
+  ::close(fds[1]);
+  // Parent: read everything the child writes, until EOF or the deadline.
+  std::string data;
+  const auto deadline = std::chrono::steady_clock::now() +
+                        std::chrono::duration<double>(options.importer_timeout_seconds);
+  bool timed_out = false;
+  char buf[1 << 16];
+  for (;;) {
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+        deadline - std::chrono::steady_clock::now());
+    if (left.count() <= 0) {
+      timed_out = true;
+      break;
+    }
+    pollfd pfd{fds[0], POLLIN, 0};
+    const int pr = ::poll(&pfd, 1, static_cast<int>(std::min<int64_t>(left.count(), 1000)));
+    if (pr < 0 && errno == EINTR) continue;
+    if (pr < 0) break;
+    if (pr == 0) continue;
+    const ssize_t n = ::read(fds[0], buf, sizeof(buf));
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) break;  // EOF (child done or dead) or error
+    data.append(buf, static_cast<size_t>(n));
+  }
+  ::close(fds[0]);
+  if (timed_out) ::kill(pid, SIGKILL);
+  int wstatus = 0;
+  while (::waitpid(pid, &wstatus, 0) < 0 && errno == EINTR) {
+  }
+  if (timed_out) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "parsing mesh '", name, "' did not finish within ",
+        options.importer_timeout_seconds, " s (malformed input?)"));
+  }
+  // Decode the report.
+  size_t at = 0;
+  auto take = [&](void* out, size_t n) {
+    if (data.size() - at < n) return false;
+    std::memcpy(out, data.data() + at, n);
+    at += n;
+    return true;
+  };
+  int32_t code = 0;
+  uint32_t len = 0;
+  uint64_t nv = 0, nf = 0;
+  std::string message;
+  bool complete = take(&code, 4) && take(&len, 4) && len <= 4000 && data.size() - at >= len;
+  if (complete) {
+    message = data.substr(at, len);
+    at += len;
+    complete = take(&nv, 8) && take(&nf, 8);
+  }
+  if (!complete) {
+    if (WIFSIGNALED(wstatus)) {
+      const int sig = WTERMSIG(wstatus);
+      if (sig == SIGXCPU) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            "parsing mesh '", name, "' used more than ", options.importer_timeout_seconds,
+            " s of CPU (malformed input?)"));
+      }
+      return absl::InvalidArgumentError(absl::StrCat("the importer crashed (signal ", sig,
+                                                     ") on mesh '", name,
+                                                     "': malformed input"));
+    }
+    return absl::InternalError(absl::StrCat("the importer for mesh '", name,
+                                            "' ended without a result"));
+  }
+  if (code != 0) return absl::Status(static_cast<absl::StatusCode>(code), message);
+  if (nv > options.limits.max_vertices || nf > options.limits.max_faces ||
+      data.size() - at != nv * sizeof(Vec3) + nf * sizeof(Face)) {
+    return absl::InternalError(absl::StrCat("the importer for mesh '", name,
+                                            "' returned a malformed result"));
+  }
+  TriangleMesh mesh;
+  mesh.vertices.resize(nv);
+  mesh.faces.resize(nf);
+  take(mesh.vertices.data(), nv * sizeof(Vec3));
+  take(mesh.faces.data(), nf * sizeof(Face));
+  return mesh;
+}
+
+// Shared by both entry points: `path` non-empty means read from disk (sidecar files
+// visible), otherwise from `bytes`.
+absl::StatusOr<TriangleMesh> Load(std::string_view bytes, std::string_view filename,
+                                  const std::string& path, const LoadOptions& options) {
+  if (bytes.empty()) return absl::InvalidArgumentError("mesh input is empty");
+  if (bytes.size() > options.max_file_bytes) {
+    return absl::ResourceExhaustedError(absl::StrCat("mesh input has ", bytes.size(),
+                                                     " bytes, limit is ",
+                                                     options.max_file_bytes));
+  }
+  std::string ext = LowerExtension(filename);
+  if (ext == "off" || (ext.empty() && LooksLikeOff(bytes))) return ParseOff(bytes, options);
+  if (ext == "obj") {
+    if (absl::Status s = PrecheckObjVertices(bytes); !s.ok()) return s;
+  }
+  if (ext == "ply" || (ext.empty() && LooksLikePly(bytes))) return ParsePly(bytes, options);
+  if (TrustedInProcess(ext)) return ImportWithAssimp(bytes, ext, filename, path, true, options);
+  // Everything else (COLLADA, 3DS, FBX, ... or a format to be guessed) in a child.
+  return RunIsolated(
+      [&] { return ImportWithAssimp(bytes, ext, filename, path, false, options); }, filename,
+      options);
 }
 
 }  // namespace

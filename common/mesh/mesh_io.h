@@ -3,7 +3,8 @@
 // Reading and writing meshes. Reading goes through assimp (OBJ with or without MTL, OFF,
 // PLY, STL, glTF 2.0 / GLB, COLLADA, 3DS, ... whatever assimp 5.2 reads): every part of a
 // multi-part file is transformed by its node and merged into one TriangleMesh; polygons
-// are triangulated; points and lines are dropped. The result is validated.
+// are triangulated; points and lines are dropped. The result is validated. OFF and PLY
+// are read by Lightbone's own strict readers; assimp's importers run in a child process.
 #ifndef LIGHTBONE_COMMON_MESH_MESH_IO_H_
 #define LIGHTBONE_COMMON_MESH_MESH_IO_H_
 
@@ -18,6 +19,11 @@ namespace lightbone::mesh {
 struct LoadOptions {
   MeshLimits limits;
   size_t max_file_bytes = 512u << 20;  // larger inputs: ResourceExhausted
+  // Formats read through assimp are parsed in a child process (assimp is not hardened
+  // against hostile input) with these limits; beyond them: InvalidArgument/
+  // ResourceExhausted instead of a hang, crash or memory exhaustion of the caller.
+  double importer_timeout_seconds = 60;         // wall clock and CPU
+  size_t importer_memory_bytes = size_t(8) << 30;  // address space the child may add
 };
 
 // Parses a mesh held in memory. `filename` (or just its extension) picks the parser; when

@@ -413,6 +413,52 @@ TEST(MeshIoTest, OffVariants) {
   ExpectError(LoadMeshFromMemory("OFF\nx y z\n", "c.off"), "bad counts", "counts");
 }
 
+// Formats other than OFF/PLY/OBJ/STL/glTF are parsed by assimp in a child process.
+TEST(MeshIoTest, ColladaLoadsInTheSandboxWithNodeTransforms) {
+  const std::string dae =
+      "<?xml version=\"1.0\"?>\n"
+      "<COLLADA xmlns=\"http://www.collada.org/2005/11/COLLADASchema\" version=\"1.4.1\">"
+      "<asset><up_axis>Y_UP</up_axis></asset>"
+      "<library_geometries><geometry id=\"g\"><mesh>"
+      "<source id=\"p\"><float_array id=\"pa\" count=\"9\">0 0 0 1 0 0 0 1 0</float_array>"
+      "<technique_common><accessor source=\"#pa\" count=\"3\" stride=\"3\">"
+      "<param name=\"X\" type=\"float\"/><param name=\"Y\" type=\"float\"/>"
+      "<param name=\"Z\" type=\"float\"/></accessor></technique_common></source>"
+      "<vertices id=\"v\"><input semantic=\"POSITION\" source=\"#p\"/></vertices>"
+      "<triangles count=\"1\"><input semantic=\"VERTEX\" source=\"#v\" offset=\"0\"/>"
+      "<p>0 1 2</p></triangles></mesh></geometry></library_geometries>"
+      "<library_visual_scenes><visual_scene id=\"s\"><node id=\"n\">"
+      "<matrix>1 0 0 5 0 1 0 0 0 0 1 0 0 0 0 1</matrix><instance_geometry url=\"#g\"/>"
+      "</node></visual_scene></library_visual_scenes>"
+      "<scene><instance_visual_scene url=\"#s\"/></scene></COLLADA>\n";
+  absl::StatusOr<TriangleMesh> m = LoadMeshFromMemory(dae, "tri.dae");
+  ASSERT_TRUE(m.ok()) << m.status();
+  ASSERT_EQ(m->FaceCount(), 1u);
+  const Bounds b = ComputeBounds(*m);
+  EXPECT_EQ(b.min, (Vec3{5, 0, 0}));
+  EXPECT_EQ(b.max, (Vec3{6, 1, 0}));
+  // Errors from the child come back with their code and message.
+  absl::StatusOr<TriangleMesh> broken = LoadMeshFromMemory(dae.substr(0, 300), "tri.dae");
+  ExpectError(broken, "cut COLLADA");
+  LoadOptions few;
+  few.limits.max_faces = 0;
+  EXPECT_EQ(LoadMeshFromMemory(dae, "tri.dae", few).status().code(),
+            absl::StatusCode::kResourceExhausted);
+}
+
+// A mutated COLLADA file on which assimp 5.2's importer never finishes: the child is
+// stopped at the deadline and the caller gets an error, not a hung thread.
+TEST(MeshIoTest, HangingImporterIsStopped) {
+  const std::string path =
+      testing::SourceDir() + "/tests/unit/mesh/testdata/collada_mutated_hang.dae";
+  const std::string bytes = ReadAll(path);
+  ASSERT_FALSE(bytes.empty());
+  LoadOptions quick;
+  quick.importer_timeout_seconds = 2;
+  absl::StatusOr<TriangleMesh> r = LoadMeshFromMemory(bytes, "hang.dae", quick);
+  ExpectError(r, "hanging COLLADA", "2 s");
+}
+
 TEST(MeshIoTest, MissingFileIsNotFound) {
   absl::StatusOr<TriangleMesh> r = LoadMeshFile("/nonexistent/nothing.obj");
   EXPECT_EQ(r.status().code(), absl::StatusCode::kNotFound);
