@@ -35,7 +35,9 @@ class Renderer {
   // the direction is within ~8 degrees of +-Y), right = up x direction; so the image for
   // -d is the left-right mirror of the image for d. A pixel is inside when its center is
   // inside or on the edge of a projected triangle. Drawn by Lightbone's own scan
-  // converter (common/render/silhouette_raster.h: ~10x less CPU than llvmpipe).
+  // converter (common/render/silhouette_raster.h: 6-10x less CPU than llvmpipe).
+  // InvalidArgument for size outside [8, 2048], a zero or non-finite direction or an
+  // invalid mesh; ResourceExhausted when the images would exceed 1 GiB.
   absl::Status RenderSilhouettes(const mesh::TriangleMesh& mesh,
                                  const std::vector<mesh::Vec3>& view_dirs, int size,
                                  std::vector<uint8_t>* out);
