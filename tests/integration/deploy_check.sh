@@ -6,7 +6,8 @@
 #    replicas, every container has gRPC readiness and liveness probes (k8s) or a
 #    `lightbone health` check (compose) on its own port, every command is a built binary;
 #  - the Dockerfile's runtime packages cover every shared library the built binaries load
-#    (ldd -> dpkg -S -> must be in the apt dependency closure of the runtime list).
+#    (ldd -> dpkg -S -> must be in the apt dependency closure of the runtime list);
+#  - the image's CMake configuration (tests and benchmarks off) configures and has every binary.
 source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 PY=/usr/bin/python3
 
@@ -135,3 +136,16 @@ for lib in $libs; do
 done
 check "libraries inspected: $(wc -w <<<"$libs")" test -n "$libs"
 check_eq "libraries not covered by the runtime image" "" "$uncovered"
+
+log "the image's build configuration (tests and benchmarks off) configures and has every binary"
+if cmake -S "$REPO" -B "$WORK/image-build" -DCMAKE_BUILD_TYPE=Release \
+     -DLIGHTBONE_BUILD_TESTS=OFF -DLIGHTBONE_BUILD_BENCHMARKS=OFF >"$WORK/image-configure.log" 2>&1; then
+  pass "configure with LIGHTBONE_BUILD_TESTS=OFF"
+  targets="$(cmake --build "$WORK/image-build" --target help 2>/dev/null)"
+  for t in lightbone lightbone-descriptor lightbone-shard lightbone-gateway; do
+    check "image build has target $t" grep -qx "\.\.\. $t" <<<"$targets"
+  done
+else
+  tail -n 20 "$WORK/image-configure.log"
+  fail "configure with LIGHTBONE_BUILD_TESTS=OFF"
+fi
