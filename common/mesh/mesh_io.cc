@@ -5,8 +5,8 @@
 // zeros, and crashes or hangs on some malformed PLY headers. Both readers check the
 // declared sizes against the limits and the input length before allocating (a 40-byte
 // OFF claiming 10^12 vertices is refused, not handed to the allocator). Every other
-// format goes through assimp: OBJ, STL and glTF in process (with only their own
-// importers), the rest in a sandboxed child process (see RunIsolated). After the import (with node transforms
+// format goes through assimp: OBJ and STL in process (with only their own importers),
+// the rest in a sandboxed child process (see RunIsolated). After the import (with node transforms
 // applied by aiProcess_PreTransformVertices), the sizes are checked again before our own
 // buffers are allocated, every triangle of every part is merged into one mesh, and the
 // result is validated.
@@ -384,13 +384,15 @@ absl::StatusOr<TriangleMesh> SceneToMesh(const aiScene* scene, const LoadOptions
   return out;
 }
 
-// Formats whose assimp importers are run in this process: the common ones, whose
-// readers survived mutation testing of real files (tests/unit/mesh MutatedFiles...).
+// Formats whose assimp importers run in this process: OBJ (the catalogue's format) and
+// STL, whose readers survived mutation testing of real files (tests/unit/mesh
+// MutatedFiles... and thousands more mutations during development). glTF did not: a
+// mutated glTF 1.0 file trips an ai_assert in assimp's glTF importer, which aborts the
+// process, so glTF goes to the child like every other format. A child costs ~5 ms plus
+// the copy-on-write faults of a cold heap (bed1.obj: ~70 ms in a child, 6 ms here).
 // Only the importers registered for the extension are kept, so a hostile file named
 // .obj cannot reach another importer through assimp's detection by content.
-bool TrustedInProcess(const std::string& ext) {
-  return ext == "obj" || ext == "stl" || ext == "gltf" || ext == "glb";
-}
+bool TrustedInProcess(const std::string& ext) { return ext == "obj" || ext == "stl"; }
 
 // Parses with assimp in this process: from disk when `path` is set (sidecar files
 // visible), otherwise from `bytes` with no file access at all. With `only_ext`, every
@@ -455,8 +457,8 @@ absl::StatusOr<TriangleMesh> ImportWithAssimp(std::string_view bytes, std::strin
 // --- Running an importer in a child process -------------------------------------------
 //
 // assimp's importers are not hardened against hostile input: mutating valid files made
-// its COLLADA reader spin forever and its PLY reader crash. So every assimp import other
-// than the TrustedInProcess formats runs in a forked child with a CPU and address-space limit and a wall-clock deadline; the
+// its COLLADA reader spin forever, its PLY reader crash and its glTF reader abort on an
+// assertion. So every assimp import other than the TrustedInProcess formats runs in a forked child with a CPU and address-space limit and a wall-clock deadline; the
 // mesh (already validated) comes back through a pipe. A crash, hang or memory bomb in
 // the importer becomes an error status here instead of taking the server down. The
 // child only parses, writes the pipe and _exit()s: it touches no lock another thread of
@@ -513,6 +515,9 @@ absl::StatusOr<TriangleMesh> RunIsolated(Work work, std::string_view filename,
   }
   if (pid == 0) {  // child
     ::close(fds[0]);
+    // assimp prints assertion failures to stderr; the parent reports them instead.
+    const int devnull = ::open("/dev/null", O_WRONLY);
+    if (devnull >= 0) ::dup2(devnull, STDERR_FILENO);
     rlimit cpu{};
     cpu.rlim_cur = cpu.rlim_max =
         static_cast<rlim_t>(std::max(1.0, std::ceil(options.importer_timeout_seconds)));

@@ -4,9 +4,10 @@
 // PLY, STL, glTF 2.0 / GLB, COLLADA, 3DS, ... whatever assimp 5.2 reads): every part of a
 // multi-part file is transformed by its node and merged into one TriangleMesh; polygons
 // are triangulated; points and lines are dropped. The result is validated. OFF and PLY
-// are read by Lightbone's own strict readers; OBJ, STL and glTF by assimp in process
-// (with only that format's importer enabled); every other format by assimp in a child
-// process, so that a hang or crash of an importer on hostile input is only an error.
+// are read by Lightbone's own strict readers; OBJ and STL by assimp in process (with
+// only that format's importer enabled); every other format (glTF, COLLADA, ...) by
+// assimp in a child process, so that a hang, crash or abort of an importer on hostile
+// input is only an error.
 #ifndef LIGHTBONE_COMMON_MESH_MESH_IO_H_
 #define LIGHTBONE_COMMON_MESH_MESH_IO_H_
 

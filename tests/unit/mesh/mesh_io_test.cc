@@ -413,7 +413,7 @@ TEST(MeshIoTest, OffVariants) {
   ExpectError(LoadMeshFromMemory("OFF\nx y z\n", "c.off"), "bad counts", "counts");
 }
 
-// Formats other than OFF/PLY/OBJ/STL/glTF are parsed by assimp in a child process.
+// Formats other than OFF/PLY/OBJ/STL are parsed by assimp in a child process.
 TEST(MeshIoTest, ColladaLoadsInTheSandboxWithNodeTransforms) {
   const std::string dae =
       "<?xml version=\"1.0\"?>\n"
@@ -457,6 +457,16 @@ TEST(MeshIoTest, HangingImporterIsStopped) {
   quick.importer_timeout_seconds = 2;
   absl::StatusOr<TriangleMesh> r = LoadMeshFromMemory(bytes, "hang.dae", quick);
   ExpectError(r, "hanging COLLADA", "2 s");
+}
+
+// A mutated glTF 1.0 binary on which assimp 5.2 fails an ai_assert and aborts: only the
+// child dies; the caller gets an error naming the input.
+TEST(MeshIoTest, AbortingImporterIsContained) {
+  const std::string bytes =
+      ReadAll(testing::SourceDir() + "/tests/unit/mesh/testdata/gltf1_mutated_assert.glb");
+  ASSERT_FALSE(bytes.empty());
+  absl::StatusOr<TriangleMesh> r = LoadMeshFromMemory(bytes, "model.glb");
+  ExpectError(r, "asserting glTF", "crashed (signal 6) on mesh 'model.glb'");
 }
 
 TEST(MeshIoTest, MissingFileIsNotFound) {
