@@ -44,6 +44,12 @@ void RasterizeSilhouette(const mesh::TriangleMesh& mesh, const mesh::Vec3& d, in
                          bool one_orientation, uint8_t* image,
                          std::vector<int32_t>* scratch);
 
+// The same for `count` directions at once into `images[0..count)`: one pass over the
+// faces draws each triangle in every view, which shares the index and vertex loads.
+void RasterizeSilhouettes(const mesh::TriangleMesh& mesh, const mesh::Vec3* dirs, int count,
+                          int size, bool one_orientation, uint8_t* const* images,
+                          std::vector<int32_t>* scratch);
+
 }  // namespace lightbone::render
 
 #endif  // LIGHTBONE_COMMON_RENDER_SILHOUETTE_RASTER_H_
