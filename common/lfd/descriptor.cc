@@ -87,8 +87,16 @@ absl::Status ImageHeaderSize(const std::string& b, int* width, int* height) {
 
 }  // namespace
 
+absl::StatusOr<SilhouetteRenderer> ParseSilhouetteRenderer(const std::string& name) {
+  if (name == "raster") return SilhouetteRenderer::kScanConverter;
+  if (name == "osmesa") return SilhouetteRenderer::kOsMesa;
+  return absl::InvalidArgumentError(
+      absl::StrCat("unknown silhouette renderer '", name, "' (raster or osmesa)"));
+}
+
 absl::StatusOr<DescriptorBytes> ExtractDescriptor(const mesh::TriangleMesh& mesh,
-                                                  render::Renderer* renderer) {
+                                                  render::Renderer* renderer,
+                                                  const ExtractOptions& options) {
   if (renderer == nullptr) return absl::InvalidArgumentError("no renderer");
   absl::Status valid = mesh::Validate(mesh);
   if (!valid.ok()) return valid;
@@ -97,7 +105,9 @@ absl::StatusOr<DescriptorBytes> ExtractDescriptor(const mesh::TriangleMesh& mesh
   if (!norm.ok()) return norm;
   std::vector<uint8_t> images;
   absl::Status rendered =
-      renderer->RenderSilhouettes(normalized, AllViewDirections(), kImageSize, &images);
+      options.silhouettes == SilhouetteRenderer::kOsMesa
+          ? renderer->RenderSilhouettesOsMesa(normalized, AllViewDirections(), kImageSize, &images)
+          : renderer->RenderSilhouettes(normalized, AllViewDirections(), kImageSize, &images);
   if (!rendered.ok()) return rendered;
   const size_t pixels = size_t{kImageSize} * kImageSize;
   if (images.size() != pixels * kImages) {

@@ -18,11 +18,27 @@ namespace lightbone::lfd {
 // kDescriptorBytes bytes, layout in layout.h.
 using DescriptorBytes = std::vector<uint8_t>;
 
+// Which rasterizer draws the 100 silhouettes. Both give the same images up to pixels whose
+// centers lie exactly on a projected edge (tested), and the same retrieval figures
+// (BENCHMARKS.md); the scan converter costs 6-10x less CPU than OSMesa's llvmpipe.
+enum class SilhouetteRenderer {
+  kScanConverter,  // Renderer::RenderSilhouettes, Lightbone's own
+  kOsMesa,         // Renderer::RenderSilhouettesOsMesa, the paper's OpenGL route
+};
+
+struct ExtractOptions {
+  SilhouetteRenderer silhouettes = SilhouetteRenderer::kScanConverter;
+};
+
 // The LightField descriptor of `mesh` (sec. 2.5): normalized to the unit sphere, rendered
 // into 100 silhouettes of 256 x 256, one record per silhouette. InvalidArgument for an
 // invalid mesh (mesh::Validate) or one without extent.
 absl::StatusOr<DescriptorBytes> ExtractDescriptor(const mesh::TriangleMesh& mesh,
-                                                  render::Renderer* renderer);
+                                                  render::Renderer* renderer,
+                                                  const ExtractOptions& options = {});
+
+// Parses "raster" / "osmesa" (flag values); InvalidArgument otherwise.
+absl::StatusOr<SilhouetteRenderer> ParseSilhouetteRenderer(const std::string& name);
 
 // Features of 2D drawings for sketch queries (sec. 3.3): each image (PNG, JPEG or BMP, at
 // most 4096 x 4096, checked on the header before decoding) is binarized (Otsu; the paper

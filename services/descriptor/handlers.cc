@@ -58,7 +58,8 @@ absl::StatusOr<mesh::TriangleMesh> LoadMesh(const v1::MeshFile& file) {
 
 }  // namespace
 
-absl::Status HandleExtract(const v1::ExtractRequest& request, v1::ExtractResponse* response) {
+absl::Status HandleExtract(const v1::ExtractRequest& request, v1::ExtractResponse* response,
+                           const lfd::ExtractOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   int thumbnail_size = 0;
   if (request.want_thumbnail()) {
@@ -66,7 +67,7 @@ absl::Status HandleExtract(const v1::ExtractRequest& request, v1::ExtractRespons
   }
   LB_ASSIGN_OR_RETURN(mesh::TriangleMesh mesh, LoadMesh(request.mesh()));
   LB_ASSIGN_OR_RETURN(render::Renderer * renderer, render::ThreadRenderer());
-  auto lfd = lfd::ExtractDescriptor(mesh, renderer);
+  auto lfd = lfd::ExtractDescriptor(mesh, renderer, options);
   if (!lfd.ok()) return AboutMesh(request.mesh(), lfd.status());
   if (lfd->size() != lfd::kDescriptorBytes) {
     return absl::InternalError(absl::StrCat("descriptor has ", lfd->size(), " bytes, expected ",

@@ -11,6 +11,7 @@
 #include <cstdint>
 
 #include "absl/status/status.h"
+#include "common/lfd/descriptor.h"
 #include "lightbone/v1/descriptor.pb.h"
 
 namespace lightbone::descriptor {
@@ -26,7 +27,9 @@ inline constexpr size_t kMaxSketchImageBytes = size_t{16} << 20;
 // the mesh counts and the wall time. InvalidArgument names the problem (empty data, file
 // name too long, thumbnail size out of range, unparsable or degenerate mesh);
 // ResourceExhausted for meshes over the loader's limits.
-absl::Status HandleExtract(const v1::ExtractRequest& request, v1::ExtractResponse* response);
+// `options` picks the silhouette rasterizer (the service's --silhouette_renderer flag).
+absl::Status HandleExtract(const v1::ExtractRequest& request, v1::ExtractResponse* response,
+                           const lfd::ExtractOptions& options = {});
 
 // Features of 1..kMaxSketchImages drawings, each at most kMaxSketchImageBytes.
 absl::Status HandleExtractSketch(const v1::ExtractSketchRequest& request,

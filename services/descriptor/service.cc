@@ -111,8 +111,9 @@ absl::Status RunOnPool(WorkerPool* pool, std::shared_ptr<std::atomic<int64_t>> s
 
 }  // namespace
 
-DescriptorServiceImpl::DescriptorServiceImpl(int workers)
-    : pool_(std::make_unique<WorkerPool>(
+DescriptorServiceImpl::DescriptorServiceImpl(int workers, lfd::ExtractOptions options)
+    : options_(options),
+      pool_(std::make_unique<WorkerPool>(
           workers > 0 ? workers : std::max(1u, std::thread::hardware_concurrency()))) {}
 
 DescriptorServiceImpl::~DescriptorServiceImpl() = default;
@@ -127,7 +128,10 @@ grpc::Status DescriptorServiceImpl::Extract(grpc::ServerContext* ctx,
   log.Add("bytes", static_cast<double>(request->mesh().data().size()));
   const absl::Status status = RunOnPool(
       pool_.get(), skipped_, ctx,
-      [req = *request](v1::ExtractResponse* out) { return HandleExtract(req, out); }, response);
+      [req = *request, options = options_](v1::ExtractResponse* out) {
+        return HandleExtract(req, out, options);
+      },
+      response);
   if (status.ok()) {
     log.Add("faces", static_cast<double>(response->face_count()));
     log.Add("extract_ms", response->extract_ms());

@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <memory>
 
+#include "common/lfd/descriptor.h"
 #include "lightbone/v1/descriptor.grpc.pb.h"
 
 namespace lightbone::descriptor {
@@ -21,7 +22,8 @@ class WorkerPool;
 class DescriptorServiceImpl final : public v1::DescriptorService::Service {
  public:
   // `workers` <= 0 means the hardware concurrency.
-  explicit DescriptorServiceImpl(int workers);
+  // `options` applies to every Extract (e.g. which rasterizer draws the silhouettes).
+  explicit DescriptorServiceImpl(int workers, lfd::ExtractOptions options = {});
   ~DescriptorServiceImpl() override;
 
   int workers() const;
@@ -37,6 +39,7 @@ class DescriptorServiceImpl final : public v1::DescriptorService::Service {
                          v1::ThumbnailResponse* response) override;
 
  private:
+  lfd::ExtractOptions options_;
   std::unique_ptr<WorkerPool> pool_;
   std::shared_ptr<std::atomic<int64_t>> skipped_ = std::make_shared<std::atomic<int64_t>>(0);
 };

@@ -7,7 +7,7 @@
 // Queries: every model whose class is not "misc" and has at least 2 members, ranked
 // against all other models (misc included).
 // Usage: lightbone-lfd-eval --tsv furniture-dev.tsv --root data/furniture [--threads 2]
-//        [--per-class]
+//        [--per-class] [--renderer raster|osmesa]
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -56,14 +56,23 @@ int main(int argc, char** argv) {
   std::string tsv, root = ".";
   int threads = 2;
   bool per_class = false;
+  lfd::ExtractOptions extract;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--tsv" && i + 1 < argc) tsv = argv[++i];
     else if (a == "--root" && i + 1 < argc) root = argv[++i];
     else if (a == "--threads" && i + 1 < argc) threads = std::max(1, std::atoi(argv[++i]));
     else if (a == "--per-class") per_class = true;
+    else if (a == "--renderer" && i + 1 < argc) {
+      auto r = lfd::ParseSilhouetteRenderer(argv[++i]);
+      if (!r.ok()) {
+        std::fprintf(stderr, "%s\n", std::string(r.status().message()).c_str());
+        return 2;
+      }
+      extract.silhouettes = *r;
+    }
     else {
-      std::fprintf(stderr, "usage: %s --tsv FILE --root DIR [--threads N] [--per-class]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s --tsv FILE --root DIR [--threads N] [--per-class] [--renderer raster|osmesa]\n", argv[0]);
       return 2;
     }
   }
@@ -112,7 +121,7 @@ int main(int argc, char** argv) {
           continue;
         }
         const double c0 = ThreadCpuSeconds();
-        auto d = lfd::ExtractDescriptor(*m, *r);
+        auto d = lfd::ExtractDescriptor(*m, *r, extract);
         cpu[i] = ThreadCpuSeconds() - c0;
         if (!d.ok()) {
           std::fprintf(stderr, "skip %s: %s\n", rows[i].model.c_str(),

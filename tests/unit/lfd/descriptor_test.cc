@@ -127,6 +127,27 @@ TEST(ExtractDescriptor, PoseInvariantAndDiscriminative) {
   }
 }
 
+// The OSMesa route (the paper's OpenGL rendering) and Lightbone's scan converter draw the
+// same silhouettes up to pixels whose centers lie exactly on an edge, so a model's two
+// descriptors are far closer to each other than to a rotated copy of the model.
+TEST(ExtractDescriptor, OsMesaAndScanConverterAgree) {
+  ExtractOptions osmesa;
+  osmesa.silhouettes = SilhouetteRenderer::kOsMesa;
+  for (const std::string name : {"pig.off", "elephant.off", "cube.off"}) {
+    const mesh::TriangleMesh m = Load(name);
+    const DescriptorBytes raster = Extract(m);
+    auto gl = ExtractDescriptor(m, R(), osmesa);
+    ASSERT_TRUE(gl.ok()) << gl.status();
+    const uint32_t between = ModelDistance(raster.data(), gl->data());
+    const uint32_t posed = ModelDistance(raster.data(), Extract(RandomPose(m, 7)).data());
+    std::printf("%s: raster vs osmesa %u, vs a posed copy %u\n", name.c_str(), between, posed);
+    EXPECT_LT(between * 4, posed + 4) << name;
+  }
+  EXPECT_EQ(*ParseSilhouetteRenderer("osmesa"), SilhouetteRenderer::kOsMesa);
+  EXPECT_EQ(*ParseSilhouetteRenderer("raster"), SilhouetteRenderer::kScanConverter);
+  EXPECT_EQ(ParseSilhouetteRenderer("vulkan").status().code(), absl::StatusCode::kInvalidArgument);
+}
+
 TEST(ExtractDescriptor, RejectsInvalidMeshes) {
   mesh::TriangleMesh empty;
   EXPECT_EQ(ExtractDescriptor(empty, R()).status().code(), absl::StatusCode::kInvalidArgument);
