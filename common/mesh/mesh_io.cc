@@ -321,6 +321,28 @@ constexpr unsigned kPostProcess = aiProcess_Triangulate | aiProcess_JoinIdentica
                                   aiProcess_PreTransformVertices | aiProcess_SortByPType |
                                   aiProcess_ValidateDataStructure;
 
+// assimp 5.2's OBJ importer puts the `l` (line) records of a group into the same aiMesh
+// as its faces without setting aiPrimitiveType_LINE, and aiProcess_ValidateDataStructure
+// then refuses the whole file (4 of the Scopia catalogue's models). Recomputing each
+// mesh's primitive types from its faces lets aiProcess_SortByPType split the lines off
+// and drop them (AI_CONFIG_PP_SBP_REMOVE), as for any other file with lines.
+void FixPrimitiveTypes(aiScene* scene) {
+  if (scene == nullptr || scene->mMeshes == nullptr) return;
+  for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
+    aiMesh* am = scene->mMeshes[m];
+    if (am == nullptr || am->mFaces == nullptr) continue;
+    unsigned types = 0;
+    for (unsigned f = 0; f < am->mNumFaces; ++f) {
+      const unsigned n = am->mFaces[f].mNumIndices;
+      types |= n == 1   ? aiPrimitiveType_POINT
+               : n == 2 ? aiPrimitiveType_LINE
+               : n == 3 ? aiPrimitiveType_TRIANGLE
+                        : aiPrimitiveType_POLYGON;
+    }
+    am->mPrimitiveTypes = types;
+  }
+}
+
 std::string ImporterError(const Assimp::Importer& importer) {
   const char* e = importer.GetErrorString();
   return (e != nullptr && *e != '\0') ? std::string(e) : std::string("unknown error");
@@ -435,6 +457,7 @@ absl::StatusOr<TriangleMesh> ImportWithAssimp(std::string_view bytes, std::strin
           absl::StrCat("cannot parse mesh '", std::string(filename), "': ",
                        ImporterError(importer)));
     }
+    FixPrimitiveTypes(const_cast<aiScene*>(scene));
     scene = importer.ApplyPostProcessing(kPostProcess);
     if (scene == nullptr) {
       return absl::InvalidArgumentError(

@@ -253,6 +253,25 @@ TEST(MeshIoTest, ObjFromMemoryNeverReadsOtherFiles) {
   EXPECT_EQ(m->VertexCount(), 4u);
 }
 
+// Two-vertex 'f' records (degenerate faces some exporters write for edges) sit in the
+// same group as triangles; assimp's OBJ importer does not flag them as lines and its
+// validation used to refuse the file. They are dropped, the triangles kept.
+TEST(MeshIoTest, ObjWithTwoVertexFacesKeepsItsTriangles) {
+  const std::string obj =
+      "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 4\nf 1 2 4\nf 2 3\n";
+  absl::StatusOr<TriangleMesh> m = LoadMeshFromMemory(obj, "edges.obj");
+  ASSERT_TRUE(m.ok()) << m.status();
+  EXPECT_EQ(m->FaceCount(), 2u);
+  // The catalogue's models of this kind load with their triangles.
+  for (const std::string name : {"coffee_table", "tv", "little_lamp2", "vase5"}) {
+    const std::string path =
+        testing::FurnitureRoot() + "/Scopia/scopia/" + name + "/" + name + ".obj";
+    absl::StatusOr<TriangleMesh> f = LoadMeshFile(path);
+    ASSERT_TRUE(f.ok()) << name << ": " << f.status();
+    EXPECT_GT(f->FaceCount(), 100u) << name;
+  }
+}
+
 TEST(MeshIoTest, PlyFiles) {
   const TriangleMesh sphere = Load(testing::CgalMesh("sphere.ply"));
   EXPECT_GT(sphere.FaceCount(), 100u);
