@@ -25,6 +25,7 @@ function(lightbone_add_integration name script)
     TIMEOUT ${I_TIMEOUT}
     # The services are CPU-bound: give each stack both cores rather than overload them.
     PROCESSORS ${I_PROCESSORS}
+    SKIP_RETURN_CODE 77
     ENVIRONMENT "LIGHTBONE_SOURCE_DIR=${PROJECT_SOURCE_DIR};LIGHTBONE_BIN=${CMAKE_BINARY_DIR}/bin;LIGHTBONE_TEST_TOOLS=${CMAKE_BINARY_DIR}/bin/tests")
 endfunction()
 

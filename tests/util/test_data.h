@@ -38,6 +38,11 @@ inline std::string FurnitureLabels() { return SharedDir() + "/data/furniture-dev
 
 inline bool Exists(const std::string& path) { return std::filesystem::exists(path); }
 
+// The labelled catalogue lives only in the shared folder beside the checkout (CI has
+// it). Tests that need it skip, saying why, on a machine without that folder; any other
+// missing data is a failure.
+inline bool HaveSharedDir() { return Exists(SharedDir()); }
+
 inline std::string MissingDataHint(const std::string& path) {
   return "missing test data " + path + ": run scripts/fetch-data.sh (or tests/run.sh)";
 }

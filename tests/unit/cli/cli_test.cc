@@ -67,6 +67,7 @@ TEST(ParseLabelsTest, Errors) {
 }
 
 TEST(ParseLabelsTest, RealFurnitureCatalogue) {
+  if (!testing::HaveSharedDir()) GTEST_SKIP() << "no shared folder at " << testing::SharedDir();
   const std::string path = testing::FurnitureLabels();
   ASSERT_TRUE(testing::Exists(path)) << testing::MissingDataHint(path);
   std::ifstream in(path);
