@@ -59,7 +59,7 @@ files=$(awk -F'\t' 'NR > 1 && $4 != "misc" { print $5 }' "$TSV" | head -n "$QUER
 : > "$WORK/mesh.tsv"
 for f in $files; do
   s=$(date +%s%N)
-  out=$("$LB" --gateway "$GW" --json search -k 10 "$DATA/furniture/$f")
+  out=$("$LB" --gateway "$GW" --json search -k 10 "$DATA/furniture/$f") || { echo "query $f failed" >&2; continue; }
   e=$(date +%s%N)
   echo "$out" | jq -r --arg wall "$(( (e - s) / 1000 ))" '[.describe_ms, .search_ms, ($wall|tonumber/1000)] | @tsv' >> "$WORK/mesh.tsv"
 done
@@ -72,7 +72,7 @@ if [ -x "$DRAW" ]; then
     "$DRAW" "$WORK/$shape.png" "$shape" >/dev/null 2>&1 || continue
     for rep in 1 2 3 4 5; do
       s=$(date +%s%N)
-      out=$("$LB" --gateway "$GW" --json search -k 10 --sketch "$WORK/$shape.png")
+      out=$("$LB" --gateway "$GW" --json search -k 10 --sketch "$WORK/$shape.png") || continue
       e=$(date +%s%N)
       echo "$out" | jq -r --arg wall "$(( (e - s) / 1000 ))" '[.describe_ms, .search_ms, ($wall|tonumber/1000)] | @tsv' >> "$WORK/sketch.tsv"
     done
