@@ -82,6 +82,25 @@ check_eq "second up exit status" 0 "$?"
 check "second up says already running" grep -q "already running" <<<"$out"
 check "status shows every service up" stack status
 
+log "a frozen (SIGSTOPped) shard: the answer is partial within the shard deadline, no hang"
+frozen="$(pid_of shard-0)"
+kill -STOP "$frozen"
+t0=$(date +%s%N)
+ans="$(cli --json --timeout 20 search --id "$(id_of "$M/pig.off")" -k 20 --shard-timeout-ms 1500)"
+t1=$(date +%s%N)
+kill -CONT "$frozen"
+check_eq "search with a frozen shard is partial" true "$(jq -r '.partial' <<<"$ans")"
+check_eq "shards answered with one frozen" "$((SHARD_COUNT - 1))/$SHARD_COUNT" \
+  "$(jq -r '"\(.shards_answered)/\(.shards_total)"' <<<"$ans")"
+check "the failure names shard 0 as past its deadline" \
+  jqe '.failures | map(select(.shard == 0 and (.error | test("DEADLINE")))) | length == 1' <<<"$ans"
+# 1.5 s shard deadline; generous bound for a loaded 2-core machine, far below the 20 s
+# client deadline a hang would run into.
+check "answered without waiting for the frozen shard" test $(( (t1 - t0) / 1000000 )) -lt 10000
+ans="$(cli --json search --id "$(id_of "$M/pig.off")" -k 20)"
+check_eq "the thawed shard answers again" "false $SHARD_COUNT/$SHARD_COUNT" \
+  "$(jq -r '"\(.partial) \(.shards_answered)/\(.shards_total)"' <<<"$ans")"
+
 log "kill -9 one shard: answers are partial, the gateway stays up"
 victim=""
 for ((i = 0; i < SHARD_COUNT; i++)); do
