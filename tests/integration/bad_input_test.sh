@@ -7,6 +7,8 @@ source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 
 M="$DATA/cgal/meshes"
 need_data "$M/eight.off" "$M/pig.off"
+# A small message limit on the gateway, so that an oversized request is cheap to make.
+export LIGHTBONE_GATEWAY_ARGS="--max_message_mb=2"
 start_stack 2
 
 head -c 6000 /dev/urandom >"$WORK/x.obj"
@@ -28,6 +30,13 @@ for f in x.obj noise.off truncated.off nan.off inf.off empty.off bad-index.off n
   check "ingest $f reports INVALID_ARGUMENT" grep -q INVALID_ARGUMENT "$WORK/$f.out"
   grep -m 1 -E 'INVALID_ARGUMENT|error' "$WORK/$f.out" | cut -c1-200 | sed 's/^ */      /'
 done
+
+log "an oversized request"
+head -c $((3 * 1024 * 1024)) /dev/urandom >"$WORK/huge.obj"
+cli ingest "$WORK/huge.obj" >"$WORK/huge.out" 2>&1
+check "ingest of a 3 MiB file over a 2 MiB limit reports RESOURCE_EXHAUSTED" \
+  grep -q RESOURCE_EXHAUSTED "$WORK/huge.out"
+grep -m 1 RESOURCE_EXHAUSTED "$WORK/huge.out" | cut -c1-200 | sed 's/^ */      /'
 
 log "bad queries"
 cli search "$WORK/nan.off" >"$WORK/search-nan.out" 2>&1
