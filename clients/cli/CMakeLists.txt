@@ -8,4 +8,4 @@ target_link_libraries(lightbone_cli_lib
 
 add_executable(lightbone main.cc)
 target_link_libraries(lightbone PRIVATE lightbone_cli_lib lightbone_protos lightbone_health_proto
-  CLI11::CLI11 gRPC::grpc++ absl::strings absl::str_format absl::time)
+  lightbone_mesh CLI11::CLI11 gRPC::grpc++ absl::strings absl::str_format absl::time)

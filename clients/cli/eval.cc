@@ -116,6 +116,50 @@ std::string EvalText(const EvalReport& report) {
   return out;
 }
 
+SelfRankReport SelfRanks(const std::vector<LabelRow>& rows, const std::vector<bool>& ingested,
+                         const std::vector<Ranking>& rankings) {
+  SelfRankReport self;
+  const std::vector<bool> query = QueryRows(rows, ingested);
+  double rank_sum = 0;
+  for (size_t q = 0; q < rows.size(); ++q) {
+    if (!query[q]) continue;
+    const Ranking& hits = rankings[q];
+    size_t rank = hits.size() + 1;
+    for (size_t r = 0; r < hits.size(); ++r) {
+      if (hits[r].first == rows[q].id) {
+        rank = r + 1;
+        break;
+      }
+    }
+    ++self.queries;
+    self.first += rank == 1 ? 1 : 0;
+    self.missing += rank > hits.size() ? 1 : 0;
+    rank_sum += static_cast<double>(rank);
+  }
+  if (self.queries > 0) {
+    self.rank1 = static_cast<double>(self.first) / static_cast<double>(self.queries);
+    self.mean_rank = rank_sum / static_cast<double>(self.queries);
+  }
+  return self;
+}
+
+void AddSelfRankJson(const SelfRankReport& self, const std::string& perturb, nlohmann::json* out) {
+  (*out)["perturb"] = perturb;
+  (*out)["self_rank1"] = self.rank1;
+  (*out)["self_mean_rank"] = self.mean_rank;
+  (*out)["self_missing"] = self.missing;
+}
+
+std::string SelfRankText(const SelfRankReport& self, const std::string& perturb) {
+  std::string out = absl::StrFormat(
+      "perturbation %s: original ranked first for %.1f%% of queries (%d/%d), mean rank %.2f\n",
+      perturb, 100 * self.rank1, self.first, self.queries, self.mean_rank);
+  if (self.missing > 0) {
+    absl::StrAppendFormat(&out, "(%d original(s) were not among the hits)\n", self.missing);
+  }
+  return out;
+}
+
 std::string DistanceMatrixTsv(const std::vector<LabelRow>& rows, const std::vector<bool>& ingested,
                               const std::vector<Ranking>& rankings) {
   absl::flat_hash_map<std::string, size_t> row_of;

@@ -53,6 +53,28 @@ nlohmann::json EvalJson(const EvalReport& report);
 // The overall measures, the per-class table and the mean query time, for people.
 std::string EvalText(const EvalReport& report);
 
+// Robustness evaluation (`eval --perturb`): each query is a perturbed copy of its row's
+// model, searched by mesh, so its own original is among the hits. ScoreEval drops it from
+// the ranking (the measures then compare with the unperturbed eval); SelfRanks records
+// where it stood among ALL hits of the answer (other models of the cluster included).
+struct SelfRankReport {
+  size_t queries = 0;       // query rows scored
+  size_t first = 0;         // queries whose original was hit 1
+  size_t missing = 0;       // queries whose original was not among the hits at all
+  double rank1 = 0;         // first / queries
+  double mean_rank = 0;     // mean 1-based rank of the original; missing: hits + 1
+};
+
+// Reads `rankings[i]` for the query rows (QueryRows) only.
+SelfRankReport SelfRanks(const std::vector<LabelRow>& rows, const std::vector<bool>& ingested,
+                         const std::vector<Ranking>& rankings);
+
+// Adds "perturb", "self_rank1", "self_mean_rank" and "self_missing" to an EvalJson object.
+void AddSelfRankJson(const SelfRankReport& self, const std::string& perturb, nlohmann::json* out);
+
+// "perturbation similarity: original ranked first for 97.1% of queries, mean rank 1.08\n".
+std::string SelfRankText(const SelfRankReport& self, const std::string& perturb);
+
 // The N x N distance matrix in row order, tab-separated, one line per row: 0 on the
 // diagonal (for ingested rows), the distance from row i's ranking to row j, "nan" where
 // unknown (row not ingested, or j not in i's ranking).

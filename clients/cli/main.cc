@@ -11,6 +11,7 @@
 #include <iostream>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -27,6 +28,8 @@
 #include "clients/cli/output.h"
 #include "clients/cli/progress.h"
 #include "clients/cli/tsv.h"
+#include "common/mesh/mesh_io.h"
+#include "common/mesh/perturb.h"
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "lightbone/v1/gateway.grpc.pb.h"
 #include "nlohmann/json.hpp"
@@ -584,7 +587,38 @@ struct EvalArgs {
   std::string matrix;
   int k = 0;
   int jobs = 2;
+  std::string perturb;  // empty: plain eval by id
+  uint64_t seed = 1;
 };
+
+// eval --perturb: loads row i's model from disk, perturbs it (seed + i) and searches the
+// cluster with the perturbed mesh. Fills `ranking` with every hit (the original included).
+grpc::Status PerturbedSearch(const Gateway& gateway, const std::string& path,
+                             mesh::Perturbation perturbation, uint64_t seed, uint32_t k,
+                             Ranking* ranking, bool* partial) {
+  auto loaded = mesh::LoadMeshFile(path);
+  if (!loaded.ok()) {
+    return grpc::Status(grpc::StatusCode::FAILED_PRECONDITION,
+                        absl::StrCat("cannot load ", path, " locally: ", loaded.status().message()));
+  }
+  auto perturbed = mesh::ApplyPerturbation(perturbation, *loaded, seed);
+  if (!perturbed.ok()) {
+    return grpc::Status(grpc::StatusCode::FAILED_PRECONDITION,
+                        absl::StrCat("cannot perturb ", path, ": ", perturbed.status().message()));
+  }
+  v1::SearchRequest request;
+  request.mutable_mesh()->set_data(mesh::ToOffString(*perturbed));
+  request.mutable_mesh()->set_filename("perturbed.off");
+  request.set_k(k);
+  request.set_allow_partial(true);
+  v1::SearchResponse response;
+  auto ctx = gateway.Context(kSearchSeconds);
+  const grpc::Status status = gateway.stub()->Search(ctx.get(), request, &response);
+  if (!status.ok()) return status;
+  *partial = response.partial();
+  for (const v1::Hit& hit : response.hits()) ranking->emplace_back(hit.id(), hit.distance());
+  return grpc::Status::OK;
+}
 
 int RunEval(const Globals& globals, const EvalArgs& args) {
   auto text = ReadFile(args.labels);
@@ -593,6 +627,12 @@ int RunEval(const Globals& globals, const EvalArgs& args) {
   if (!parsed.ok()) return Fail(absl::StrCat(args.labels, ": ", parsed.status().message()));
   const std::vector<LabelRow>& rows = *parsed;
   if (rows.empty()) return Fail(absl::StrCat(args.labels, ": no rows"));
+  std::optional<mesh::Perturbation> perturbation;
+  if (!args.perturb.empty()) {
+    auto p = mesh::ParsePerturbation(args.perturb);
+    if (!p.ok()) return Fail(std::string(p.status().message()));
+    perturbation = *p;
+  }
   Gateway gateway(globals);
 
   // 1. Ingest every row; a model already stored under its id is reused.
@@ -647,7 +687,33 @@ int RunEval(const Globals& globals, const EvalArgs& args) {
   std::vector<double> query_ms(rows.size(), 0);
   size_t partial = 0;
   std::vector<std::string> query_errors;
-  {
+  if (perturbation.has_value()) {
+    // Each query is a perturbed copy of its row's model, searched by mesh; the copies are
+    // made and sent on `jobs` threads.
+    Progress progress(absl::StrCat("eval: search (", args.perturb, ")"), to_query.size());
+    std::mutex mu;
+    ParallelFor(to_query.size(), args.jobs, [&](size_t n) {
+      const size_t i = to_query[n];
+      const std::string path = (fs::path(args.root) / rows[i].model).string();
+      Ranking ranking;
+      bool was_partial = false;
+      const auto start = Clock::now();
+      const grpc::Status status = PerturbedSearch(gateway, path, *perturbation, args.seed + i, k,
+                                                  &ranking, &was_partial);
+      const double ms = MsSince(start);
+      {
+        std::lock_guard<std::mutex> lock(mu);
+        query_ms[i] = ms;
+        if (status.ok()) {
+          rankings[i] = std::move(ranking);
+          partial += was_partial ? 1 : 0;
+        } else {
+          query_errors.push_back(absl::StrCat(rows[i].id, ": ", Describe(status)));
+        }
+      }
+      progress.Step(!status.ok());
+    });
+  } else {
     Progress progress("eval: search", to_query.size());
     for (size_t i : to_query) {
       v1::SearchRequest request;
@@ -680,6 +746,8 @@ int RunEval(const Globals& globals, const EvalArgs& args) {
 
   // 3. Score and report.
   const EvalReport report = ScoreEval(rows, ingested, rankings, query_ms);
+  SelfRankReport self;
+  if (perturbation.has_value()) self = SelfRanks(rows, ingested, rankings);
   if (!args.matrix.empty()) {
     const absl::Status written = WriteFile(args.matrix, DistanceMatrixTsv(rows, ingested, rankings));
     if (!written.ok()) return Fail(std::string(written.message()));
@@ -690,9 +758,14 @@ int RunEval(const Globals& globals, const EvalArgs& args) {
     out["reused"] = reused;
     out["partial_answers"] = partial;
     out["ingest_failures"] = failures;
+    if (perturbation.has_value()) {
+      AddSelfRankJson(self, args.perturb, &out);
+      out["seed"] = args.seed;
+    }
     std::cout << out.dump(2) << "\n";
   } else {
     std::cout << EvalText(report);
+    if (perturbation.has_value()) std::cout << SelfRankText(self, args.perturb);
     if (reused > 0) std::printf("(%zu model(s) were already stored and reused)\n", reused);
     if (!args.matrix.empty()) std::printf("wrote distance matrix %s\n", args.matrix.c_str());
   }
@@ -801,8 +874,23 @@ int Main(int argc, char** argv) {
                        "Also write the N x N distance matrix (TSV row order, nan = unknown)");
   eval_cmd->add_option("-k,--k", eval_args.k,
                        "Hits per query (default: the whole catalogue, at most 10000)");
-  eval_cmd->add_option("-j,--jobs", eval_args.jobs, "Parallel ingests (default 2)")
+  eval_cmd->add_option("-j,--jobs", eval_args.jobs,
+                       "Parallel ingests (and perturbed searches) (default 2)")
       ->check(CLI::Range(1, 64));
+  auto* perturb_opt = eval_cmd->add_option(
+      "--perturb", eval_args.perturb,
+      "Robustness evaluation (paper sec. 4.3): query with a perturbed copy of each model, "
+      "loaded from --root and searched by mesh: similarity (uniform random rotation, "
+      "translation up to 10 bounding-box diagonals per axis, scale 0.1..10 log-uniform, "
+      "mirrored half of the time), noise (each coordinate moved up to 3% of the diagonal) "
+      "or decimate (20% of the faces deleted). The original is removed from each ranking "
+      "before scoring; --json adds perturb, seed, self_rank1 (fraction of queries whose "
+      "original is hit 1), self_mean_rank and self_missing");
+  perturb_opt->check(CLI::IsMember({"similarity", "noise", "decimate"}));
+  eval_cmd->add_option("--seed", eval_args.seed,
+                       "Seed of the perturbations (row i uses seed + i; default 1)")
+      ->needs(perturb_opt);
+  perturb_opt->excludes(eval_cmd->get_option("--matrix"));
 
   try {
     app.parse(argc, argv);

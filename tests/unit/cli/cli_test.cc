@@ -155,6 +155,74 @@ TEST(ScoreEvalTest, HandComputedMeasures) {
   EXPECT_NE(EvalText(report).find("NN 0.500"), std::string::npos) << EvalText(report);
 }
 
+// eval --perturb: a mesh query's answer contains its own original. It is removed before
+// scoring, so the measures equal those of the same ranking without it (what an id query,
+// which the cluster answers without itself, would give); its rank is reported apart.
+TEST(PerturbedEvalTest, OriginalRemovedBeforeScoringAndRankedApart) {
+  const auto rows = Rows({{"a1", "a"}, {"a2", "a"}, {"a3", "a"}, {"b1", "b"}, {"b2", "b"},
+                          {"m", "misc"}});
+  const std::vector<bool> ingested(6, true);
+  // Rankings as an id query returns them (self excluded).
+  std::vector<Ranking> by_id(6);
+  by_id[0] = {{"a2", 1}, {"b1", 2}, {"a3", 3}, {"b2", 4}, {"m", 5}};
+  by_id[1] = {{"b1", 1}, {"a1", 2}, {"a3", 3}, {"m", 4}, {"b2", 5}};
+  by_id[2] = {{"m", 1}, {"b1", 2}, {"b2", 3}, {"a1", 4}, {"a2", 5}};
+  by_id[3] = {{"b2", 1}, {"a1", 2}, {"a2", 3}, {"a3", 4}, {"m", 5}};
+  by_id[4] = {{"a1", 1}, {"a2", 2}, {"b1", 3}, {"a3", 4}, {"m", 5}};
+  // The perturbed answers: the same order with the original inserted at rank 1, 1, 3, 6
+  // (last) and missing (b2's answer was cut before reaching it).
+  std::vector<Ranking> perturbed = by_id;
+  auto insert_at = [&](size_t row, size_t rank) {
+    perturbed[row].insert(perturbed[row].begin() + static_cast<long>(rank - 1),
+                          {rows[row].id, 0.5});
+  };
+  insert_at(0, 1);
+  insert_at(1, 1);
+  insert_at(2, 3);
+  insert_at(3, 6);
+  const std::vector<double> ms(6, 1);
+  const EvalReport plain = ScoreEval(rows, ingested, by_id, ms);
+  const EvalReport robust = ScoreEval(rows, ingested, perturbed, ms);
+  EXPECT_EQ(robust.queries, 5u);
+  EXPECT_DOUBLE_EQ(robust.overall.nn, plain.overall.nn);
+  EXPECT_DOUBLE_EQ(robust.overall.ft, plain.overall.ft);
+  EXPECT_DOUBLE_EQ(robust.overall.st, plain.overall.st);
+  EXPECT_DOUBLE_EQ(robust.overall.e, plain.overall.e);
+  EXPECT_DOUBLE_EQ(robust.overall.dcg, plain.overall.dcg);
+  // Hand check of NN: a1 (a2 first), b1 (b2 first) relevant; a2, a3, b2 not.
+  EXPECT_DOUBLE_EQ(robust.overall.nn, 2.0 / 5);
+
+  const SelfRankReport self = SelfRanks(rows, ingested, perturbed);
+  EXPECT_EQ(self.queries, 5u);  // misc is not a query
+  EXPECT_EQ(self.first, 2u);
+  EXPECT_EQ(self.missing, 1u);
+  EXPECT_DOUBLE_EQ(self.rank1, 2.0 / 5);
+  // Ranks 1, 1, 3, 6 and, for b2, its 5 hits + 1.
+  EXPECT_DOUBLE_EQ(self.mean_rank, (1 + 1 + 3 + 6 + 6) / 5.0);
+
+  nlohmann::json json = EvalJson(robust);
+  AddSelfRankJson(self, "noise", &json);
+  EXPECT_EQ(json["perturb"], "noise");
+  EXPECT_DOUBLE_EQ(json["self_rank1"].get<double>(), 0.4);
+  EXPECT_DOUBLE_EQ(json["self_mean_rank"].get<double>(), 17.0 / 5);
+  EXPECT_EQ(json["self_missing"], 1);
+  EXPECT_DOUBLE_EQ(json["nn"].get<double>(), 0.4);
+  const std::string text = SelfRankText(self, "noise");
+  EXPECT_NE(text.find("perturbation noise: original ranked first for 40.0% of queries (2/5), "
+                      "mean rank 3.40"),
+            std::string::npos)
+      << text;
+  EXPECT_NE(text.find("1 original(s) were not among the hits"), std::string::npos) << text;
+}
+
+TEST(PerturbedEvalTest, NoQueriesGivesZeros) {
+  const auto rows = Rows({{"a1", "a"}, {"m", "misc"}});
+  const SelfRankReport self = SelfRanks(rows, {true, true}, std::vector<Ranking>(2));
+  EXPECT_EQ(self.queries, 0u);
+  EXPECT_DOUBLE_EQ(self.rank1, 0);
+  EXPECT_DOUBLE_EQ(self.mean_rank, 0);
+}
+
 TEST(DistanceMatrixTest, RowOrderDiagonalAndUnknowns) {
   const auto rows = Rows({{"x", "a"}, {"y", "a"}, {"z", "b"}});
   const std::vector<bool> ingested = {true, true, false};
