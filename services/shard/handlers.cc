@@ -77,7 +77,15 @@ absl::Status ValidateId(const std::string& id) {
   return absl::OkStatus();
 }
 
-absl::StatusOr<std::unique_ptr<ShardState>> OpenShard(const std::string& data_dir) {
+absl::StatusOr<IndexKind> ParseIndexKind(const std::string& name) {
+  if (name == "flat") return IndexKind::kFlat;
+  if (name == "cascade") return IndexKind::kCascade;
+  return absl::InvalidArgumentError(
+      absl::StrCat("unknown index kind \"", name, "\" (expected flat or cascade)"));
+}
+
+absl::StatusOr<std::unique_ptr<ShardState>> OpenShard(const std::string& data_dir,
+                                                      IndexKind kind) {
   const auto start = std::chrono::steady_clock::now();
   if (data_dir.empty()) return absl::InvalidArgumentError("data dir is empty");
   std::error_code ec;
@@ -87,9 +95,14 @@ absl::StatusOr<std::unique_ptr<ShardState>> OpenShard(const std::string& data_di
         absl::StrCat("cannot create data dir ", data_dir, ": ", ec.message()));
   }
   auto state = std::make_unique<ShardState>();
+  if (kind == IndexKind::kCascade) {
+    state->index = std::make_unique<index::CascadeIndex>();
+  } else {
+    state->index = std::make_unique<index::FlatIndex>();
+  }
   LB_ASSIGN_OR_RETURN(state->store, index::ShardStore::Open(data_dir));
   LB_ASSIGN_OR_RETURN(state->rebuild,
-                      index::RebuildIndex(*state->store, kDescriptorVersion, &state->index));
+                      index::RebuildIndex(*state->store, kDescriptorVersion, state->index.get()));
   state->startup_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   return state;
@@ -116,7 +129,7 @@ absl::Status HandlePut(ShardState* state, const v1::PutRequest& request,
   std::lock_guard<std::mutex> lock(state->StripeFor(id));
   bool replaced = false;
   LB_RETURN_IF_ERROR(state->store->Put(record, request.overwrite(), &replaced));
-  state->index.Add(id, Bytes(record.descriptor));
+  state->index->Add(id, Bytes(record.descriptor));
   response->set_replaced(replaced);
   return absl::OkStatus();
 }
@@ -144,7 +157,7 @@ absl::Status HandleDelete(ShardState* state, const v1::DeleteRequest& request,
   LB_RETURN_IF_ERROR(ValidateId(request.id()));
   std::lock_guard<std::mutex> lock(state->StripeFor(request.id()));
   LB_RETURN_IF_ERROR(state->store->Delete(request.id()));
-  state->index.Remove(request.id());
+  state->index->Remove(request.id());
   return absl::OkStatus();
 }
 
@@ -169,16 +182,16 @@ absl::Status HandleSearch(ShardState* state, const v1::ShardSearchRequest& reque
   }
 
   const auto start = std::chrono::steady_clock::now();
-  const size_t scanned = state->index.size();
+  const size_t scanned = state->index->size();
   std::vector<index::SearchHit> hits;
   switch (request.query_case()) {
     case v1::ShardSearchRequest::kLfd:
       LB_RETURN_IF_ERROR(ValidateDescriptor(request.lfd()));
-      hits = state->index.SearchModel(Bytes(request.lfd().data()), options);
+      hits = state->index->SearchModel(Bytes(request.lfd().data()), options);
       break;
     case v1::ShardSearchRequest::kSketch:
       LB_RETURN_IF_ERROR(ValidateSketch(request.sketch()));
-      hits = state->index.SearchSketch(Bytes(request.sketch().data()),
+      hits = state->index->SearchSketch(Bytes(request.sketch().data()),
                                        static_cast<int>(request.sketch().image_count()), options);
       break;
     default:
@@ -227,8 +240,8 @@ absl::Status HandleList(ShardState* state, const v1::ListRequest& request,
 
 absl::Status HandleStats(ShardState* state, const v1::ShardStatsRequest& request,
                          v1::ShardStatsResponse* response) {
-  response->set_model_count(state->index.size());
-  response->set_index_bytes(state->index.MemoryBytes());
+  response->set_model_count(state->index->size());
+  response->set_index_bytes(state->index->MemoryBytes());
   response->set_disk_bytes(state->store->ApproximateDiskBytes());
   response->set_startup_ms(state->startup_ms);
   return absl::OkStatus();

@@ -15,6 +15,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "common/index/cascade_index.h"
 #include "common/index/flat_index.h"
 #include "common/index/rebuild.h"
 #include "common/index/store.h"
@@ -31,10 +32,18 @@ inline constexpr int kMaxSketchImages = 16;
 inline constexpr size_t kMaxThumbnailBytes = 4 << 20;
 inline constexpr size_t kMaxExcludeIds = 10000;
 
+// Which ShardIndex searches the shard: the exhaustive scan (exact) or the early-jump-out
+// cascade (sec. 3.2; faster on large shards, recall@10 about 0.96 of the exhaustive
+// ranking on furniture-dev, see common/index/cascade_index.h).
+enum class IndexKind { kFlat, kCascade };
+
+// "flat" / "cascade" (flag values); InvalidArgument otherwise.
+absl::StatusOr<IndexKind> ParseIndexKind(const std::string& name);
+
 // One shard: its durable store and the index derived from it.
 struct ShardState {
   std::unique_ptr<index::ShardStore> store;
-  index::FlatIndex index;
+  std::unique_ptr<index::ShardIndex> index;  // never null after OpenShard
   index::RebuildStats rebuild;  // how the index was filled at open
   double startup_ms = 0;        // store open + index rebuild
   int search_threads = 0;       // per search; 0: hardware concurrency
@@ -47,9 +56,11 @@ struct ShardState {
   std::array<std::mutex, 64> stripes_;
 };
 
-// Opens the store in `data_dir` (creating the folder if missing) and rebuilds the index
-// from it; descriptors of another version are skipped and counted in state->rebuild.
-absl::StatusOr<std::unique_ptr<ShardState>> OpenShard(const std::string& data_dir);
+// Opens the store in `data_dir` (creating the folder if missing) and rebuilds an index of
+// `kind` from it; descriptors of another version are skipped and counted in
+// state->rebuild.
+absl::StatusOr<std::unique_ptr<ShardState>> OpenShard(const std::string& data_dir,
+                                                      IndexKind kind = IndexKind::kFlat);
 
 // InvalidArgument naming the problem, or OK.
 absl::Status ValidateId(const std::string& id);

@@ -20,6 +20,9 @@
 ABSL_FLAG(std::string, addr, "127.0.0.1:50053", "host:port to serve ShardService on.");
 ABSL_FLAG(std::string, data_dir, "",
           "Folder of this shard's RocksDB (required; created if missing).");
+ABSL_FLAG(std::string, index, "flat",
+          "Search index: flat (exhaustive, exact) or cascade (the early-jump-out cascade of "
+          "sec. 3.2: faster on large shards, recall@10 about 0.96 of flat's ranking).");
 ABSL_FLAG(int, search_threads, 0,
           "Threads scanning the index per search (0: one per hardware thread).");
 
@@ -28,7 +31,8 @@ int main(int argc, char** argv) {
   absl::SetProgramUsageMessage(
       "Lightbone shard server: stores models durably in RocksDB and answers LightField "
       "similarity searches over them.\n"
-      "Usage: lightbone-shard --data_dir=DIR [--addr=127.0.0.1:50053] [--search_threads=N]");
+      "Usage: lightbone-shard --data_dir=DIR [--addr=127.0.0.1:50053] [--index=flat|cascade] "
+      "[--search_threads=N]");
   // --help lists this binary's flags and the common server flags (absl's default matches
   // flags by the program's file name, which is not main.cc's).
   absl::FlagsUsageConfig usage;
@@ -45,7 +49,12 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "%s: --data_dir is required (see --help)\n", kName);
     return 2;
   }
-  auto state = lightbone::shard::OpenShard(data_dir);
+  const auto kind = lightbone::shard::ParseIndexKind(absl::GetFlag(FLAGS_index));
+  if (!kind.ok()) {
+    std::fprintf(stderr, "%s: --index: %s\n", kName, std::string(kind.status().message()).c_str());
+    return 2;
+  }
+  auto state = lightbone::shard::OpenShard(data_dir, *kind);
   if (!state.ok()) {
     lightbone::service::LogEvent(kName, "open_failed", state.status().ToString());
     std::fprintf(stderr, "%s: %s\n", kName, state.status().ToString().c_str());
@@ -63,7 +72,8 @@ int main(int argc, char** argv) {
       kName, "started",
       absl::StrCat("data_dir ", data_dir, ", ", rebuild.loaded, " models indexed in ",
                    (*state)->startup_ms, " ms (index rebuild ", rebuild.milliseconds,
-                   " ms), index ", (*state)->index.MemoryBytes(), " bytes"));
+                   " ms), ", absl::GetFlag(FLAGS_index), " index ", (*state)->index->MemoryBytes(),
+                   " bytes"));
 
   lightbone::shard::ShardServiceImpl svc(state->get());
   const absl::Status served = lightbone::service::ServeUntilSignal(

@@ -35,3 +35,5 @@ lightbone_add_integration(integration.durability durability_test.sh TIMEOUT 900)
 lightbone_add_integration(integration.deploy_check deploy_check.sh PROCESSORS 1 LABELS deploy)
 # ~2 minutes on 2 cores: ingests the 395 labelled furniture models.
 lightbone_add_integration(integration.eval eval_test.sh TIMEOUT 1200 LABELS eval)
+# ~1.5 minutes on 2 cores: half of the labelled furniture, three perturbed evals.
+lightbone_add_integration(integration.robustness robustness_test.sh TIMEOUT 600 LABELS eval)

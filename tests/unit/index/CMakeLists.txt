@@ -6,4 +6,5 @@ lightbone_add_test(NAME store_test SRCS store_test.cc DEPS lightbone_index)
 lightbone_add_test(NAME store_durability_test SRCS store_durability_test.cc
   DEPS lightbone_index)
 lightbone_add_test(NAME cascade_index_test SRCS cascade_index_test.cc
-  DEPS lightbone_index lightbone_lfd lightbone_mesh lightbone_render lightbone_test_util)
+  DEPS lightbone_index lightbone_lfd lightbone_mesh lightbone_render lightbone_shard_service
+       lightbone_test_util)

@@ -5,10 +5,12 @@
 #include "common/index/cascade_index.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <array>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <random>
 #include <sstream>
@@ -21,6 +23,7 @@
 #include "common/lfd/match.h"
 #include "common/mesh/mesh_io.h"
 #include "common/render/renderer.h"
+#include "services/shard/handlers.h"
 #include "tests/util/test_data.h"
 
 namespace lightbone::index {
@@ -380,6 +383,48 @@ TEST(CascadeIndexTest, SmallIndexIsExhaustiveOverKeptAlignmentsAndHonoursK) {
   options.k = 0;
   EXPECT_TRUE(index.SearchModel(ds[4].data(), options).empty());
   EXPECT_EQ(index.MemoryBytes() > 12 * kDescriptorBytes, true);
+}
+
+// lightbone-shard --index=cascade: the shard builds a CascadeIndex, rebuilds it from the
+// store on reopen, and answers searches through the handlers with it.
+TEST_F(CascadeRealTest, ShardWithCascadeIndexSearchesAndRebuilds) {
+  EXPECT_EQ(*shard::ParseIndexKind("flat"), shard::IndexKind::kFlat);
+  EXPECT_EQ(*shard::ParseIndexKind("cascade"), shard::IndexKind::kCascade);
+  EXPECT_FALSE(shard::ParseIndexKind("Cascade").ok());
+  const Corpus& c = RealCorpus();
+  const std::string dir = (std::filesystem::temp_directory_path() /
+                           ("lightbone_cascade_shard_" + std::to_string(::getpid()))).string();
+  std::filesystem::remove_all(dir);
+  const size_t n = 30;
+  for (int round = 0; round < 2; ++round) {
+    auto state = shard::OpenShard(dir, shard::IndexKind::kCascade);
+    ASSERT_TRUE(state.ok()) << state.status();
+    ASSERT_NE(dynamic_cast<CascadeIndex*>((*state)->index.get()), nullptr);
+    if (round == 0) {
+      for (size_t i = 0; i < n; ++i) {
+        v1::PutRequest put;
+        put.mutable_meta()->set_id(c.ids[i]);
+        put.mutable_meta()->set_name(c.ids[i]);
+        put.mutable_meta()->set_filename("m.off");
+        put.set_original("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+        put.mutable_lfd()->set_data(c.descriptors[i].data(), kDescriptorBytes);
+        put.mutable_lfd()->set_version(lfd::kDescriptorVersion);
+        v1::PutResponse response;
+        ASSERT_TRUE(shard::HandlePut(state->get(), put, &response).ok());
+      }
+    }
+    EXPECT_EQ((*state)->index->size(), n);
+    v1::ShardSearchRequest search;
+    search.mutable_lfd()->set_data(c.descriptors[5].data(), kDescriptorBytes);
+    search.mutable_lfd()->set_version(lfd::kDescriptorVersion);
+    search.set_k(3);
+    v1::ShardSearchResponse response;
+    const absl::Status st = shard::HandleSearch(state->get(), search, &response);
+    ASSERT_TRUE(st.ok()) << st;
+    ASSERT_EQ(response.hits_size(), 3);
+    EXPECT_EQ(response.hits(0).distance(), 0u);
+  }
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace
