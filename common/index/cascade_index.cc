@@ -132,37 +132,127 @@ void Unpack(const uint8_t* packed, int bytes, int stride, uint8_t* out) {
   }
 }
 
-inline uint32_t SadSse2(const uint8_t* a, const uint8_t* b, int stride) {
-  if (stride == 8) {
-    const __m128i s = _mm_sad_epu8(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(a)),
-                                   _mm_loadl_epi64(reinterpret_cast<const __m128i*>(b)));
-    return static_cast<uint32_t>(_mm_cvtsi128_si32(s));
-  }
-  __m128i s = _mm_setzero_si128();
-  for (int o = 0; o < stride; o += 16) {
-    s = _mm_add_epi64(s, _mm_sad_epu8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(a + o)),
-                                      _mm_loadu_si128(reinterpret_cast<const __m128i*>(b + o))));
-  }
-  s = _mm_add_epi64(s, _mm_srli_si128(s, 8));
-  return static_cast<uint32_t>(_mm_cvtsi128_si32(s));
-}
-
 inline uint32_t SadScalar(const uint8_t* a, const uint8_t* b, int stride) {
   uint32_t sum = 0;
   for (int i = 0; i < stride; ++i) sum += static_cast<uint32_t>(std::abs(a[i] - b[i]));
   return sum;
 }
 
+// Unpacks with SSE2; same bytes as Unpack.
+void UnpackSse2(const uint8_t* packed, int bytes, uint8_t* out) {
+  const __m128i nib = _mm_set1_epi8(0x0F);
+  if (bytes == kPacked1) {  // 4 images per 16 bytes -> 8 unpacked bytes each
+    for (int i = 0; i < kImages / 4; ++i) {
+      const __m128i x = _mm_loadu_si128(reinterpret_cast<const __m128i*>(packed + 16 * i));
+      const __m128i lo = _mm_and_si128(x, nib), hi = _mm_and_si128(_mm_srli_epi16(x, 4), nib);
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(out + 32 * i), _mm_unpacklo_epi32(lo, hi));
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(out + 32 * i + 16), _mm_unpackhi_epi32(lo, hi));
+    }
+  } else if (bytes == kPacked2) {  // 2 images per 16 bytes -> 16 unpacked bytes each
+    for (int i = 0; i < kImages / 2; ++i) {
+      const __m128i x = _mm_loadu_si128(reinterpret_cast<const __m128i*>(packed + 16 * i));
+      const __m128i lo = _mm_and_si128(x, nib), hi = _mm_and_si128(_mm_srli_epi16(x, 4), nib);
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(out + 32 * i), _mm_unpacklo_epi64(lo, hi));
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(out + 32 * i + 16), _mm_unpackhi_epi64(lo, hi));
+    }
+  } else {  // 18 packed bytes -> 48 (36 values, zero padded); the last load ends at 1,798
+    for (int i = 0; i < kImages; ++i) {
+      const uint8_t* p = packed + i * kPacked4;
+      uint8_t* o = out + i * kStride4;
+      const __m128i x = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p));
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(o + 32), _mm_setzero_si128());
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(o), _mm_and_si128(x, nib));
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(o + 18),
+                       _mm_and_si128(_mm_srli_epi16(x, 4), nib));
+      o[16] = p[16] & 0x0F;
+      o[17] = p[17] & 0x0F;
+      o[34] = p[16] >> 4;
+      o[35] = p[17] >> 4;
+    }
+  }
+}
+
+// [sum of a's two 64-bit halves, sum of b's]: the two SADs of 16-byte blocks.
+inline __m128i PairSums(__m128i a, __m128i b) {
+  return _mm_add_epi64(_mm_unpacklo_epi64(a, b), _mm_unpackhi_epi64(a, b));
+}
+
+// Four vectors of two 64-bit sums (each < 32768) -> eight 16-bit lanes in order.
+inline __m128i Lanes8(__m128i x01, __m128i x23, __m128i x45, __m128i x67) {
+  return _mm_packs_epi32(_mm_packs_epi32(x01, x23), _mm_packs_epi32(x45, x67));
+}
+
+// Lanes 8..15 of a row: light fields 8 and 9, then the 0xFFFF padding.
+inline __m128i Lanes89(__m128i x89) {
+  const __m128i pad = _mm_set_epi16(-1, -1, -1, -1, -1, -1, 0, 0);
+  const __m128i z = _mm_setzero_si128();
+  return _mm_or_si128(_mm_packs_epi32(_mm_packs_epi32(x89, z), z), pad);
+}
+
+inline __m128i Load(const uint8_t* p) { return _mm_loadu_si128(reinterpret_cast<const __m128i*>(p)); }
+
+// SADs of `a` against the model images of view w in light fields k and k + 1, as two
+// 64-bit sums.
+template <int kStride>
+inline __m128i SadPair(const __m128i* a, const uint8_t* model, int k, int w) {
+  const uint8_t* b0 = model + (k * kViews + w) * kStride;
+  const uint8_t* b1 = b0 + kViews * kStride;
+  if constexpr (kStride == 8) {
+    const __m128i b = _mm_castpd_si128(_mm_loadh_pd(
+        _mm_castsi128_pd(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(b0))),
+        reinterpret_cast<const double*>(b1)));
+    return _mm_sad_epu8(a[0], b);
+  } else {
+    __m128i s0 = _mm_sad_epu8(a[0], Load(b0)), s1 = _mm_sad_epu8(a[0], Load(b1));
+    for (int o = 1; o < kStride / 16; ++o) {
+      s0 = _mm_add_epi64(s0, _mm_sad_epu8(a[o], Load(b0 + 16 * o)));
+      s1 = _mm_add_epi64(s1, _mm_sad_epu8(a[o], Load(b1 + 16 * o)));
+    }
+    return PairSums(s0, s1);
+  }
+}
+
+template <int kStride>
+void FillTableSse2(const Query& q, int s, const uint8_t* model, Table* t) {
+  const int nq = q.nj[s] * q.nv[s];
+  for (int qi = 0; qi < nq; ++qi) {
+    const uint8_t* a = q.images[s].data() + qi * kStride;
+    __m128i av[kStride == 8 ? 1 : kStride / 16];
+    if constexpr (kStride == 8) {
+      const __m128i x = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(a));
+      av[0] = _mm_unpacklo_epi64(x, x);
+    } else {
+      for (int o = 0; o < kStride / 16; ++o) av[o] = Load(a + 16 * o);
+    }
+    auto& rows = t->d[qi];
+    for (int w = 0; w < kViews; ++w) {
+      const __m128i lo = Lanes8(SadPair<kStride>(av, model, 0, w), SadPair<kStride>(av, model, 2, w),
+                                SadPair<kStride>(av, model, 4, w), SadPair<kStride>(av, model, 6, w));
+      _mm_store_si128(reinterpret_cast<__m128i*>(rows[w]), lo);
+      _mm_store_si128(reinterpret_cast<__m128i*>(rows[w] + 8),
+                      Lanes89(SadPair<kStride>(av, model, 8, w)));
+    }
+  }
+}
+
 void FillTable(const Query& q, int s, const uint8_t* model, bool simd, Table* t) {
+  if (simd) {
+    if (q.stride[s] == 8) {
+      FillTableSse2<8>(q, s, model, t);
+    } else if (q.stride[s] == 16) {
+      FillTableSse2<16>(q, s, model, t);
+    } else {
+      FillTableSse2<kStride4>(q, s, model, t);
+    }
+    return;
+  }
   const int nq = q.nj[s] * q.nv[s];
   const int stride = q.stride[s];
   for (int qi = 0; qi < nq; ++qi) {
     const uint8_t* a = q.images[s].data() + qi * stride;
     for (int k = 0; k < kLightFields; ++k) {
       for (int w = 0; w < kViews; ++w) {
-        const uint8_t* b = model + (k * kViews + w) * stride;
-        t->d[qi][w][k] = static_cast<uint16_t>(simd ? SadSse2(a, b, stride)
-                                                    : SadScalar(a, b, stride));
+        t->d[qi][w][k] = static_cast<uint16_t>(SadScalar(a, model + (k * kViews + w) * stride, stride));
       }
     }
     for (int w = 0; w < kViews; ++w) {
@@ -266,13 +356,21 @@ void ReduceTop(const Query& q, const Table& t, bool simd, Top* top) {
 
 // Stage s (0-based, 0..2) partial distance from the model's packed plane record.
 uint32_t StagePartial(const Query& q, int s, const uint8_t* plane, bool simd, Scratch* scratch) {
-  Unpack(plane, s == 0 ? kPacked1 : kPacked2, q.stride[s], scratch->model);
+  if (simd) {
+    UnpackSse2(plane, s == 0 ? kPacked1 : kPacked2, scratch->model);
+  } else {
+    Unpack(plane, s == 0 ? kPacked1 : kPacked2, q.stride[s], scratch->model);
+  }
   FillTable(q, s, scratch->model, simd, &scratch->table);
   return ReduceMin(q, s, scratch->table, simd);
 }
 
 void Stage4(const Query& q, const uint8_t* plane, bool simd, Scratch* scratch, Top* top) {
-  Unpack(plane, kPacked4, kStride4, scratch->model);
+  if (simd) {
+    UnpackSse2(plane, kPacked4, scratch->model);
+  } else {
+    Unpack(plane, kPacked4, kStride4, scratch->model);
+  }
   FillTable(q, 3, scratch->model, simd, &scratch->table);
   top->n = 0;
   ReduceTop(q, scratch->table, simd, top);
