@@ -16,6 +16,7 @@
 #include "common/index/cascade_index.h"
 
 #include <emmintrin.h>
+#include <immintrin.h>
 
 #include <algorithm>
 #include <cmath>
@@ -354,18 +355,73 @@ void ReduceTop(const Query& q, const Table& t, bool simd, Top* top) {
   (void)s;
 }
 
+__attribute__((target("avx2"))) uint32_t ReduceMinAvx2(const Query& q, int s, const Table& t) {
+  const auto& perms = lfd::RotationPermutations();
+  const int nv = q.nv[s];
+  __m256i best = _mm256_set1_epi16(-1);
+  for (int j = 0; j < q.nj[s]; ++j) {
+    for (int r = 0; r < kRotations; ++r) {
+      __m256i acc = _mm256_setzero_si256();
+      for (int vi = 0; vi < nv; ++vi) {
+        acc = _mm256_adds_epu16(acc, _mm256_load_si256(reinterpret_cast<const __m256i*>(
+                                         t.d[j * nv + vi][perms[r][q.views[s][vi]]])));
+      }
+      best = _mm256_min_epu16(best, acc);
+    }
+  }
+  alignas(32) uint16_t lanes[kLanes];
+  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes), best);
+  return *std::min_element(lanes, lanes + kLightFields);
+}
+
+__attribute__((target("avx2"))) void ReduceTopAvx2(const Table& t, Top* top) {
+  const auto& perms = lfd::RotationPermutations();
+  for (int j = 0; j < kLightFields; ++j) {
+    for (int r = 0; r < kRotations; ++r) {
+      const uint8_t* p = perms[r].data();
+      __m256i acc = _mm256_load_si256(reinterpret_cast<const __m256i*>(t.d[j * kViews][p[0]]));
+      for (int v = 1; v < kViews; ++v) {
+        acc = _mm256_adds_epu16(
+            acc, _mm256_load_si256(reinterpret_cast<const __m256i*>(t.d[j * kViews + v][p[v]])));
+      }
+      // Real lanes are <= 5,250, so a signed compare is exact; padding lanes masked.
+      const __m256i thr = _mm256_set1_epi16(static_cast<int16_t>(top->Threshold()));
+      const int mask = _mm256_movemask_epi8(_mm256_cmpgt_epi16(thr, acc)) & 0xFFFFF;
+      if (mask == 0) continue;
+      alignas(32) uint16_t lanes[kLanes];
+      _mm256_store_si256(reinterpret_cast<__m256i*>(lanes), acc);
+      for (int k = 0; k < kLightFields; ++k) {
+        if (mask & (1 << (2 * k))) top->Insert(lanes[k], j, k, r);
+      }
+    }
+  }
+}
+
+bool HaveAvx2() {
+  static const bool have = [] {
+    const char* env = std::getenv("LIGHTBONE_INDEX_NO_AVX2");
+    if (env != nullptr && *env != '\0' && *env != '0') return false;
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx2") != 0;
+  }();
+  return have;
+}
+
 // Stage s (0-based, 0..2) partial distance from the model's packed plane record.
-uint32_t StagePartial(const Query& q, int s, const uint8_t* plane, bool simd, Scratch* scratch) {
+uint32_t StagePartial(const Query& q, int s, const uint8_t* plane, bool simd, bool avx2,
+                      Scratch* scratch) {
   if (simd) {
     UnpackSse2(plane, s == 0 ? kPacked1 : kPacked2, scratch->model);
   } else {
     Unpack(plane, s == 0 ? kPacked1 : kPacked2, q.stride[s], scratch->model);
   }
   FillTable(q, s, scratch->model, simd, &scratch->table);
+  if (simd && avx2) return ReduceMinAvx2(q, s, scratch->table);
   return ReduceMin(q, s, scratch->table, simd);
 }
 
-void Stage4(const Query& q, const uint8_t* plane, bool simd, Scratch* scratch, Top* top) {
+void Stage4(const Query& q, const uint8_t* plane, bool simd, bool avx2, Scratch* scratch,
+            Top* top) {
   if (simd) {
     UnpackSse2(plane, kPacked4, scratch->model);
   } else {
@@ -373,7 +429,11 @@ void Stage4(const Query& q, const uint8_t* plane, bool simd, Scratch* scratch, T
   }
   FillTable(q, 3, scratch->model, simd, &scratch->table);
   top->n = 0;
-  ReduceTop(q, scratch->table, simd, top);
+  if (simd && avx2) {
+    ReduceTopAvx2(scratch->table, top);
+  } else {
+    ReduceTop(q, scratch->table, simd, top);
+  }
 }
 
 uint32_t FinalDistance(const uint8_t* query, const uint8_t* model, const Top& top) {
@@ -486,7 +546,9 @@ void PackPlane(const uint8_t* descriptor, int bytes, uint8_t* out) {
   }
 }
 
-PairStages ComparePair(const uint8_t* query, const uint8_t* model, bool simd) {
+PairStages ComparePair(const uint8_t* query, const uint8_t* model, int level) {
+  const bool simd = level >= 1;
+  const bool avx2 = level >= 2 && HaveAvx2();
   const Query q = PrepareQuery(query);
   std::vector<uint8_t> p1(kPlane1Bytes), p2(kPlane2Bytes), p4(kPlane4Bytes);
   PackPlane(model, kPacked1, p1.data());
@@ -494,11 +556,11 @@ PairStages ComparePair(const uint8_t* query, const uint8_t* model, bool simd) {
   PackPlane(model, kPacked4, p4.data());
   auto scratch = std::make_unique<Scratch>();
   PairStages out;
-  out.stage[0] = StagePartial(q, 0, p1.data(), simd, scratch.get());
-  out.stage[1] = StagePartial(q, 1, p2.data(), simd, scratch.get());
-  out.stage[2] = StagePartial(q, 2, p2.data(), simd, scratch.get());
+  out.stage[0] = StagePartial(q, 0, p1.data(), simd, avx2, scratch.get());
+  out.stage[1] = StagePartial(q, 1, p2.data(), simd, avx2, scratch.get());
+  out.stage[2] = StagePartial(q, 2, p2.data(), simd, avx2, scratch.get());
   Top top;
-  Stage4(q, p4.data(), simd, scratch.get(), &top);
+  Stage4(q, p4.data(), simd, avx2, scratch.get(), &top);
   out.top = top.a;
   out.final_distance = FinalDistance(query, model, top);
   return out;
@@ -641,6 +703,7 @@ std::vector<SearchHit> CascadeIndex::SearchModel(const uint8_t* query,
 
   const Query q = PrepareQuery(query);
   const bool simd = UseSimd();
+  const bool avx2 = simd && HaveAvx2();
   const size_t max_threads = ThreadCount(options.threads, n, 1);
   std::vector<std::unique_ptr<Scratch>> scratch(max_threads);
   for (auto& s : scratch) s = std::make_unique<Scratch>();
@@ -654,7 +717,7 @@ std::vector<SearchHit> CascadeIndex::SearchModel(const uint8_t* query,
     ParallelFor(cand.size(), ThreadCount(options.threads, cand.size(), options_.min_per_thread),
                 [&](size_t begin, size_t end, size_t t) {
                   for (size_t i = begin; i < end; ++i) {
-                    dist[i] = StagePartial(q, s, plane.data() + cand[i] * record, simd,
+                    dist[i] = StagePartial(q, s, plane.data() + cand[i] * record, simd, avx2,
                                            scratch[t].get());
                   }
                 });
@@ -670,7 +733,7 @@ std::vector<SearchHit> CascadeIndex::SearchModel(const uint8_t* query,
   ParallelFor(cand.size(), ThreadCount(options.threads, cand.size(), options_.min_per_thread / 4),
               [&](size_t begin, size_t end, size_t t) {
                 for (size_t i = begin; i < end; ++i) {
-                  Stage4(q, plane4_.data() + cand[i] * kPlane4Bytes, simd, scratch[t].get(),
+                  Stage4(q, plane4_.data() + cand[i] * kPlane4Bytes, simd, avx2, scratch[t].get(),
                          &tops[i]);
                   dist[i] = tops[i].a[0].sum;
                 }

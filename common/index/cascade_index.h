@@ -116,13 +116,15 @@ inline constexpr int kPacked1 = 4, kPacked2 = 8, kPacked4 = 18;
 void PackPlane(const uint8_t* descriptor, int bytes, uint8_t* out);
 // The 16 best stage-4 alignments of `model` for `query` (ascending sum, ties in
 // (j, r, k) scan order) and the stage distances of stages 1-3, computed from full
-// descriptors; `simd` false uses the scalar code (which must agree exactly).
+// descriptors with the kernels of `level`: 0 scalar, 1 SSE2, 2 SSE2 fills with AVX2
+// reductions (1 without AVX2); all must agree exactly. SearchModel uses 2, or 1 when the
+// environment variable LIGHTBONE_INDEX_NO_AVX2 is set, or 0 with LIGHTBONE_INDEX_NO_SIMD.
 struct PairStages {
   std::array<uint32_t, 3> stage{};  // stages 1-3
   std::array<Alignment, kKeptAlignments> top{};
   uint32_t final_distance = 0;  // min over `top` of the full 8-bit distance
 };
-PairStages ComparePair(const uint8_t* query, const uint8_t* model, bool simd);
+PairStages ComparePair(const uint8_t* query, const uint8_t* model, int level);
 }  // namespace internal
 
 }  // namespace lightbone::index

@@ -168,7 +168,7 @@ TEST_F(CascadeRealTest, FinalDistanceIsModelDistanceOverTheSixteenKeptAlignments
       const size_t mi = std::find(c.ids.begin(), c.ids.end(), hit.id) - c.ids.begin();
       ASSERT_LT(mi, c.ids.size());
       const uint8_t* m = c.descriptors[mi].data();
-      const auto pair = internal::ComparePair(q, m, true);
+      const auto pair = internal::ComparePair(q, m, 2);
       EXPECT_EQ(pair.final_distance, hit.distance);
       // The kept alignments are the 16 smallest of the 6,000 4-bit Zernike sums.
       std::vector<uint32_t> all;
@@ -193,15 +193,17 @@ TEST_F(CascadeRealTest, SimdAndScalarStagesAgree) {
   const Corpus& c = RealCorpus();
   for (size_t a = 0; a < c.ids.size(); a += 5) {
     const size_t b = (a * 7 + 3) % c.ids.size();
-    const auto s = internal::ComparePair(c.descriptors[a].data(), c.descriptors[b].data(), true);
-    const auto t = internal::ComparePair(c.descriptors[a].data(), c.descriptors[b].data(), false);
-    EXPECT_EQ(s.stage, t.stage);
-    EXPECT_EQ(s.final_distance, t.final_distance);
-    for (int i = 0; i < kKeptAlignments; ++i) {
-      EXPECT_EQ(s.top[i].sum, t.top[i].sum);
-      EXPECT_EQ(s.top[i].j, t.top[i].j);
-      EXPECT_EQ(s.top[i].k, t.top[i].k);
-      EXPECT_EQ(s.top[i].r, t.top[i].r);
+    const auto t = internal::ComparePair(c.descriptors[a].data(), c.descriptors[b].data(), 0);
+    for (int level : {1, 2}) {
+      const auto s = internal::ComparePair(c.descriptors[a].data(), c.descriptors[b].data(), level);
+      EXPECT_EQ(s.stage, t.stage) << level;
+      EXPECT_EQ(s.final_distance, t.final_distance) << level;
+      for (int i = 0; i < kKeptAlignments; ++i) {
+        EXPECT_EQ(s.top[i].sum, t.top[i].sum);
+        EXPECT_EQ(s.top[i].j, t.top[i].j);
+        EXPECT_EQ(s.top[i].k, t.top[i].k);
+        EXPECT_EQ(s.top[i].r, t.top[i].r);
+      }
     }
   }
 }
