@@ -236,7 +236,93 @@ void FillTableSse2(const Query& q, int s, const uint8_t* model, Table* t) {
   }
 }
 
-void FillTable(const Query& q, int s, const uint8_t* model, bool simd, Table* t) {
+// AVX2: two query images per ymm (one per 128-bit half) against each model image
+// broadcast to both halves; each half then follows the SSE2 code above exactly.
+template <int kStride>
+__attribute__((target("avx2"))) inline __m256i SadPairAvx2(const __m256i* a, const uint8_t* model,
+                                                            int k, int w) {
+  const uint8_t* b0 = model + (k * kViews + w) * kStride;
+  const uint8_t* b1 = b0 + kViews * kStride;
+  if constexpr (kStride == 8) {
+    const __m128i b = _mm_castpd_si128(_mm_loadh_pd(
+        _mm_castsi128_pd(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(b0))),
+        reinterpret_cast<const double*>(b1)));
+    return _mm256_sad_epu8(a[0], _mm256_broadcastsi128_si256(b));
+  } else {
+    __m256i s0 = _mm256_sad_epu8(a[0], _mm256_broadcastsi128_si256(Load(b0)));
+    __m256i s1 = _mm256_sad_epu8(a[0], _mm256_broadcastsi128_si256(Load(b1)));
+    for (int o = 1; o < kStride / 16; ++o) {
+      s0 = _mm256_add_epi64(s0, _mm256_sad_epu8(a[o], _mm256_broadcastsi128_si256(Load(b0 + 16 * o))));
+      s1 = _mm256_add_epi64(s1, _mm256_sad_epu8(a[o], _mm256_broadcastsi128_si256(Load(b1 + 16 * o))));
+    }
+    return _mm256_add_epi64(_mm256_unpacklo_epi64(s0, s1), _mm256_unpackhi_epi64(s0, s1));
+  }
+}
+
+template <int kStride>
+__attribute__((target("avx2"))) void FillTableAvx2(const Query& q, int s, const uint8_t* model,
+                                                    Table* t) {
+  const int nq = q.nj[s] * q.nv[s];
+  const __m256i pad = _mm256_set_epi16(-1, -1, -1, -1, -1, -1, 0, 0, -1, -1, -1, -1, -1, -1, 0, 0);
+  const __m256i z = _mm256_setzero_si256();
+  int qi = 0;
+  for (; qi + 1 < nq; qi += 2) {
+    const uint8_t* a0 = q.images[s].data() + qi * kStride;
+    const uint8_t* a1 = a0 + kStride;
+    __m256i av[kStride == 8 ? 1 : kStride / 16];
+    if constexpr (kStride == 8) {
+      const __m128i x = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(a0));
+      const __m128i y = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(a1));
+      av[0] = _mm256_set_m128i(_mm_unpacklo_epi64(y, y), _mm_unpacklo_epi64(x, x));
+    } else {
+      for (int o = 0; o < kStride / 16; ++o) av[o] = _mm256_set_m128i(Load(a1 + 16 * o), Load(a0 + 16 * o));
+    }
+    auto& rows0 = t->d[qi];
+    auto& rows1 = t->d[qi + 1];
+    for (int w = 0; w < kViews; ++w) {
+      const __m256i lo = _mm256_packs_epi32(
+          _mm256_packs_epi32(SadPairAvx2<kStride>(av, model, 0, w), SadPairAvx2<kStride>(av, model, 2, w)),
+          _mm256_packs_epi32(SadPairAvx2<kStride>(av, model, 4, w), SadPairAvx2<kStride>(av, model, 6, w)));
+      const __m256i hi = _mm256_or_si256(
+          _mm256_packs_epi32(_mm256_packs_epi32(SadPairAvx2<kStride>(av, model, 8, w), z), z), pad);
+      _mm_store_si128(reinterpret_cast<__m128i*>(rows0[w]), _mm256_castsi256_si128(lo));
+      _mm_store_si128(reinterpret_cast<__m128i*>(rows1[w]), _mm256_extracti128_si256(lo, 1));
+      _mm_store_si128(reinterpret_cast<__m128i*>(rows0[w] + 8), _mm256_castsi256_si128(hi));
+      _mm_store_si128(reinterpret_cast<__m128i*>(rows1[w] + 8), _mm256_extracti128_si256(hi, 1));
+    }
+  }
+  if (qi < nq) {  // odd count: the last image with SSE2
+    const uint8_t* a = q.images[s].data() + qi * kStride;
+    __m128i av[kStride == 8 ? 1 : kStride / 16];
+    if constexpr (kStride == 8) {
+      const __m128i x = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(a));
+      av[0] = _mm_unpacklo_epi64(x, x);
+    } else {
+      for (int o = 0; o < kStride / 16; ++o) av[o] = Load(a + 16 * o);
+    }
+    auto& rows = t->d[qi];
+    for (int w = 0; w < kViews; ++w) {
+      _mm_store_si128(reinterpret_cast<__m128i*>(rows[w]),
+                      Lanes8(SadPair<kStride>(av, model, 0, w), SadPair<kStride>(av, model, 2, w),
+                             SadPair<kStride>(av, model, 4, w), SadPair<kStride>(av, model, 6, w)));
+      _mm_store_si128(reinterpret_cast<__m128i*>(rows[w] + 8), Lanes89(SadPair<kStride>(av, model, 8, w)));
+    }
+  }
+}
+
+bool HaveAvx2();
+
+void FillTable(const Query& q, int s, const uint8_t* model, bool simd, bool avx2, Table* t) {
+  if (simd && avx2) {
+    if (q.stride[s] == 8) {
+      FillTableAvx2<8>(q, s, model, t);
+    } else if (q.stride[s] == 16) {
+      FillTableAvx2<16>(q, s, model, t);
+    } else {
+      FillTableAvx2<kStride4>(q, s, model, t);
+    }
+    return;
+  }
   if (simd) {
     if (q.stride[s] == 8) {
       FillTableSse2<8>(q, s, model, t);
@@ -415,7 +501,7 @@ uint32_t StagePartial(const Query& q, int s, const uint8_t* plane, bool simd, bo
   } else {
     Unpack(plane, s == 0 ? kPacked1 : kPacked2, q.stride[s], scratch->model);
   }
-  FillTable(q, s, scratch->model, simd, &scratch->table);
+  FillTable(q, s, scratch->model, simd, avx2, &scratch->table);
   if (simd && avx2) return ReduceMinAvx2(q, s, scratch->table);
   return ReduceMin(q, s, scratch->table, simd);
 }
@@ -427,7 +513,7 @@ void Stage4(const Query& q, const uint8_t* plane, bool simd, bool avx2, Scratch*
   } else {
     Unpack(plane, kPacked4, kStride4, scratch->model);
   }
-  FillTable(q, 3, scratch->model, simd, &scratch->table);
+  FillTable(q, 3, scratch->model, simd, avx2, &scratch->table);
   top->n = 0;
   if (simd && avx2) {
     ReduceTopAvx2(scratch->table, top);
