@@ -19,6 +19,7 @@
 #include <immintrin.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -794,6 +795,13 @@ std::vector<SearchHit> CascadeIndex::SearchModel(const uint8_t* query,
   std::vector<std::unique_ptr<Scratch>> scratch(max_threads);
   for (auto& s : scratch) s = std::make_unique<Scratch>();
 
+  auto clock = std::chrono::steady_clock::now();
+  auto lap = [&](int pass) {
+    if (stats == nullptr) return;
+    const auto now = std::chrono::steady_clock::now();
+    stats->ms[pass] = std::chrono::duration<double, std::milli>(now - clock).count();
+    clock = now;
+  };
   std::vector<uint32_t> dist;
   // Stages 1-3.
   for (int s = 0; s < 3; ++s) {
@@ -812,6 +820,7 @@ std::vector<SearchHit> CascadeIndex::SearchModel(const uint8_t* query,
     for (size_t i = 0; i < kept.size(); ++i) next[i] = cand[kept[i]];
     cand.swap(next);
     if (stats != nullptr) stats->kept[s] = cand.size();
+    lap(s);
   }
   // Stage 4: 16 best alignments per candidate.
   std::vector<Top> tops(cand.size());
@@ -826,6 +835,7 @@ std::vector<SearchHit> CascadeIndex::SearchModel(const uint8_t* query,
               });
   const std::vector<size_t> kept = Cut(dist, floor);
   if (stats != nullptr) stats->kept[3] = kept.size();
+  lap(3);
   // Stages 5-6 on the survivors.
   std::vector<uint32_t> final_dist(kept.size());
   ParallelFor(kept.size(), ThreadCount(options.threads, kept.size(), options_.min_per_thread / 4),
@@ -835,6 +845,7 @@ std::vector<SearchHit> CascadeIndex::SearchModel(const uint8_t* query,
                                                 tops[kept[i]]);
                 }
               });
+  lap(4);
 
   // Bounded max-heap of the k best (distance, slot), ties by id.
   struct Scored {

@@ -25,6 +25,16 @@
 // 4,800-byte descriptor for stages 5-6 and sketches. Work within a stage is split over
 // threads; the mean is taken over all candidates after the stage, so results do not
 // depend on the thread count. Thread-safe like FlatIndex (reader lock for searches).
+//
+// Measured (lightbone-bench-cascade, one thread, this 2-core AVX2 machine): on the 395
+// real furniture-dev descriptors, each queried against the rest, recall@10 against
+// FlatIndex is 0.963 (0.931 with the mean cut alone, 0.988 with no rejection at all: the
+// 16-alignment restriction alone loses 1.2%); stages 1-4 keep 54%, 50%, 46%, 86% of
+// their input (the floor dominates stage 4 at this size). At 10k models (real ones
+// replicated with small byte perturbations) stages keep 54%, 51%, 44%, 36%, about 4% of
+// the models reach stages 5-6, and a search takes 30 ms against FlatIndex's 83 ms
+// (1k: 2.9 vs 8.1 ms); stage 4 (~11 us per candidate, as costly as one ModelDistance)
+// takes 40% of it. Memory: 7.9 kB per model against FlatIndex's 4.9 kB.
 #ifndef LIGHTBONE_COMMON_INDEX_CASCADE_INDEX_H_
 #define LIGHTBONE_COMMON_INDEX_CASCADE_INDEX_H_
 
@@ -62,6 +72,7 @@ struct CascadeOptions {
 struct CascadeStats {
   size_t candidates = 0;                            // scored by stage 1
   std::array<size_t, kCascadeRejectStages> kept{};  // survivors after stages 1..4
+  std::array<double, 5> ms{};  // wall time of stages 1, 2, 3, 4 (with their cuts), 5-6
 };
 
 // One alignment: light field j of the query, light field k of the model, rotation r

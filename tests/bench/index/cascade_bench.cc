@@ -176,12 +176,14 @@ void BM_Recall(benchmark::State& state) {
   const Corpus& c = CorpusOf(n);
   double found = 0, wanted = 0;
   std::array<double, kCascadeRejectStages> kept{};
+  std::array<double, 5> ms{};
   for (auto _ : state) {
     for (size_t i = 0; i < queries; ++i) {
       const size_t qi = i * std::min(n, Real().size()) / queries;
       SearchOptions options;
       options.k = 10;
       options.exclude_ids = {Id(qi)};
+      options.threads = 1;
       CascadeStats stats;
       const auto got = cascade.SearchModel(c.descriptors[qi].data(), options, &stats);
       const auto want = flat.SearchModel(c.descriptors[qi].data(), options);
@@ -191,6 +193,7 @@ void BM_Recall(benchmark::State& state) {
         if (lfd::ModelDistance(c.descriptors[qi].data(), c.descriptors[mi].data()) <= kth) ++found;
       }
       wanted += want.size();
+      for (int s = 0; s < 5; ++s) ms[s] += stats.ms[s];
       size_t prev = stats.candidates;
       for (int s = 0; s < kCascadeRejectStages; ++s) {
         kept[s] += static_cast<double>(stats.kept[s]) / prev;
@@ -202,6 +205,9 @@ void BM_Recall(benchmark::State& state) {
   for (int s = 0; s < kCascadeRejectStages; ++s) {
     state.counters["kept" + std::to_string(s + 1)] = kept[s] / (queries * state.iterations());
   }
+  // Mean wall ms per query of stages 1, 2, 3, 4 and 5-6 (default thread count).
+  const char* names[5] = {"ms1", "ms2", "ms3", "ms4", "ms56"};
+  for (int s = 0; s < 5; ++s) state.counters[names[s]] = ms[s] / (queries * state.iterations());
 }
 BENCHMARK(BM_Recall)
     ->ArgNames({"models", "queries", "floor"})
