@@ -8,7 +8,7 @@
 //
 //   build-x/bin/lightbone-bench-cascade [--benchmark_filter=...]
 //
-// BM_Search*: one-thread SearchModel latency (query: a real model, excluded from the
+// BM_Search*: SearchModel latency on 1 or 2 threads (query: a real model, excluded from the
 // index). BM_Recall: recall@10 of the cascade against FlatIndex's exhaustive ranking
 // (by distance: a hit tying the k-th exhaustive distance counts) and the fraction of
 // candidates kept after each of stages 1-4, averaged over the queries.
@@ -153,7 +153,7 @@ void BM_Search(benchmark::State& state) {
   const Corpus& c = CorpusOf(n);
   SearchOptions options;
   options.k = 10;
-  options.threads = 1;
+  options.threads = static_cast<int>(state.range(1));
   size_t q = 0;
   for (auto _ : state) {
     // Cycle through real models as queries, each excluded from its own search.
@@ -163,8 +163,20 @@ void BM_Search(benchmark::State& state) {
   }
   state.counters["bytes/model"] = static_cast<double>(index.MemoryBytes()) / n;
 }
-BENCHMARK_TEMPLATE(BM_Search, FlatIndex)->Arg(1000)->Arg(10000)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_TEMPLATE(BM_Search, CascadeIndex)->Arg(1000)->Arg(10000)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_TEMPLATE(BM_Search, FlatIndex)
+    ->ArgNames({"models", "threads"})
+    ->Args({1000, 1})
+    ->Args({10000, 1})
+    ->Args({10000, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK_TEMPLATE(BM_Search, CascadeIndex)
+    ->ArgNames({"models", "threads"})
+    ->Args({1000, 1})
+    ->Args({10000, 1})
+    ->Args({10000, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 // Args: models, queries (real models, spread), floor factor.
 void BM_Recall(benchmark::State& state) {
