@@ -125,19 +125,23 @@ SelfRankReport SelfRanks(const std::vector<LabelRow>& rows, const std::vector<bo
     if (!query[q]) continue;
     const Ranking& hits = rankings[q];
     size_t rank = hits.size() + 1;
+    bool strict = false;
     for (size_t r = 0; r < hits.size(); ++r) {
-      if (hits[r].first == rows[q].id) {
-        rank = r + 1;
-        break;
-      }
+      if (hits[r].first != rows[q].id) continue;
+      strict = r == 0;
+      rank = 1;
+      for (const auto& [id, distance] : hits) rank += distance < hits[r].second ? 1 : 0;
+      break;
     }
     ++self.queries;
     self.first += rank == 1 ? 1 : 0;
+    self.first_strict += strict ? 1 : 0;
     self.missing += rank > hits.size() ? 1 : 0;
     rank_sum += static_cast<double>(rank);
   }
   if (self.queries > 0) {
     self.rank1 = static_cast<double>(self.first) / static_cast<double>(self.queries);
+    self.rank1_strict = static_cast<double>(self.first_strict) / static_cast<double>(self.queries);
     self.mean_rank = rank_sum / static_cast<double>(self.queries);
   }
   return self;
@@ -146,14 +150,16 @@ SelfRankReport SelfRanks(const std::vector<LabelRow>& rows, const std::vector<bo
 void AddSelfRankJson(const SelfRankReport& self, const std::string& perturb, nlohmann::json* out) {
   (*out)["perturb"] = perturb;
   (*out)["self_rank1"] = self.rank1;
+  (*out)["self_rank1_strict"] = self.rank1_strict;
   (*out)["self_mean_rank"] = self.mean_rank;
   (*out)["self_missing"] = self.missing;
 }
 
 std::string SelfRankText(const SelfRankReport& self, const std::string& perturb) {
   std::string out = absl::StrFormat(
-      "perturbation %s: original ranked first for %.1f%% of queries (%d/%d), mean rank %.2f\n",
-      perturb, 100 * self.rank1, self.first, self.queries, self.mean_rank);
+      "perturbation %s: original ranked first for %.1f%% of queries (%d/%d; returned as hit "
+      "1: %d), mean rank %.2f\n",
+      perturb, 100 * self.rank1, self.first, self.queries, self.first_strict, self.mean_rank);
   if (self.missing > 0) {
     absl::StrAppendFormat(&out, "(%d original(s) were not among the hits)\n", self.missing);
   }

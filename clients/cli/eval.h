@@ -57,19 +57,25 @@ std::string EvalText(const EvalReport& report);
 // model, searched by mesh, so its own original is among the hits. ScoreEval drops it from
 // the ranking (the measures then compare with the unperturbed eval); SelfRanks records
 // where it stood among ALL hits of the answer (other models of the cluster included).
+// The rank of the original is 1 + the number of hits strictly closer than it: a model
+// at exactly the same distance (catalogues hold exact duplicates) does not push it down,
+// whatever order the cluster gave the tie. `first_strict` counts hit 1 by position only.
 struct SelfRankReport {
   size_t queries = 0;       // query rows scored
-  size_t first = 0;         // queries whose original was hit 1
+  size_t first = 0;         // queries whose original no hit beat (rank 1)
+  size_t first_strict = 0;  // queries whose original was returned as hit 1
   size_t missing = 0;       // queries whose original was not among the hits at all
   double rank1 = 0;         // first / queries
-  double mean_rank = 0;     // mean 1-based rank of the original; missing: hits + 1
+  double rank1_strict = 0;  // first_strict / queries
+  double mean_rank = 0;     // mean rank of the original; missing: hits + 1
 };
 
 // Reads `rankings[i]` for the query rows (QueryRows) only.
 SelfRankReport SelfRanks(const std::vector<LabelRow>& rows, const std::vector<bool>& ingested,
                          const std::vector<Ranking>& rankings);
 
-// Adds "perturb", "self_rank1", "self_mean_rank" and "self_missing" to an EvalJson object.
+// Adds "perturb", "self_rank1", "self_rank1_strict", "self_mean_rank" and "self_missing"
+// to an EvalJson object.
 void AddSelfRankJson(const SelfRankReport& self, const std::string& perturb, nlohmann::json* out);
 
 // "perturbation similarity: original ranked first for 97.1% of queries, mean rank 1.08\n".

@@ -885,7 +885,8 @@ int Main(int argc, char** argv) {
       "mirrored half of the time), noise (each coordinate moved up to 3% of the diagonal) "
       "or decimate (20% of the faces deleted). The original is removed from each ranking "
       "before scoring; --json adds perturb, seed, self_rank1 (fraction of queries whose "
-      "original is hit 1), self_mean_rank and self_missing");
+      "original no other hit beat; ties count as first), self_rank1_strict (returned as "
+      "hit 1), self_mean_rank (1 + hits strictly closer) and self_missing");
   perturb_opt->check(CLI::IsMember({"similarity", "noise", "decimate"}));
   eval_cmd->add_option("--seed", eval_args.seed,
                        "Seed of the perturbations (row i uses seed + i; default 1)")

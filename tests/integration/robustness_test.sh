@@ -35,7 +35,7 @@ for p in similarity noise decimate; do
     >"$WORK/$p.json" 2>"$WORK/$p.err"
   check "$p: exit status 0" test $? -eq 0
   tail -n 1 "$WORK/$p.err"
-  jq -c '{perturb, nn, ft, st, e, dcg, self_rank1, self_mean_rank, self_missing, mean_query_ms}' \
+  jq -c '{perturb, nn, ft, st, e, dcg, self_rank1, self_rank1_strict, self_mean_rank, self_missing, mean_query_ms}' \
     "$WORK/$p.json"
   check_eq "$p: perturb key" "$p" "$(jq -r '.perturb' "$WORK/$p.json")"
   check_eq "$p: same queries as the plain eval" "$queries" "$(jq -r '.queries' "$WORK/$p.json")"
@@ -44,6 +44,8 @@ for p in similarity noise decimate; do
   # shellcheck disable=SC2016  # $m and $n below are jq variables
   check "$p: original first for >= ${MIN_RANK1[$p]} of queries" \
     jqe --argjson m "${MIN_RANK1[$p]}" '.self_rank1 >= $m' <"$WORK/$p.json"
+  check "$p: ties counted as first: self_rank1 >= self_rank1_strict" \
+    jqe '.self_rank1 >= .self_rank1_strict' <"$WORK/$p.json"
   check "$p: mean rank of the original >= 1" jqe '.self_mean_rank >= 1' <"$WORK/$p.json"
   check "$p: measures within [0, 1], FT <= ST" \
     jqe '([.nn, .ft, .st, .e, .dcg] | all(. >= 0 and . <= 1)) and .ft <= .st' <"$WORK/$p.json"
@@ -56,8 +58,8 @@ log "the same seed reproduces a run"
 cli --json eval --labels "$SUBSET" --root "$DATA/furniture" --perturb decimate --seed 1 \
   >"$WORK/again.json" 2>/dev/null
 check_eq "decimate --seed 1 again: same measures and self ranks" \
-  "$(jq -c '[.nn, .ft, .st, .e, .dcg, .self_rank1, .self_mean_rank]' "$WORK/decimate.json")" \
-  "$(jq -c '[.nn, .ft, .st, .e, .dcg, .self_rank1, .self_mean_rank]' "$WORK/again.json")"
+  "$(jq -c '[.nn, .ft, .st, .e, .dcg, .self_rank1, .self_rank1_strict, .self_mean_rank]' "$WORK/decimate.json")" \
+  "$(jq -c '[.nn, .ft, .st, .e, .dcg, .self_rank1, .self_rank1_strict, .self_mean_rank]' "$WORK/again.json")"
 
 log "bad perturbation names are refused"
 out="$(cli eval --labels "$SUBSET" --root "$DATA/furniture" --perturb twist 2>&1)"

@@ -169,17 +169,18 @@ TEST(PerturbedEvalTest, OriginalRemovedBeforeScoringAndRankedApart) {
   by_id[2] = {{"m", 1}, {"b1", 2}, {"b2", 3}, {"a1", 4}, {"a2", 5}};
   by_id[3] = {{"b2", 1}, {"a1", 2}, {"a2", 3}, {"a3", 4}, {"m", 5}};
   by_id[4] = {{"a1", 1}, {"a2", 2}, {"b1", 3}, {"a3", 4}, {"m", 5}};
-  // The perturbed answers: the same order with the original inserted at rank 1, 1, 3, 6
-  // (last) and missing (b2's answer was cut before reaching it).
+  // The perturbed answers: the same order with the original inserted at rank 1, at rank 2
+  // tied with hit 1 (same distance: still counts as first), at rank 3, last (rank 6), and
+  // missing (b2's answer was cut before reaching it).
   std::vector<Ranking> perturbed = by_id;
-  auto insert_at = [&](size_t row, size_t rank) {
-    perturbed[row].insert(perturbed[row].begin() + static_cast<long>(rank - 1),
-                          {rows[row].id, 0.5});
+  auto insert_at = [&](size_t row, size_t position, double distance) {
+    perturbed[row].insert(perturbed[row].begin() + static_cast<long>(position - 1),
+                          {rows[row].id, distance});
   };
-  insert_at(0, 1);
-  insert_at(1, 1);
-  insert_at(2, 3);
-  insert_at(3, 6);
+  insert_at(0, 1, 0.5);
+  insert_at(1, 2, 1.0);  // b1 is at 1.0 too
+  insert_at(2, 3, 2.5);
+  insert_at(3, 6, 5.5);
   const std::vector<double> ms(6, 1);
   const EvalReport plain = ScoreEval(rows, ingested, by_id, ms);
   const EvalReport robust = ScoreEval(rows, ingested, perturbed, ms);
@@ -195,21 +196,24 @@ TEST(PerturbedEvalTest, OriginalRemovedBeforeScoringAndRankedApart) {
   const SelfRankReport self = SelfRanks(rows, ingested, perturbed);
   EXPECT_EQ(self.queries, 5u);  // misc is not a query
   EXPECT_EQ(self.first, 2u);
+  EXPECT_EQ(self.first_strict, 1u);
   EXPECT_EQ(self.missing, 1u);
+  EXPECT_DOUBLE_EQ(self.rank1_strict, 1.0 / 5);
   EXPECT_DOUBLE_EQ(self.rank1, 2.0 / 5);
-  // Ranks 1, 1, 3, 6 and, for b2, its 5 hits + 1.
+  // Ranks 1, 1 (tie), 3, 6 and, for b2, its 5 hits + 1.
   EXPECT_DOUBLE_EQ(self.mean_rank, (1 + 1 + 3 + 6 + 6) / 5.0);
 
   nlohmann::json json = EvalJson(robust);
   AddSelfRankJson(self, "noise", &json);
   EXPECT_EQ(json["perturb"], "noise");
   EXPECT_DOUBLE_EQ(json["self_rank1"].get<double>(), 0.4);
+  EXPECT_DOUBLE_EQ(json["self_rank1_strict"].get<double>(), 0.2);
   EXPECT_DOUBLE_EQ(json["self_mean_rank"].get<double>(), 17.0 / 5);
   EXPECT_EQ(json["self_missing"], 1);
   EXPECT_DOUBLE_EQ(json["nn"].get<double>(), 0.4);
   const std::string text = SelfRankText(self, "noise");
-  EXPECT_NE(text.find("perturbation noise: original ranked first for 40.0% of queries (2/5), "
-                      "mean rank 3.40"),
+  EXPECT_NE(text.find("perturbation noise: original ranked first for 40.0% of queries (2/5; "
+                      "returned as hit 1: 1), mean rank 3.40"),
             std::string::npos)
       << text;
   EXPECT_NE(text.find("1 original(s) were not among the hits"), std::string::npos) << text;
