@@ -226,8 +226,10 @@ BENCHMARK(BM_Recall)
     ->Args({static_cast<int64_t>(395), 395, 4})
     ->Args({static_cast<int64_t>(395), 395, 0})
     ->Args({static_cast<int64_t>(395), 395, 1000})
+    ->Args({static_cast<int64_t>(395), 395, 10})
     ->Args({10000, 40, 4})
     ->Args({10000, 40, 0})
+    ->Args({10000, 40, 10})
     ->Iterations(1)
     ->Unit(benchmark::kMillisecond);
 
