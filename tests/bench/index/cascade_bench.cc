@@ -2,7 +2,8 @@
 // (every model of /work/shared/data/furniture-dev.tsv, extracted with lightbone_lfd at
 // start-up, ~20 s of CPU; cached in $TMPDIR/lightbone_cascade_bench.bin between runs).
 // Indexes larger than the catalogue are filled with replicas: a random real descriptor
-// whose 45 coefficient bytes each get an independent uniform offset in [-4, 4] (clamped;
+// whose 45 coefficient bytes each get an independent uniform offset in [-4, 4] (BM_Recall
+// also [-32, 32]; clamped;
 // padding stays 0). Replicas cluster around their base model, so at 10k a query's
 // exhaustive top 10 are mostly replicas of its nearest real models.
 //
@@ -24,6 +25,7 @@
 #include <random>
 #include <sstream>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "common/index/cascade_index.h"
@@ -96,9 +98,9 @@ const std::vector<std::vector<uint8_t>>& Real() {
   return real;
 }
 
-std::vector<uint8_t> Replica(const std::vector<uint8_t>& base, std::mt19937* rng) {
+std::vector<uint8_t> Replica(const std::vector<uint8_t>& base, int noise, std::mt19937* rng) {
   std::vector<uint8_t> d = base;
-  std::uniform_int_distribution<int> off(-4, 4);
+  std::uniform_int_distribution<int> off(-noise, noise);
   for (int rec = 0; rec < lfd::kImages; ++rec) {
     for (int c = 0; c < lfd::kCoefficients; ++c) {
       uint8_t& b = d[rec * kImageStride + c];
@@ -112,14 +114,15 @@ std::vector<uint8_t> Replica(const std::vector<uint8_t>& base, std::mt19937* rng
 struct Corpus {
   std::vector<std::vector<uint8_t>> descriptors;
 };
-const Corpus& CorpusOf(size_t n) {
-  static std::map<size_t, Corpus> cache;
-  auto& c = cache[n];
+const Corpus& CorpusOf(size_t n, int noise = 4) {
+  static std::map<std::pair<size_t, int>, Corpus> cache;
+  auto& c = cache[{n, noise}];
   if (c.descriptors.empty()) {
     const auto& real = Real();
     std::mt19937 rng(static_cast<uint32_t>(n));
     for (size_t i = 0; i < n; ++i) {
-      c.descriptors.push_back(i < real.size() ? real[i] : Replica(real[rng() % real.size()], &rng));
+      c.descriptors.push_back(i < real.size() ? real[i]
+                                             : Replica(real[rng() % real.size()], noise, &rng));
     }
   }
   return c;
@@ -128,9 +131,9 @@ const Corpus& CorpusOf(size_t n) {
 std::string Id(size_t i) { return "m" + std::to_string(i); }
 
 template <typename Index>
-const Index& IndexOf(size_t n, size_t floor_factor = 4) {
-  static std::map<std::pair<size_t, size_t>, std::unique_ptr<Index>> cache;
-  auto& slot = cache[{n, floor_factor}];
+const Index& IndexOf(size_t n, size_t floor_factor = 4, int noise = 4) {
+  static std::map<std::tuple<size_t, size_t, int>, std::unique_ptr<Index>> cache;
+  auto& slot = cache[{n, floor_factor, noise}];
   if (!slot) {
     if constexpr (std::is_same_v<Index, CascadeIndex>) {
       CascadeOptions o;
@@ -139,7 +142,7 @@ const Index& IndexOf(size_t n, size_t floor_factor = 4) {
     } else {
       slot = std::make_unique<Index>();
     }
-    const Corpus& c = CorpusOf(n);
+    const Corpus& c = CorpusOf(n, noise);
     slot->Reserve(n);
     for (size_t i = 0; i < n; ++i) slot->Add(Id(i), c.descriptors[i].data());
   }
@@ -178,14 +181,16 @@ BENCHMARK_TEMPLATE(BM_Search, CascadeIndex)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
-// Args: models, queries (real models, spread), floor factor.
+// Args: models, queries (real models, spread), floor factor, replica noise (max byte
+// offset).
 void BM_Recall(benchmark::State& state) {
   const size_t n = state.range(0);
   const size_t queries = std::min<size_t>(state.range(1), std::min(n, Real().size()));
   const size_t floor_factor = state.range(2);
-  const CascadeIndex& cascade = IndexOf<CascadeIndex>(n, floor_factor);
-  const FlatIndex& flat = IndexOf<FlatIndex>(n);
-  const Corpus& c = CorpusOf(n);
+  const int noise = static_cast<int>(state.range(3));
+  const CascadeIndex& cascade = IndexOf<CascadeIndex>(n, floor_factor, noise);
+  const FlatIndex& flat = IndexOf<FlatIndex>(n, 4, noise);
+  const Corpus& c = CorpusOf(n, noise);
   double found = 0, wanted = 0;
   std::array<double, kCascadeRejectStages> kept{};
   std::array<double, 5> ms{};
@@ -222,14 +227,16 @@ void BM_Recall(benchmark::State& state) {
   for (int s = 0; s < 5; ++s) state.counters[names[s]] = ms[s] / (queries * state.iterations());
 }
 BENCHMARK(BM_Recall)
-    ->ArgNames({"models", "queries", "floor"})
-    ->Args({static_cast<int64_t>(395), 395, 4})
-    ->Args({static_cast<int64_t>(395), 395, 0})
-    ->Args({static_cast<int64_t>(395), 395, 1000})
-    ->Args({static_cast<int64_t>(395), 395, 10})
-    ->Args({10000, 40, 4})
-    ->Args({10000, 40, 0})
-    ->Args({10000, 40, 10})
+    ->ArgNames({"models", "queries", "floor", "noise"})
+    ->Args({395, 395, 4, 0})
+    ->Args({395, 395, 0, 0})
+    ->Args({395, 395, 1000, 0})
+    ->Args({395, 395, 10, 0})
+    ->Args({10000, 40, 4, 4})
+    ->Args({10000, 40, 0, 4})
+    ->Args({10000, 40, 10, 4})
+    ->Args({10000, 40, 4, 32})
+    ->Args({10000, 40, 0, 32})
     ->Iterations(1)
     ->Unit(benchmark::kMillisecond);
 
