@@ -882,12 +882,13 @@ int Main(int argc, char** argv) {
       "Robustness evaluation (paper sec. 4.3): query with a perturbed copy of each model, "
       "loaded from --root and searched by mesh: similarity (uniform random rotation, "
       "translation up to 10 bounding-box diagonals per axis, scale 0.1..10 log-uniform, "
-      "mirrored half of the time), noise (each coordinate moved up to 3% of the diagonal) "
-      "or decimate (20% of the faces deleted). The original is removed from each ranking "
+      "mirrored half of the time), noise (each coordinate moved up to 3% of the diagonal), "
+      "noise-axis (up to 3% of the box's extent along that axis) or decimate (20% of the "
+      "faces deleted). The original is removed from each ranking "
       "before scoring; --json adds perturb, seed, self_rank1 (fraction of queries whose "
       "original no other hit beat; ties count as first), self_rank1_strict (returned as "
       "hit 1), self_mean_rank (1 + hits strictly closer) and self_missing");
-  perturb_opt->check(CLI::IsMember({"similarity", "noise", "decimate"}));
+  perturb_opt->check(CLI::IsMember({"similarity", "noise", "noise-axis", "decimate"}));
   eval_cmd->add_option("--seed", eval_args.seed,
                        "Seed of the perturbations (row i uses seed + i; default 1)")
       ->needs(perturb_opt);

@@ -120,10 +120,15 @@ absl::StatusOr<TriangleMesh> JitterVertices(const TriangleMesh& mesh, uint64_t s
         absl::StrCat("noise amplitude must be finite and >= 0, got ", options.amplitude));
   }
   Random random(seed);
-  const double a = options.amplitude * DiagonalLength(mesh);
+  double a[3];
+  const Bounds b = ComputeBounds(mesh);
+  const double diagonal = DiagonalLength(mesh);
+  for (int k = 0; k < 3; ++k) {
+    a[k] = options.amplitude * (options.per_axis_extent ? double(b.max[k]) - b.min[k] : diagonal);
+  }
   TriangleMesh out = mesh;
   for (Vec3& p : out.vertices) {
-    for (int k = 0; k < 3; ++k) p[k] = static_cast<float>(p[k] + random.Signed() * a);
+    for (int k = 0; k < 3; ++k) p[k] = static_cast<float>(p[k] + random.Signed() * a[k]);
   }
   return out;
 }
@@ -176,9 +181,10 @@ absl::StatusOr<TriangleMesh> DeleteRandomFaces(const TriangleMesh& mesh, uint64_
 absl::StatusOr<Perturbation> ParsePerturbation(std::string_view name) {
   if (name == "similarity") return Perturbation::kSimilarity;
   if (name == "noise") return Perturbation::kNoise;
+  if (name == "noise-axis") return Perturbation::kNoiseAxis;
   if (name == "decimate") return Perturbation::kDecimate;
   return absl::InvalidArgumentError(absl::StrCat("unknown perturbation '", std::string(name),
-                                                 "' (similarity, noise or decimate)"));
+                                                 "' (similarity, noise, noise-axis or decimate)"));
 }
 
 std::string PerturbationName(Perturbation p) {
@@ -187,6 +193,8 @@ std::string PerturbationName(Perturbation p) {
       return "similarity";
     case Perturbation::kNoise:
       return "noise";
+    case Perturbation::kNoiseAxis:
+      return "noise-axis";
     case Perturbation::kDecimate:
       return "decimate";
   }
@@ -200,6 +208,11 @@ absl::StatusOr<TriangleMesh> ApplyPerturbation(Perturbation p, const TriangleMes
       return RandomSimilarity(mesh, seed);
     case Perturbation::kNoise:
       return JitterVertices(mesh, seed);
+    case Perturbation::kNoiseAxis: {
+      NoiseOptions options;
+      options.per_axis_extent = true;
+      return JitterVertices(mesh, seed, options);
+    }
     case Perturbation::kDecimate:
       return DeleteRandomFaces(mesh, seed);
   }

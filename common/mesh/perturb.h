@@ -42,12 +42,15 @@ struct SimilarityOptions {
   bool allow_mirror = true;
 };
 
-// Paper: each vertex moved by three random numbers of -3%..+3% of the bounding-box
-// length. Here: each coordinate of each vertex gets an independent offset uniform in
-// [-amplitude, +amplitude] times the bounding-box diagonal length (so every coordinate
-// moves by at most amplitude * diagonal).
+// Paper: each vertex moved by three random numbers of -3%..+3% of "the length of the
+// model's bounding box". Each coordinate of each vertex gets an independent offset
+// uniform in [-amplitude, +amplitude] times a length: by default the bounding-box
+// diagonal (so every coordinate moves by at most amplitude * diagonal); with
+// `per_axis_extent` the box's extent along that coordinate's axis (gentler on flat and
+// thin models, which stay flat).
 struct NoiseOptions {
   float amplitude = 0.03f;
+  bool per_axis_extent = false;
 };
 
 // Paper: 20% of the polygons chosen at random are deleted.
@@ -83,8 +86,9 @@ absl::StatusOr<TriangleMesh> JitterVertices(const TriangleMesh& mesh, uint64_t s
 absl::StatusOr<TriangleMesh> DeleteRandomFaces(const TriangleMesh& mesh, uint64_t seed,
                                                const DecimateOptions& options = {});
 
-// The perturbations by name, for command lines: "similarity", "noise", "decimate".
-enum class Perturbation { kSimilarity, kNoise, kDecimate };
+// The perturbations by name, for command lines: "similarity", "noise", "noise-axis"
+// (noise with per_axis_extent), "decimate".
+enum class Perturbation { kSimilarity, kNoise, kNoiseAxis, kDecimate };
 
 // InvalidArgument naming the accepted names for anything else.
 absl::StatusOr<Perturbation> ParsePerturbation(std::string_view name);

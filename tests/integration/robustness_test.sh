@@ -28,8 +28,8 @@ plain_nn="$(jq -r '.nn' "$WORK/plain.json")"
 # Lower bounds on how often the original is hit 1: LightField is robust to all three, but
 # its 10 light fields only approximate rotation invariance, noise of 3% of the diagonal
 # shreds thin parts, and some catalogue models have exact twins (a tie may rank first).
-declare -A MIN_RANK1=([similarity]=0.6 [noise]=0.4 [decimate]=0.7)
-for p in similarity noise decimate; do
+declare -A MIN_RANK1=([similarity]=0.6 [noise]=0.4 [noise-axis]=0.6 [decimate]=0.7)
+for p in similarity noise noise-axis decimate; do
   log "eval --perturb $p"
   cli --json eval --labels "$SUBSET" --root "$DATA/furniture" --perturb "$p" \
     >"$WORK/$p.json" 2>"$WORK/$p.err"
@@ -65,4 +65,4 @@ log "bad perturbation names are refused"
 out="$(cli eval --labels "$SUBSET" --root "$DATA/furniture" --perturb twist 2>&1)"
 check "unknown perturbation: exit status not 0" test $? -ne 0
 check "unknown perturbation: the message names the choices" \
-  grep -q "similarity,noise,decimate" <<<"$out"
+  grep -q "similarity,noise,noise-axis,decimate" <<<"$out"

@@ -158,7 +158,8 @@ TEST(PerturbTest, NoMirrorWhenDisallowed) {
 
 TEST(PerturbTest, DeterministicBySeed) {
   const TriangleMesh mesh = Load("pig.off");
-  for (Perturbation p : {Perturbation::kSimilarity, Perturbation::kNoise, Perturbation::kDecimate}) {
+  for (Perturbation p : {Perturbation::kSimilarity, Perturbation::kNoise, Perturbation::kNoiseAxis,
+                         Perturbation::kDecimate}) {
     auto a = ApplyPerturbation(p, mesh, 42);
     auto b = ApplyPerturbation(p, mesh, 42);
     auto c = ApplyPerturbation(p, mesh, 43);
@@ -197,6 +198,28 @@ TEST(PerturbTest, JitterIsBoundedAndNotTrivial) {
       EXPECT_LT(std::abs(sum / double(n)), 0.1 * bound) << name;
     }
   }
+  // Per-axis extents: a flat model stays flat; each axis moves within its own 3%.
+  TriangleMesh flat = Load("pig.off");
+  for (Vec3& p : flat.vertices) p[2] = 0.25f * p[2] + 1.0f;  // squash z to a quarter
+  const Bounds fb = ComputeBounds(flat);
+  NoiseOptions axis;
+  axis.per_axis_extent = true;
+  auto jittered = JitterVertices(flat, 11, axis);
+  ASSERT_TRUE(jittered.ok());
+  double max_axis[3] = {0, 0, 0};
+  for (size_t v = 0; v < flat.vertices.size(); ++v) {
+    for (int k = 0; k < 3; ++k) {
+      max_axis[k] = std::max(max_axis[k], std::abs(double(jittered->vertices[v][k]) -
+                                                   flat.vertices[v][k]));
+    }
+  }
+  for (int k = 0; k < 3; ++k) {
+    const double extent = double(fb.max[k]) - fb.min[k];
+    EXPECT_LE(max_axis[k], 0.03 * extent * (1 + 1e-5) + 1e-6) << "axis " << k;
+    EXPECT_GT(max_axis[k], 0.9 * 0.03 * extent) << "axis " << k;
+  }
+  EXPECT_LT(max_axis[2], 0.5 * max_axis[0] + 0.5 * max_axis[1]);  // z is the thin axis
+
   // Amplitude 0: nothing moves.
   const TriangleMesh pig = Load("pig.off");
   NoiseOptions none;
@@ -293,7 +316,8 @@ TEST(PerturbTest, BadInputAndOptionsAreClearErrors) {
 }
 
 TEST(PerturbTest, NamesRoundTrip) {
-  for (Perturbation p : {Perturbation::kSimilarity, Perturbation::kNoise, Perturbation::kDecimate}) {
+  for (Perturbation p : {Perturbation::kSimilarity, Perturbation::kNoise, Perturbation::kNoiseAxis,
+                         Perturbation::kDecimate}) {
     auto parsed = ParsePerturbation(PerturbationName(p));
     ASSERT_TRUE(parsed.ok());
     EXPECT_EQ(*parsed, p);
@@ -306,7 +330,8 @@ TEST(PerturbTest, NamesRoundTrip) {
 // The perturbed mesh survives the OFF round trip the CLI sends to the cluster.
 TEST(PerturbTest, PerturbedMeshRoundTripsThroughOff) {
   const TriangleMesh pig = Load("pig.off");
-  for (Perturbation p : {Perturbation::kSimilarity, Perturbation::kNoise, Perturbation::kDecimate}) {
+  for (Perturbation p : {Perturbation::kSimilarity, Perturbation::kNoise, Perturbation::kNoiseAxis,
+                         Perturbation::kDecimate}) {
     auto out = ApplyPerturbation(p, pig, 5);
     ASSERT_TRUE(out.ok());
     auto back = LoadMeshFromMemory(ToOffString(*out), "perturbed.off");
