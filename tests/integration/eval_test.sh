@@ -10,8 +10,7 @@ LABELS="$SHARED/data/furniture-dev.tsv"
 # The labels exist only in the shared folder beside the checkout (CI has it); on a
 # machine without one there is nothing to score: skip (ctest's SKIP_RETURN_CODE 77).
 if [ ! -d "$SHARED" ]; then
-  echo "skipped: no shared folder at $SHARED (set LIGHTBONE_SHARED) for the labelled catalogue"
-  exit 77
+  skip "no shared folder at $SHARED (set LIGHTBONE_SHARED) for the labelled catalogue"
 fi
 need_file "$LABELS" "the shared labelled catalogue (LIGHTBONE_SHARED=$SHARED)"
 need_data "$DATA/furniture/Scopia/scopia"

@@ -126,9 +126,18 @@ dump_logs() {
   done
 }
 
+# skip REASON: this test cannot run here (e.g. no shared folder); ctest reports it as
+# skipped (SKIP_RETURN_CODE 77), never as passed.
+skip() { echo "$IT_NAME: skipped: $*"; SKIPPING=1; exit 77; }
+SKIPPING=0
+
 finish() {
   local rc=$?
   if [ -d "$STACK_DIR/run" ]; then stack down --grace 10 >/dev/null 2>&1; fi
+  if [ "$SKIPPING" = 1 ] && [ $FAILED -eq 0 ]; then
+    rm -rf "$WORK"
+    exit 77
+  fi
   [ $rc -ne 0 ] && [ $FAILED -eq 0 ] && fail "test script exited with status $rc"
   if [ $FAILED -gt 0 ]; then
     dump_logs

@@ -8,8 +8,7 @@ source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 
 LABELS="$SHARED/data/furniture-dev.tsv"
 if [ ! -d "$SHARED" ]; then
-  echo "skipped: no shared folder at $SHARED (set LIGHTBONE_SHARED) for the labelled catalogue"
-  exit 77
+  skip "no shared folder at $SHARED (set LIGHTBONE_SHARED) for the labelled catalogue"
 fi
 need_file "$LABELS" "the shared labelled catalogue (LIGHTBONE_SHARED=$SHARED)"
 need_data "$DATA/furniture/Scopia/scopia"
