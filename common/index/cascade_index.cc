@@ -15,6 +15,9 @@
 // results (tested).
 #include "common/index/cascade_index.h"
 
+#include "common/index/id_table.h"
+#include "common/lfd/cpu_features.h"
+
 #include <emmintrin.h>
 #include <immintrin.h>
 
@@ -485,12 +488,7 @@ __attribute__((target("avx2"))) void ReduceTopAvx2(const Table& t, Top* top) {
 }
 
 bool HaveAvx2() {
-  static const bool have = [] {
-    const char* env = std::getenv("LIGHTBONE_INDEX_NO_AVX2");
-    if (env != nullptr && *env != '\0' && *env != '0') return false;
-    __builtin_cpu_init();
-    return __builtin_cpu_supports("avx2") != 0;
-  }();
+  static const bool have = !lfd::DisabledByEnv("LIGHTBONE_INDEX_NO_AVX2") && lfd::CpuHasAvx2();
   return have;
 }
 
@@ -539,12 +537,7 @@ uint32_t FinalDistance(const uint8_t* query, const uint8_t* model, const Top& to
 }
 
 bool UseSimd() {
-  static const bool use = [] {
-    const char* env = std::getenv("LIGHTBONE_INDEX_NO_SIMD");
-    if (env != nullptr && *env != '\0' && *env != '0') return false;
-    __builtin_cpu_init();
-    return __builtin_cpu_supports("sse2") != 0;
-  }();
+  static const bool use = !lfd::DisabledByEnv("LIGHTBONE_INDEX_NO_SIMD") && lfd::CpuHasSse2();
   return use;
 }
 
@@ -724,14 +717,8 @@ size_t CascadeIndex::size() const {
 
 size_t CascadeIndex::MemoryBytes() const {
   absl::ReaderMutexLock lock(&mu_);
-  auto string_heap = [](const std::string& s) {
-    return s.capacity() > std::string().capacity() ? s.capacity() + 1 : 0;
-  };
-  size_t bytes = full_.capacity() + plane1_.capacity() + plane2_.capacity() + plane4_.capacity();
-  bytes += ids_.capacity() * sizeof(std::string);
-  for (const auto& id : ids_) bytes += 2 * string_heap(id);
-  bytes += slots_.capacity() * (sizeof(std::pair<const std::string, size_t>) + 1);
-  return bytes;
+  return full_.capacity() + plane1_.capacity() + plane2_.capacity() + plane4_.capacity() +
+         IdTableBytes(ids_, slots_);
 }
 
 bool CascadeIndex::PlanesConsistent() const {

@@ -20,6 +20,8 @@
 // thread split, heap and merge below are reused unchanged.
 #include "common/index/flat_index.h"
 
+#include "common/index/id_table.h"
+
 #include <sys/mman.h>
 
 #include <algorithm>
@@ -116,16 +118,7 @@ size_t FlatIndex::size() const {
 
 size_t FlatIndex::MemoryBytes() const {
   absl::ReaderMutexLock lock(&mu_);
-  // Heap bytes of a string beyond its inline (small-string) buffer.
-  auto string_heap = [](const std::string& s) {
-    return s.capacity() > std::string().capacity() ? s.capacity() + 1 : 0;
-  };
-  size_t bytes = descriptors_.capacity();
-  bytes += ids_.capacity() * sizeof(std::string);
-  for (const auto& id : ids_) bytes += 2 * string_heap(id);  // the map holds a copy
-  // flat_hash_map: one slot (key, value) plus one control byte per bucket.
-  bytes += slots_.capacity() * (sizeof(std::pair<const std::string, size_t>) + 1);
-  return bytes;
+  return descriptors_.capacity() + IdTableBytes(ids_, slots_);
 }
 
 template <typename Score>

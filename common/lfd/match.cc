@@ -27,6 +27,7 @@
 #include <limits>
 
 #include "common/lfd/cameras.h"
+#include "common/lfd/cpu_features.h"
 
 namespace lightbone::lfd {
 namespace {
@@ -176,12 +177,7 @@ uint32_t ReduceExact(const Table& t) {
 }
 
 bool UseAvx2() {
-  static const bool use = [] {
-    const char* env = std::getenv("LIGHTBONE_LFD_NO_AVX2");
-    if (env != nullptr && *env != '\0' && *env != '0') return false;
-    __builtin_cpu_init();
-    return __builtin_cpu_supports("avx2") != 0;
-  }();
+  static const bool use = !DisabledByEnv("LIGHTBONE_LFD_NO_AVX2") && CpuHasAvx2();
   return use;
 }
 
