@@ -35,6 +35,8 @@ find_package(RocksDB CONFIG REQUIRED)
 find_package(assimp CONFIG REQUIRED)
 find_package(nlohmann_json CONFIG REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
+# CGAL is header-only; only the targets that link CGAL::CGAL pay its compile cost.
+find_package(CGAL CONFIG REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 

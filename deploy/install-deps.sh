@@ -12,6 +12,8 @@ PACKAGES=(
   # geometry, rendering, images, storage, formats
   libosmesa6-dev libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev
   libeigen3-dev librocksdb-dev libassimp-dev
+  # CGAL (header-only: Delaunay, AABB trees, Poisson, mesh processing; pulls Boost 1.74, GMP, MPFR)
+  libcgal-dev
   # CLI and JSON
   nlohmann-json3-dev libcli11-dev
   # tests and benchmarks

@@ -29,3 +29,15 @@ add_library(lightbone_health_proto STATIC
   ${HEALTH_OUT}/health.pb.cc ${HEALTH_OUT}/health.grpc.pb.cc)
 target_link_libraries(lightbone_health_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
 target_include_directories(lightbone_health_proto PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
+
+# One stub library per further service, so that editing one contract rebuilds only its users.
+foreach(service shape reconstruct)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/lightbone/v1/${service}.proto)
+    add_library(lightbone_${service}_proto STATIC lightbone/v1/${service}.proto)
+    target_link_libraries(lightbone_${service}_proto PUBLIC lightbone_protos)
+    protobuf_generate(TARGET lightbone_${service}_proto LANGUAGE cpp)
+    protobuf_generate(TARGET lightbone_${service}_proto LANGUAGE grpc
+      GENERATE_EXTENSIONS .grpc.pb.h .grpc.pb.cc
+      PLUGIN "protoc-gen-grpc=\$<TARGET_FILE:gRPC::grpc_cpp_plugin>")
+  endif()
+endforeach()

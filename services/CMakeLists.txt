@@ -1,3 +1,8 @@
 add_subdirectory(descriptor)
 add_subdirectory(shard)
 add_subdirectory(gateway)
+foreach(service shape reconstruct)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${service}/CMakeLists.txt)
+    add_subdirectory(${service})
+  endif()
+endforeach()

@@ -24,6 +24,7 @@
 #include "absl/strings/str_join.h"
 #include "absl/time/clock.h"
 #include "absl/time/time.h"
+#include "clients/cli/client_common.h"
 #include "clients/cli/eval.h"
 #include "clients/cli/output.h"
 #include "clients/cli/progress.h"
@@ -38,60 +39,6 @@ namespace lightbone::cli {
 namespace {
 
 namespace fs = std::filesystem;
-using Clock = std::chrono::steady_clock;
-
-constexpr int kMaxMessageBytes = 512 << 20;
-
-struct Globals {
-  std::string gateway = "localhost:50051";
-  double timeout = 0;  // seconds; 0: each command's default
-  bool json = false;
-};
-
-std::string CodeName(grpc::StatusCode code) {
-  return absl::StatusCodeToString(static_cast<absl::StatusCode>(code));
-}
-
-std::string Describe(const grpc::Status& status) {
-  return absl::StrCat(CodeName(status.error_code()), ": ", status.error_message());
-}
-
-int Fail(const std::string& message) {
-  std::fprintf(stderr, "lightbone: error: %s\n", message.c_str());
-  return 1;
-}
-
-int Fail(const grpc::Status& status, const std::string& what) {
-  return Fail(absl::StrCat(what, ": ", Describe(status)));
-}
-
-double MsSince(Clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
-}
-
-absl::StatusOr<std::string> ReadFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return absl::NotFoundError(absl::StrCat("cannot open ", path));
-  std::ostringstream data;
-  data << in.rdbuf();
-  if (in.bad()) return absl::DataLossError(absl::StrCat("cannot read ", path));
-  return data.str();
-}
-
-absl::Status WriteFile(const std::string& path, const std::string& data) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  out.write(data.data(), static_cast<std::streamsize>(data.size()));
-  out.close();
-  if (!out) return absl::PermissionDeniedError(absl::StrCat("cannot write ", path));
-  return absl::OkStatus();
-}
-
-std::shared_ptr<grpc::Channel> Channel(const std::string& address) {
-  grpc::ChannelArguments args;
-  args.SetMaxReceiveMessageSize(kMaxMessageBytes);
-  args.SetMaxSendMessageSize(kMaxMessageBytes);
-  return grpc::CreateCustomChannel(address, grpc::InsecureChannelCredentials(), args);
-}
 
 // The gateway stub and per-call contexts with deadlines.
 class Gateway {
@@ -100,11 +47,7 @@ class Gateway {
       : globals_(globals), stub_(v1::GatewayService::NewStub(Channel(globals.gateway))) {}
 
   std::unique_ptr<grpc::ClientContext> Context(double default_seconds) const {
-    auto ctx = std::make_unique<grpc::ClientContext>();
-    const double seconds = globals_.timeout > 0 ? globals_.timeout : default_seconds;
-    ctx->set_deadline(std::chrono::system_clock::now() +
-                      std::chrono::milliseconds(static_cast<int64_t>(seconds * 1000)));
-    return ctx;
+    return CallContext(globals_, default_seconds);
   }
   v1::GatewayService::Stub* stub() const { return stub_.get(); }
 
@@ -792,6 +735,16 @@ int Main(int argc, char** argv) {
                  "health 2 per check)")
       ->check(CLI::NonNegativeNumber);
   app.add_flag("--json", globals.json, "Print machine-readable JSON on stdout");
+  if (const char* env = std::getenv("LIGHTBONE_SHAPE"); env != nullptr) globals.shape = env;
+  if (const char* env = std::getenv("LIGHTBONE_RECONSTRUCT"); env != nullptr) {
+    globals.reconstruct = env;
+  }
+  app.add_option("--shape", globals.shape,
+                 "lightbone-shape host:port (default: the gateway's host, its port + 100, or "
+                 "$LIGHTBONE_SHAPE)");
+  app.add_option("--reconstruct", globals.reconstruct,
+                 "lightbone-reconstruct host:port (default: the gateway's host, its port + 101, "
+                 "or $LIGHTBONE_RECONSTRUCT)");
 
   IngestArgs ingest;
   auto* ingest_cmd = app.add_subcommand(
@@ -894,6 +847,14 @@ int Main(int argc, char** argv) {
       ->needs(perturb_opt);
   perturb_opt->excludes(eval_cmd->get_option("--matrix"));
 
+  std::vector<Command> commands;
+#ifdef LIGHTBONE_CLI_SHAPE
+  AddShapeCommands(app, globals, commands);
+#endif
+#ifdef LIGHTBONE_CLI_RECONSTRUCT
+  AddReconstructCommands(app, globals, commands);
+#endif
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -908,6 +869,9 @@ int Main(int argc, char** argv) {
     if (stats_cmd->parsed()) return RunStats(globals);
     if (health_cmd->parsed()) return RunHealth(globals, health_addresses, health_wait, health_service);
     if (eval_cmd->parsed()) return RunEval(globals, eval_args);
+    for (const Command& command : commands) {
+      if (command.sub->parsed()) return command.run();
+    }
   } catch (const std::exception& e) {
     return Fail(absl::StrCat("internal error: ", e.what()));
   }
