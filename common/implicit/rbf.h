@@ -1,0 +1,164 @@
+// File: rbf.h
+//
+// RBF implicit surfaces of a triangle mesh (Turk & O'Brien's surface + normal constraints,
+// as in Ma, Wu & Ouhyoung, "Skeleton Extraction of 3D Objects with Radial Basis Functions",
+// sec. 4.1, and the report's sec. 3.2):
+//
+//   f(x) = sum_j d_j w(|x - c_j|) + p0 + p1 x + p2 y + p3 z
+//
+// with one surface constraint h = 0 at every vertex v and one normal constraint h = 1 at
+// v - k n (n the outward area-weighted vertex normal, k = 0.01 in the 2x2x2 frame).
+//
+// SIGN CONVENTION: f = 0 on the surface and f grows towards the INSIDE of the object
+// (f > 0 inside near the surface, f < 0 outside); the RBF skeleton ascends f.
+//
+// Coordinates: every public function takes and returns WORLD coordinates (the mesh's own).
+// Internally the mesh is mapped into the "frame" (the 2x2x2 cube of the paper): the
+// bounding-box centre goes to the origin and the largest half-extent to 1; the control
+// radius c, the offset k and the solver's sizes are in frame units. Gradient() is the
+// gradient with respect to world coordinates (frame gradient * frame.scale).
+//
+// Solvers:
+//  - kDense: the paper's method; one symmetric (2N + 4) system, Eigen LU. O(N^3): fine to a
+//    few thousand constraints (refused above max_dense_constraints).
+//  - kPartitionOfUnity: scales to millions of constraints (Ohtake et al. 2003, multi-level
+//    partition of unity, style): an octree over the frame is split until every cell's
+//    support ball (radius = pu_overlap * half the cell diagonal, grown until it holds
+//    pu_min_points) holds at most pu_max_points constraints; each leaf solves its own small
+//    dense RBF of the same basis + linear polynomial, and f is their blend with compactly
+//    supported Wendland weights (1 - r/R)^4 (4 r/R + 1), normalized (Shepard). Smooth (C2
+//    weights) and defined everywhere in the octree box (the frame cube enlarged 1.5x);
+//    beyond it the
+//    nearest leaf's fit alone is used.
+//  - kAuto: dense when the constraint count is <= dense_threshold, else partition of unity.
+//
+// Thread safety: a fitted RbfImplicit is immutable; all const methods may be called from
+// any number of threads. Copies share the fitted data (cheap).
+#ifndef LIGHTBONE_COMMON_IMPLICIT_RBF_H_
+#define LIGHTBONE_COMMON_IMPLICIT_RBF_H_
+
+#include <cstddef>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "absl/status/statusor.h"
+#include "common/mesh/mesh.h"
+#include "common/mesh/progress.h"
+
+namespace lightbone::implicit {
+
+// The three bases of the report (sec. 3.2, item 5); r in frame units, c = control radius.
+enum class RbfBasis {
+  kThinPlate,            // w(r) = r^2 log r (c unused)
+  kGaussian,             // w(r) = exp(-(r/c)^2)
+  kInverseMultiquadric,  // w(r) = (r^2 + c^2)^(-1/2)   (the paper's choice)
+};
+
+enum class RbfSolver { kAuto, kDense, kPartitionOfUnity };
+
+struct RbfOptions {
+  RbfBasis basis = RbfBasis::kInverseMultiquadric;
+  // Control radius c in frame units; 0 = auto: 0.1 for the dense solver (the paper's
+  // value for most models, Table 1), and for partition of unity the same 0.1 capped at
+  // half the leaf's support radius.
+  double control_radius = 0;
+  // Dinh et al. regularization: lambda added to the diagonal of W for the surface
+  // constraints (lambda) and the normal constraints (lambda_normal; < 0 = same as lambda).
+  // 0 interpolates exactly (the system is then near-singular for dense meshes).
+  double lambda = 1e-3;
+  double lambda_normal = -1;
+  // k: the normal constraint sits at v - k n, in frame units (paper: 0.01 in 2x2x2).
+  double normal_offset = 0.01;
+
+  RbfSolver solver = RbfSolver::kAuto;
+  size_t dense_threshold = 4000;         // kAuto: dense at or below this many constraints
+  size_t max_dense_constraints = 12000;  // kDense refuses more (ResourceExhausted)
+  // If > 0 and the mesh has more (deduplicated, referenced) vertices, a uniform subset of
+  // this many vertices (voxel-grid decimation, deterministic) becomes the centres.
+  size_t max_vertices = 0;
+
+  // Partition-of-unity solver parameters.
+  int pu_max_points = 64;    // split a cell whose support ball holds more constraints
+  int pu_min_points = 24;    // grow a ball until it holds at least this many
+  double pu_overlap = 1.25;  // support radius / half cell diagonal
+  int pu_max_depth = 12;
+
+  // Threads for fitting and batched evaluation; 0 = std::thread::hardware_concurrency().
+  int threads = 0;
+};
+
+// Frame: frame = (world - centre) * scale; world = frame / scale + centre.
+struct RbfFrame {
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  double scale = 1;
+  Eigen::Vector3d ToFrame(const Eigen::Vector3d& world) const { return (world - centre) * scale; }
+  Eigen::Vector3d ToWorld(const Eigen::Vector3d& frame) const { return frame / scale + centre; }
+};
+
+struct RbfFitStats {
+  RbfSolver solver = RbfSolver::kDense;  // the solver actually used (never kAuto)
+  size_t vertices_used = 0;              // centres (deduplicated, possibly subsampled)
+  size_t normal_constraints = 0;         // vertices with a usable normal
+  size_t constraints = 0;                // total = vertices_used + normal_constraints
+  size_t blocks = 0;                     // partition of unity: leaves with a local fit
+  double mean_block_size = 0;            // partition of unity: mean constraints per leaf
+  double control_radius = 0;             // c actually used (frame units; dense / PU max)
+  double max_abs_surface_value = 0;      // max |f| over the surface constraints
+  double rms_surface_value = 0;          // RMS of f over the surface constraints
+  double mean_normal_value = 0;          // mean f at the normal constraints (target 1)
+  double fit_seconds = 0;                // wall time of FitRbf
+  double fit_cpu_seconds = 0;            // process CPU time of FitRbf
+};
+
+const char* RbfBasisName(RbfBasis basis);    // "tps" | "gaussian" | "imq"
+const char* RbfSolverName(RbfSolver solver);  // "auto" | "dense" | "pu"
+
+class RbfImplicit {
+ public:
+  RbfImplicit();  // empty: f = 0 everywhere (use FitRbf)
+
+  // f at a world point.
+  double Value(const Eigen::Vector3d& p) const;
+  // Gradient of f with respect to world coordinates.
+  Eigen::Vector3d Gradient(const Eigen::Vector3d& p) const;
+  // Both at once (cheaper than two calls); `gradient` may be null.
+  double ValueAndGradient(const Eigen::Vector3d& p, Eigen::Vector3d* gradient) const;
+
+  // Batched evaluation, split over `threads` threads (0 = options().threads, which 0 means
+  // hardware concurrency). `values` and/or `gradients` may be null; they are resized.
+  void Evaluate(const std::vector<Eigen::Vector3d>& points, std::vector<double>* values,
+                std::vector<Eigen::Vector3d>* gradients, int threads = 0) const;
+
+  const RbfFrame& frame() const;
+  const RbfFitStats& stats() const;
+  const RbfOptions& options() const;
+
+  struct Impl;
+
+ private:
+  friend absl::StatusOr<RbfImplicit> FitRbf(const mesh::TriangleMesh&, const RbfOptions&,
+                                            const ProgressFn&);
+  std::shared_ptr<const Impl> impl_;
+};
+
+// Fits f to `mesh` (its referenced vertices; coincident vertices merged). Vertices whose
+// normal is zero (isolated or fully degenerate faces) get no normal constraint. Normals
+// are flipped when the mesh's signed volume is negative, so f grows inwards for closed
+// meshes of either winding.
+// InvalidArgument: invalid mesh (mesh::Validate), no extent, a non-finite or out-of-range
+// option, fewer than 4 usable vertices. ResourceExhausted: kDense above
+// max_dense_constraints. Cancelled: `progress` returned false. Internal: singular system.
+absl::StatusOr<RbfImplicit> FitRbf(const mesh::TriangleMesh& mesh, const RbfOptions& options,
+                                   const ProgressFn& progress = {});
+
+// Parses "tps" | "thinplate" | "gaussian" | "imq" | "inverse_multiquadric" (InvalidArgument
+// otherwise) and "auto" | "dense" | "pu" | "scalable" | "partition_of_unity".
+absl::StatusOr<RbfBasis> ParseRbfBasis(const std::string& name);
+absl::StatusOr<RbfSolver> ParseRbfSolver(const std::string& name);
+
+}  // namespace lightbone::implicit
+
+#endif  // LIGHTBONE_COMMON_IMPLICIT_RBF_H_
