@@ -1,0 +1,125 @@
+// File: dcg.h
+//
+// The Domain Connected Graph (DCG) skeleton of Wu, Ma, Liang, Chen and Ouhyoung ("Domain
+// Connected Graph: the Essential Skeleton of a 3D Shape"), as Lightbone implements it.
+//
+// Stages (paper section in brackets; each reports progress under the stage name):
+//  1. "voronoi" (4.1): the surface is sampled (every vertex plus area-uniform face samples
+//     up to `surface_samples`), a 3D Delaunay triangulation of the samples is built and
+//     the inner pole of every sample (the farthest Voronoi vertex of its cell on the inner
+//     side) becomes a domain-ball candidate if it lies inside the mesh. Its radius is the
+//     true distance to the mesh (AABB tree), so coarse sampling cannot inflate a ball.
+//  2. "essential_balls" (4.2): candidates whose maximal separation angle (angle at the
+//     centre between the Delaunay cell's sample points) is below
+//     `min_separation_angle_deg` are noise of the surface and dropped; the rest are sorted
+//     by the priority (radius, domain distance, separation angle), lexicographically, and
+//     inserted greedily while they stay disjoint from every inserted ball (centres at
+//     least `ball_spacing` x (r_i + r_j) apart). Domain distance = the geodesic scale
+//     function of the ball's touching sample (Definition 1).
+//  3. "prongs" (4.3): geodesic scale function G(v) = sum of geodesic distances to
+//     `geodesic_sources` farthest-point sources (Dijkstra on the edge graph; the paper's
+//     sum over all vertices is the limit), watershed prong detection with
+//     `smoothness_ratio` (common/meshopt/prongs.h). The essential ball nearest to each
+//     prong tip is an end point; its position is moved towards the tip along the limb
+//     while it stays at least `end_radius_fraction` of its radius away from the surface.
+//  4. "connection_points" (5): every other essential ball centre descends the level
+//     iso-surface function |F| of the repulsive force field F(p) = -sum_u u / r_u(p)^n
+//     (n = 1, r_u the ray distance to the surface along `force_rays` unit directions),
+//     p <- p + step F(p), stopping at the first increase of |F| or after
+//     `force_iterations` steps; it never leaves its own ball. Points closer than
+//     `merge_fraction` x the smaller radius are merged.
+//  5. "joints" (6): every face gets a domain point (domain surfaces, Definitions 3-4) by
+//     competitive region growing over face adjacency from each point's primitive visible
+//     face (the face nearest its centre), a face going to the region whose point is
+//     nearest to it (distance to the ball's sphere); points whose domain surfaces share an
+//     edge are connected (Definition 5). A point with more than two links is a joint.
+//  6. "cycles" (6, Fig. 10): each link's cost is the mean |F| along it. A minimum spanning
+//     forest by cost is kept; of the other links, those whose cycle is not contractible
+//     inside the shape (the fan from the cycle's centroid leaves the mesh: a genus cycle)
+//     are added back in order of cost, at most `genus` of them (genus from Euler's
+//     formula). Every other cycle is pruned.
+//  7. "refinement" (7): each link starts as the polyline through the centroid of the
+//     boundary between its two domain surfaces (the paper's cutting-plane skeletal point),
+//     resampled at `polyline_spacing`; a snake moves its interior points on planes
+//     perpendicular to the link, with internal (w1, tension) and external (w2, the force
+//     field) energy. Finally every sample is checked with an inside test and any sample
+//     outside is moved back in, so every skeleton sample lies inside a closed mesh.
+//
+// Requirements: a closed triangle mesh (every edge shared by two faces; a mesh with
+// boundary edges is refused, since "inside" is undefined). Several components are
+// allowed (each gets its own skeleton component).
+// Speed: O(N log N) plus K Dijkstras (K = geodesic_sources) and ~100 rays per domain
+// point and snake sample; a 10,000-vertex mesh takes well under a second on one core.
+#ifndef LIGHTBONE_COMMON_SKELETON_DCG_H_
+#define LIGHTBONE_COMMON_SKELETON_DCG_H_
+
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "common/mesh/mesh.h"
+#include "common/mesh/progress.h"
+#include "common/skeleton/skeleton.h"
+
+namespace lightbone::skeleton {
+
+struct DcgOptions {
+  // Prong detection (watershed on the geodesic scale function), in (0, 1].
+  double smoothness_ratio = 0.85;
+  // Delaunay input: every vertex plus area-uniform face samples up to this total,
+  // in [100, 2'000'000]. More samples: poles closer to the medial axis, slower.
+  int surface_samples = 6000;
+  // Farthest-point sources for the geodesic scale function, in [1, 4096].
+  int geodesic_sources = 48;
+  // Candidates whose maximal separation angle is below this are dropped, in [0, 180).
+  double min_separation_angle_deg = 100;
+  // Essential balls keep their centres at least ball_spacing x (r_i + r_j) apart, > 0.
+  double ball_spacing = 1.0;
+  // Repulsive force field: ray directions (in [6, 1000]), exponent n (> 0), descent.
+  int force_rays = 64;
+  double force_exponent = 1.0;
+  int force_iterations = 12;
+  // Connection points closer than merge_fraction x (smaller radius) are merged, >= 0.
+  double merge_fraction = 0.5;
+  // End points stay at least this fraction of their ball radius from the surface.
+  double end_radius_fraction = 0.5;
+  // Keep up to genus cycles whose loop is not contractible inside the shape.
+  bool keep_genus_cycles = true;
+  // Snake refinement: iterations (0 = none), w1 internal (tension), w2 external (force).
+  int snake_iterations = 20;
+  double snake_w1 = 0.5;
+  double snake_w2 = 0.5;
+  // Polyline sample spacing, x bounding-box diagonal, in (0, 1].
+  double polyline_spacing = 0.01;
+  // Deterministic sampling seed.
+  uint64_t seed = 1;
+};
+
+// Per-run figures (for benchmarks and the CLI).
+struct DcgStats {
+  std::vector<std::pair<std::string, double>> stage_ms;  // wall ms per stage
+  int surface_samples = 0;
+  int candidates = 0;          // inside poles
+  int essential_balls = 0;
+  int prongs = 0;
+  int end_points = 0;
+  int connection_points = 0;   // after merging
+  int links_before_pruning = 0;
+  int links = 0;
+  int genus = 0;
+  int cycles = 0;
+  int moved_inside = 0;        // polyline samples moved back inside in the final check
+};
+
+// InvalidArgument: invalid mesh (mesh::Validate), an open mesh (names the boundary edge
+// count), degenerate (no extent / no interior) or options out of range.
+// CancelledError when `progress` returns false.
+absl::StatusOr<Skeleton> ExtractDcgSkeleton(const mesh::TriangleMesh& mesh,
+                                            const DcgOptions& options = {},
+                                            const ProgressFn& progress = {},
+                                            DcgStats* stats = nullptr);
+
+}  // namespace lightbone::skeleton
+
+#endif  // LIGHTBONE_COMMON_SKELETON_DCG_H_
