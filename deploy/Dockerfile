@@ -34,9 +34,9 @@ COPY --from=build /src/build/bin/lightbone* /usr/local/bin/
 ENV MESA_SHADER_CACHE_DISABLE=true
 USER 10001:10001
 WORKDIR /var/lib/lightbone
-# gateway 50051, descriptor 50052, shard 50053 (the binaries' defaults, bound on all
+# gateway 50051, descriptor 50052, shard 50053, shape 50151, reconstruct 50152 (the binaries' defaults, bound on all
 # interfaces by the --addr given in docker-compose.yml / deploy/k8s).
-EXPOSE 50051 50052 50053
+EXPOSE 50051 50052 50053 50151 50152
 # No ENTRYPOINT: the command names the binary, e.g. `lightbone-shard --addr=0.0.0.0:50053
 # --data_dir=/var/lib/lightbone/shard`. The servers handle SIGTERM themselves (graceful
 # drain), so they run as PID 1 without an init.

@@ -1,4 +1,5 @@
-# Lightbone on one Docker host: descriptor, two shards (named volumes), gateway on 50051.
+# Lightbone on one Docker host: descriptor, two shards (named volumes), gateway on 50051,
+# shape on 50151 and reconstruct on 50152 (the CLI finds them at the gateway's port + 100/101).
 #   docker compose -f deploy/docker-compose.yml up -d --build
 #   lightbone --gateway 127.0.0.1:50051 stats
 # The shard list is fixed: models are placed by a hash of their id over the shard count,
@@ -68,6 +69,30 @@ services:
         condition: service_healthy
     healthcheck:
       test: ["CMD", "lightbone", "health", "127.0.0.1:50051"]
+      interval: 5s
+      timeout: 5s
+      retries: 5
+      start_period: 10s
+
+  shape:
+    <<: *lightbone
+    command: ["lightbone-shape", "--addr=0.0.0.0:50151", "--grace_ms=10000"]
+    ports:
+      - "50151:50151"
+    healthcheck:
+      test: ["CMD", "lightbone", "health", "127.0.0.1:50151"]
+      interval: 5s
+      timeout: 5s
+      retries: 5
+      start_period: 10s
+
+  reconstruct:
+    <<: *lightbone
+    command: ["lightbone-reconstruct", "--addr=0.0.0.0:50152", "--grace_ms=10000"]
+    ports:
+      - "50152:50152"
+    healthcheck:
+      test: ["CMD", "lightbone", "health", "127.0.0.1:50152"]
       interval: 5s
       timeout: 5s
       retries: 5

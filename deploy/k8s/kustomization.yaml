@@ -9,6 +9,8 @@ resources:
   - descriptor.yaml
   - shard.yaml
   - gateway.yaml
+  - shape.yaml
+  - reconstruct.yaml
 images:
   - name: lightbone
     newTag: 0.1.0

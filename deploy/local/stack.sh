@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Runs a whole Lightbone cluster as processes on loopback: one descriptor service, N shards
-# and the gateway. See `stack.sh --help`.
+# Runs a whole Lightbone cluster as processes on loopback: one descriptor service, N shards,
+# the gateway, and the shape and reconstruction services. See `stack.sh --help`.
 set -euo pipefail
 
 REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
@@ -18,7 +18,8 @@ Options:
   --data DIR       state folder (default: $REPO/.lightbone/stack, i.e.
                    ./.lightbone/stack relative to the repository)
   --shards N       number of shards, fixed when DIR is first used (default 2)
-  --base-port P    gateway on P, descriptor on P+1, shards on P+2..P+1+N (default 50051)
+  --base-port P    gateway on P, descriptor on P+1, shards on P+2..P+1+N, shape on P+100,
+                   reconstruct on P+101 (default 50051)
   --timeout S      how long 'up' waits for the health checks (default 90)
   --grace S        how long 'down' waits after SIGTERM before SIGKILL (default 15)
   -h, --help       this text
@@ -31,7 +32,8 @@ Layout of DIR:
 
 Binaries come from \$LIGHTBONE_BUILD/bin when LIGHTBONE_BUILD is set, else $REPO/build/bin.
 Extra flags per service: \$LIGHTBONE_DESCRIPTOR_ARGS, \$LIGHTBONE_SHARD_ARGS,
-\$LIGHTBONE_GATEWAY_ARGS (e.g. LIGHTBONE_GATEWAY_ARGS=--shard_timeout_ms=2000).
+\$LIGHTBONE_GATEWAY_ARGS (e.g. LIGHTBONE_GATEWAY_ARGS=--shard_timeout_ms=2000),
+\$LIGHTBONE_SHAPE_ARGS, \$LIGHTBONE_RECONSTRUCT_ARGS.
 
 Exit status: 0 on success; 'status' exits 3 when some service is down.
 EOF
@@ -109,6 +111,8 @@ port_of() {
     gateway) echo "$GATEWAY_PORT" ;;
     descriptor) echo "$DESCRIPTOR_PORT" ;;
     shard-*) echo $((BASE_PORT + 2 + ${1#shard-})) ;;
+    shape) echo $((BASE_PORT + 100)) ;;
+    reconstruct) echo $((BASE_PORT + 101)) ;;
   esac
 }
 addr_of() { echo "127.0.0.1:$(port_of "$1")"; }
@@ -117,8 +121,15 @@ binary_of() {
     gateway) echo "$BIN/lightbone-gateway" ;;
     descriptor) echo "$BIN/lightbone-descriptor" ;;
     shard-*) echo "$BIN/lightbone-shard" ;;
+    shape) echo "$BIN/lightbone-shape" ;;
+    reconstruct) echo "$BIN/lightbone-reconstruct" ;;
   esac
 }
+# TEMPORARY while the shape and reconstruct services are being written: start them when built.
+for svc in shape reconstruct; do
+  [ -x "$(binary_of "$svc")" ] && SERVICES+=("$svc")
+done
+
 shard_addrs() {
   local out="" i
   for ((i = 0; i < SHARDS; i++)); do out+="${out:+,}$(addr_of "shard-$i")"; done
@@ -173,6 +184,12 @@ start_service() {
       # shellcheck disable=SC2206
       args=(--addr "$(addr_of gateway)" --descriptor "$(addr_of descriptor)"
             --shards "$(shard_addrs)" ${LIGHTBONE_GATEWAY_ARGS:-}) ;;
+    shape)
+      # shellcheck disable=SC2206
+      args=(--addr "$(addr_of shape)" ${LIGHTBONE_SHAPE_ARGS:-}) ;;
+    reconstruct)
+      # shellcheck disable=SC2206
+      args=(--addr "$(addr_of reconstruct)" ${LIGHTBONE_RECONSTRUCT_ARGS:-}) ;;
   esac
   # setsid: the service outlives this script and ignores the terminal's Ctrl-C.
   # fd 9 (the lock) is closed so that the services do not hold it.
@@ -205,7 +222,7 @@ build them first: cmake -S $REPO -B ${LIGHTBONE_BUILD:-$REPO/build} && cmake --b
     fi
   done
   [ ${#busy[@]} -eq 0 ] || die "port already in use by another program: ${busy[*]}
-(choose another --base-port; this stack uses $BASE_PORT..$((BASE_PORT + 1 + SHARDS)))"
+(choose another --base-port; this stack uses $BASE_PORT..$((BASE_PORT + 1 + SHARDS)), $((BASE_PORT + 100)) and $((BASE_PORT + 101)))"
 
   if [ ! -f "$CONF" ]; then
     printf '# Lightbone local stack. The shard count must not change once models are stored.\nshards=%s\nbase_port=%s\n' \
@@ -266,13 +283,15 @@ build them first: cmake -S $REPO -B ${LIGHTBONE_BUILD:-$REPO/build} && cmake --b
     echo "  gateway     $(addr_of gateway)   e.g. $CLI --gateway $(addr_of gateway) stats"
     echo "  descriptor  $(addr_of descriptor)"
     echo "  shards      $(shard_addrs)"
+    echo "  shape       $(addr_of shape)   reconstruct $(addr_of reconstruct)"
     echo "  logs        $DATA/logs/   stop with: $REPO/deploy/local/stack.sh down$DATA_FLAG"
   fi
 }
 
 cmd_down() {
   local svc pid stopping=() i
-  # Gateway first (no new requests), then the shards, then the descriptor.
+  # Reconstruct and shape, then the gateway (no new requests), then the shards, then the
+  # descriptor.
   for ((i = ${#SERVICES[@]} - 1; i >= 0; i--)); do
     svc="${SERVICES[$i]}"
     if pid="$(running_pid "$svc")"; then
