@@ -33,7 +33,7 @@ absl::StatusOr<SilhouetteEdges> ComputeSilhouetteEdges(const mesh::TriangleMesh&
 
 // A size x size PNG of the orthographic view along `view_dir` (the model fitted to the
 // image with a margin): faces shaded by |n . view_dir| in grey, silhouette edges drawn
-// in black over them. InvalidArgument as above or for size outside [16, 4096].
+// in black over them (all of them, hidden ones included; no depth test). InvalidArgument as above or for size outside [16, 4096].
 absl::StatusOr<std::string> RenderSilhouettePng(const mesh::TriangleMesh& mesh,
                                                 const Eigen::Vector3d& view_dir,
                                                 int size);

@@ -45,9 +45,11 @@
 //     field) energy. Finally every sample is checked with an inside test and any sample
 //     outside is moved back in, so every skeleton sample lies inside a closed mesh.
 //
-// Requirements: a closed triangle mesh (every edge shared by two faces; a mesh with
-// boundary edges is refused, since "inside" is undefined). Several components are
-// allowed (each gets its own skeleton component).
+// Input: a closed triangle mesh is expected. An open one (small holes, like CGAL's
+// pig.off) is accepted: the inside test is then CGAL's ray parity, right away from the
+// holes, and the genus counts boundary loops ((2C - chi - b) / 2). A surface without
+// interior (a single sheet) fails with InvalidArgument (no Voronoi pole inside). Several
+// components are allowed (each gets its own skeleton component).
 // Speed: O(N log N) plus K Dijkstras (K = geodesic_sources) and ~100 rays per domain
 // point and snake sample; a 10,000-vertex mesh takes well under a second on one core.
 #ifndef LIGHTBONE_COMMON_SKELETON_DCG_H_
@@ -67,6 +69,8 @@ namespace lightbone::skeleton {
 struct DcgOptions {
   // Prong detection (watershed on the geodesic scale function), in (0, 1].
   double smoothness_ratio = 0.85;
+  // Prongs whose normalized scale-function peak is below this are ignored, in [0, 1].
+  double prong_min_peak = 0.2;
   // Delaunay input: every vertex plus area-uniform face samples up to this total,
   // in [100, 2'000'000]. More samples: poles closer to the medial axis, slower.
   int surface_samples = 6000;
@@ -77,7 +81,7 @@ struct DcgOptions {
   // Essential balls keep their centres at least ball_spacing x (r_i + r_j) apart, > 0.
   double ball_spacing = 1.0;
   // Repulsive force field: ray directions (in [6, 1000]), exponent n (> 0), descent.
-  int force_rays = 64;
+  int force_rays = 48;
   double force_exponent = 1.0;
   int force_iterations = 12;
   // Connection points closer than merge_fraction x (smaller radius) are merged, >= 0.
@@ -86,8 +90,11 @@ struct DcgOptions {
   double end_radius_fraction = 0.5;
   // Keep up to genus cycles whose loop is not contractible inside the shape.
   bool keep_genus_cycles = true;
-  // Snake refinement: iterations (0 = none), w1 internal (tension), w2 external (force).
-  int snake_iterations = 20;
+  // Snake refinement: iterations (0 = none), rays of its force evaluations ([6, 1000]),
+  // w1 internal (tension), w2 external (force). The snake runs on samples
+  // 2 x polyline_spacing apart; the output polylines are resampled at 0.25 x spacing.
+  int snake_iterations = 10;
+  int snake_rays = 24;
   double snake_w1 = 0.5;
   double snake_w2 = 0.5;
   // Polyline sample spacing, x bounding-box diagonal, in (0, 1].
@@ -98,7 +105,9 @@ struct DcgOptions {
 
 // Per-run figures (for benchmarks and the CLI).
 struct DcgStats {
-  std::vector<std::pair<std::string, double>> stage_ms;  // wall ms per stage
+  std::vector<std::pair<std::string, double>> stage_ms;      // wall ms per stage
+  std::vector<std::pair<std::string, double>> stage_cpu_ms;  // thread CPU ms per stage
+  int boundary_edges = 0;      // > 0: open mesh (inside = ray parity, see above)
   int surface_samples = 0;
   int candidates = 0;          // inside poles
   int essential_balls = 0;
@@ -112,8 +121,8 @@ struct DcgStats {
   int moved_inside = 0;        // polyline samples moved back inside in the final check
 };
 
-// InvalidArgument: invalid mesh (mesh::Validate), an open mesh (names the boundary edge
-// count), degenerate (no extent / no interior) or options out of range.
+// InvalidArgument: invalid mesh (mesh::Validate), degenerate (no extent / no interior)
+// or options out of range.
 // CancelledError when `progress` returns false.
 absl::StatusOr<Skeleton> ExtractDcgSkeleton(const mesh::TriangleMesh& mesh,
                                             const DcgOptions& options = {},

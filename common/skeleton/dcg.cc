@@ -1,0 +1,785 @@
+// File: dcg.cc
+//
+// The Domain Connected Graph skeleton pipeline; see dcg.h for the stages.
+#include "common/skeleton/dcg.h"
+
+#include <algorithm>
+#include <chrono>
+#include <ctime>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <numeric>
+#include <queue>
+#include <random>
+#include <tuple>
+#include <unordered_map>
+
+#include <Eigen/Geometry>
+
+#include "absl/strings/str_cat.h"
+#include "common/meshopt/prongs.h"
+#include "common/skeleton/dcg_internal.h"
+
+namespace lightbone::skeleton {
+namespace {
+
+using dcg_internal::MeshOracle;
+using Eigen::Vector3d;
+using Clock = std::chrono::steady_clock;
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+struct UnionFind {
+  std::vector<int> parent;
+  explicit UnionFind(size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
+  int Find(int x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  }
+  bool Union(int a, int b) {
+    a = Find(a);
+    b = Find(b);
+    if (a == b) return false;
+    parent[b] = a;
+    return true;
+  }
+};
+
+absl::Status CheckOptions(const DcgOptions& o) {
+  auto bad = [](const std::string& what) { return absl::InvalidArgumentError(what); };
+  if (!(o.smoothness_ratio > 0 && o.smoothness_ratio <= 1))
+    return bad(absl::StrCat("smoothness_ratio ", o.smoothness_ratio, " is outside (0, 1]"));
+  if (o.surface_samples < 100 || o.surface_samples > 2'000'000)
+    return bad(absl::StrCat("surface_samples ", o.surface_samples, " is outside [100, 2000000]"));
+  if (o.geodesic_sources < 1 || o.geodesic_sources > 4096)
+    return bad(absl::StrCat("geodesic_sources ", o.geodesic_sources, " is outside [1, 4096]"));
+  if (!(o.min_separation_angle_deg >= 0 && o.min_separation_angle_deg < 180))
+    return bad(absl::StrCat("min_separation_angle_deg ", o.min_separation_angle_deg,
+                            " is outside [0, 180)"));
+  if (!(o.ball_spacing > 0 && o.ball_spacing <= 100))
+    return bad(absl::StrCat("ball_spacing ", o.ball_spacing, " is outside (0, 100]"));
+  if (o.force_rays < 6 || o.force_rays > 1000)
+    return bad(absl::StrCat("force_rays ", o.force_rays, " is outside [6, 1000]"));
+  if (!(o.force_exponent > 0 && o.force_exponent <= 100))
+    return bad(absl::StrCat("force_exponent ", o.force_exponent, " is outside (0, 100]"));
+  if (o.force_iterations < 0 || o.force_iterations > 1000)
+    return bad(absl::StrCat("force_iterations ", o.force_iterations, " is outside [0, 1000]"));
+  if (!(o.merge_fraction >= 0 && o.merge_fraction <= 10))
+    return bad(absl::StrCat("merge_fraction ", o.merge_fraction, " is outside [0, 10]"));
+  if (!(o.end_radius_fraction >= 0 && o.end_radius_fraction <= 1))
+    return bad(absl::StrCat("end_radius_fraction ", o.end_radius_fraction, " is outside [0, 1]"));
+  if (o.snake_rays < 6 || o.snake_rays > 1000)
+    return bad(absl::StrCat("snake_rays ", o.snake_rays, " is outside [6, 1000]"));
+  if (!(o.prong_min_peak >= 0 && o.prong_min_peak <= 1))
+    return bad(absl::StrCat("prong_min_peak ", o.prong_min_peak, " is outside [0, 1]"));
+  if (o.snake_iterations < 0 || o.snake_iterations > 1000)
+    return bad(absl::StrCat("snake_iterations ", o.snake_iterations, " is outside [0, 1000]"));
+  if (!(o.snake_w1 >= 0 && o.snake_w1 <= 1) || !(o.snake_w2 >= 0 && o.snake_w2 <= 10))
+    return bad("snake weights must be w1 in [0, 1], w2 in [0, 10]");
+  if (!(o.polyline_spacing > 0 && o.polyline_spacing <= 1))
+    return bad(absl::StrCat("polyline_spacing ", o.polyline_spacing, " is outside (0, 1]"));
+  return absl::OkStatus();
+}
+
+// Resamples a polyline at roughly `step` (both ends kept), at most `max_points` points.
+std::vector<Vector3d> Resample(const std::vector<Vector3d>& line, double step, int max_points) {
+  double length = 0;
+  for (size_t i = 1; i < line.size(); ++i) length += (line[i] - line[i - 1]).norm();
+  int segments = static_cast<int>(std::ceil(length / step));
+  segments = std::clamp(segments, 1, std::max(1, max_points - 1));
+  std::vector<Vector3d> out;
+  out.reserve(segments + 1);
+  out.push_back(line.front());
+  if (length <= 0) {
+    out.push_back(line.back());
+    return out;
+  }
+  const double ds = length / segments;
+  size_t seg = 1;
+  double seg_start = 0;
+  for (int k = 1; k < segments; ++k) {
+    const double s = k * ds;
+    while (seg + 1 < line.size() && seg_start + (line[seg] - line[seg - 1]).norm() < s) {
+      seg_start += (line[seg] - line[seg - 1]).norm();
+      ++seg;
+    }
+    const double len = (line[seg] - line[seg - 1]).norm();
+    const double t = len > 0 ? std::clamp((s - seg_start) / len, 0.0, 1.0) : 0.0;
+    out.push_back(line[seg - 1] + t * (line[seg] - line[seg - 1]));
+  }
+  out.push_back(line.back());
+  return out;
+}
+
+struct Ball {
+  Vector3d centre;
+  double radius = 0;
+  double domain_distance = 0;
+  double separation = 0;
+  uint32_t face = 0;  // primitive visible face
+};
+
+struct Link {
+  int a = 0, b = 0;        // node indices
+  Vector3d mid;            // centroid of the domain-surface boundary between them
+  double cost = 0;         // mean |F|
+  bool keep = false;
+};
+
+double ThreadCpuMs() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return 1e3 * ts.tv_sec + 1e-6 * ts.tv_nsec;
+}
+
+class Timer {
+ public:
+  explicit Timer(DcgStats* stats) : stats_(stats), last_(Clock::now()), last_cpu_(ThreadCpuMs()) {}
+  void Stage(const char* name) {
+    const auto now = Clock::now();
+    const double cpu = ThreadCpuMs();
+    stats_->stage_ms.emplace_back(
+        name, std::chrono::duration<double, std::milli>(now - last_).count());
+    stats_->stage_cpu_ms.emplace_back(name, cpu - last_cpu_);
+    last_ = now;
+    last_cpu_ = cpu;
+  }
+
+ private:
+  DcgStats* stats_;
+  Clock::time_point last_;
+  double last_cpu_;
+};
+
+}  // namespace
+
+absl::StatusOr<Skeleton> ExtractDcgSkeleton(const mesh::TriangleMesh& mesh,
+                                            const DcgOptions& options,
+                                            const ProgressFn& progress, DcgStats* stats) {
+  if (absl::Status s = mesh::Validate(mesh); !s.ok()) return s;
+  if (absl::Status s = CheckOptions(options); !s.ok()) return s;
+  DcgStats local_stats;
+  if (stats == nullptr) stats = &local_stats;
+  *stats = DcgStats();
+  Timer timer(stats);
+
+  const size_t nv = mesh.vertices.size();
+  const size_t nf = mesh.faces.size();
+  std::vector<Vector3d> V(nv);
+  for (size_t i = 0; i < nv; ++i) {
+    V[i] = Vector3d(mesh.vertices[i][0], mesh.vertices[i][1], mesh.vertices[i][2]);
+  }
+  // ---- Topology: edges, closedness, face adjacency, genus.
+  std::vector<std::tuple<uint32_t, uint32_t, uint32_t>> edge_faces;
+  edge_faces.reserve(nf * 3);
+  for (uint32_t i = 0; i < nf; ++i) {
+    const mesh::Face& f = mesh.faces[i];
+    if (f[0] == f[1] || f[1] == f[2] || f[0] == f[2]) continue;
+    for (int k = 0; k < 3; ++k) {
+      uint32_t a = f[k], b = f[(k + 1) % 3];
+      if (a > b) std::swap(a, b);
+      edge_faces.emplace_back(a, b, i);
+    }
+  }
+  std::sort(edge_faces.begin(), edge_faces.end());
+  // Face adjacency through edges: (face, face, edge a, edge b).
+  struct FacePair { uint32_t f, g, a, b; };
+  std::vector<FacePair> adjacent;
+  size_t boundary_edges = 0, edges = 0;
+  std::vector<std::pair<uint32_t, uint32_t>> boundary_pairs;
+  for (size_t i = 0; i < edge_faces.size();) {
+    size_t j = i;
+    while (j < edge_faces.size() && std::get<0>(edge_faces[j]) == std::get<0>(edge_faces[i]) &&
+           std::get<1>(edge_faces[j]) == std::get<1>(edge_faces[i])) {
+      ++j;
+    }
+    ++edges;
+    if (j - i == 1) {
+      ++boundary_edges;
+      boundary_pairs.emplace_back(std::get<0>(edge_faces[i]), std::get<1>(edge_faces[i]));
+    }
+    for (size_t x = i; x < j; ++x) {
+      for (size_t y = x + 1; y < j; ++y) {
+        adjacent.push_back({std::get<2>(edge_faces[x]), std::get<2>(edge_faces[y]),
+                            std::get<0>(edge_faces[i]), std::get<1>(edge_faces[i])});
+      }
+    }
+    i = j;
+  }
+  stats->boundary_edges = static_cast<int>(boundary_edges);
+  std::vector<std::vector<uint32_t>> face_neighbours(nf);
+  for (const FacePair& p : adjacent) {
+    face_neighbours[p.f].push_back(p.g);
+    face_neighbours[p.g].push_back(p.f);
+  }
+  int genus = 0;
+  UnionFind comps(nf);
+  for (const FacePair& p : adjacent) comps.Union(p.f, p.g);
+  {
+    std::vector<char> used(nv, 0);
+    size_t used_vertices = 0, good_faces = 0;
+    std::vector<char> root(nf, 0);
+    int components = 0;
+    for (uint32_t i = 0; i < nf; ++i) {
+      const mesh::Face& f = mesh.faces[i];
+      if (f[0] == f[1] || f[1] == f[2] || f[0] == f[2]) continue;
+      ++good_faces;
+      for (int k = 0; k < 3; ++k) {
+        if (!used[f[k]]) {
+          used[f[k]] = 1;
+          ++used_vertices;
+        }
+      }
+      const int r = comps.Find(i);
+      if (!root[r]) {
+        root[r] = 1;
+        ++components;
+      }
+    }
+    const long chi = static_cast<long>(used_vertices) - static_cast<long>(edges) +
+                     static_cast<long>(good_faces);
+    // Boundary loops: connected pieces of the boundary edges.
+    UnionFind loops(nv);
+    for (const auto& e : boundary_pairs) loops.Union(e.first, e.second);
+    long boundary_loops = 0;
+    std::vector<char> seen(nv, 0);
+    for (const auto& e : boundary_pairs) {
+      const int r = loops.Find(e.first);
+      if (!seen[r]) {
+        seen[r] = 1;
+        ++boundary_loops;
+      }
+    }
+    genus = static_cast<int>(std::max<long>(0, (2 * components - chi - boundary_loops) / 2));
+  }
+  stats->genus = genus;
+
+  const mesh::Bounds bounds = mesh::ComputeBounds(mesh);
+  const double diagonal = (Vector3d(bounds.max[0], bounds.max[1], bounds.max[2]) -
+                           Vector3d(bounds.min[0], bounds.min[1], bounds.min[2]))
+                              .norm();
+  if (!(diagonal > 0)) return absl::InvalidArgumentError("mesh has no extent");
+
+  // Face normals and areas; vertex normals.
+  std::vector<Vector3d> face_normal(nf, Vector3d::Zero());
+  std::vector<double> face_area(nf, 0);
+  std::vector<Vector3d> vertex_normal(nv, Vector3d::Zero());
+  for (size_t i = 0; i < nf; ++i) {
+    const mesh::Face& f = mesh.faces[i];
+    const Vector3d c = (V[f[1]] - V[f[0]]).cross(V[f[2]] - V[f[0]]);
+    face_area[i] = 0.5 * c.norm();
+    if (face_area[i] > 0) face_normal[i] = c.normalized();
+    for (int k = 0; k < 3; ++k) vertex_normal[f[k]] += c;
+  }
+  for (Vector3d& n : vertex_normal) {
+    if (n.norm() > 0) n.normalize();
+  }
+  if (absl::Status s = ReportProgress(progress, 0.02, "voronoi"); !s.ok()) return s;
+
+  absl::StatusOr<std::unique_ptr<MeshOracle>> oracle_or = MeshOracle::Create(mesh);
+  if (!oracle_or.ok()) return oracle_or.status();
+  const MeshOracle& oracle = **oracle_or;
+
+  // ---- 1. Samples and inner poles.
+  std::vector<Vector3d> samples, normals;
+  {
+    std::vector<char> used(nv, 0);
+    for (const mesh::Face& f : mesh.faces) used[f[0]] = used[f[1]] = used[f[2]] = 1;
+    for (size_t i = 0; i < nv; ++i) {
+      if (used[i] && vertex_normal[i].norm() > 0) {
+        samples.push_back(V[i]);
+        normals.push_back(vertex_normal[i]);
+      }
+    }
+    const size_t extra = options.surface_samples > static_cast<int>(samples.size())
+                             ? options.surface_samples - samples.size()
+                             : 0;
+    if (extra > 0) {
+      std::vector<double> cdf(nf);
+      double total = 0;
+      for (size_t i = 0; i < nf; ++i) cdf[i] = (total += face_area[i]);
+      std::mt19937_64 rng(options.seed);
+      std::uniform_real_distribution<double> uni(0.0, 1.0);
+      for (size_t s = 0; s < extra; ++s) {
+        const double x = uni(rng) * total;
+        const size_t fi = std::min<size_t>(
+            nf - 1, std::lower_bound(cdf.begin(), cdf.end(), x) - cdf.begin());
+        double u = uni(rng), v = uni(rng);
+        if (u + v > 1) {
+          u = 1 - u;
+          v = 1 - v;
+        }
+        const mesh::Face& f = mesh.faces[fi];
+        samples.push_back(V[f[0]] + u * (V[f[1]] - V[f[0]]) + v * (V[f[2]] - V[f[0]]));
+        normals.push_back(face_normal[fi]);
+      }
+    }
+  }
+  stats->surface_samples = static_cast<int>(samples.size());
+  absl::StatusOr<std::vector<dcg_internal::PoleCandidate>> poles =
+      dcg_internal::InnerPoles(samples, normals);
+  if (!poles.ok()) return poles.status();
+  timer.Stage("voronoi");
+  if (absl::Status s = ReportProgress(progress, 0.15, "prongs"); !s.ok()) return s;
+
+  // ---- 3 (needed by 2 for the domain distance). Scale function and prongs.
+  absl::StatusOr<std::vector<double>> scale =
+      meshopt::GeodesicScaleFunction(mesh, options.geodesic_sources);
+  if (!scale.ok()) return scale.status();
+  absl::StatusOr<std::vector<meshopt::Prong>> prongs =
+      meshopt::WatershedProngs(mesh, *scale, options.smoothness_ratio);
+  if (!prongs.ok()) return prongs.status();
+  *prongs = meshopt::DropLowProngs(std::move(*prongs), options.prong_min_peak);
+  stats->prongs = static_cast<int>(prongs->size());
+  timer.Stage("prongs");
+  if (absl::Status s = ReportProgress(progress, 0.25, "essential_balls"); !s.ok()) return s;
+
+  // ---- 2. Essential domain balls.
+  std::vector<Ball> candidates;
+  candidates.reserve(poles->size());
+  for (size_t i = 0; i < poles->size(); ++i) {
+    const dcg_internal::PoleCandidate& pc = (*poles)[i];
+    if (pc.separation_deg < options.min_separation_angle_deg) continue;
+    if ((i & 255) == 0) {
+      if (absl::Status s = ReportProgress(progress, 0.25 + 0.1 * i / poles->size(),
+                                          "essential_balls");
+          !s.ok()) {
+        return s;
+      }
+    }
+    Ball b;
+    b.centre = pc.centre;
+    Vector3d closest;
+    b.radius = oracle.Distance(pc.centre, &closest, &b.face);
+    if (!(b.radius > 1e-6 * diagonal)) continue;
+    if (!oracle.Inside(pc.centre)) continue;
+    const mesh::Face& f = mesh.faces[b.face];
+    b.domain_distance = std::max({(*scale)[f[0]], (*scale)[f[1]], (*scale)[f[2]]});
+    b.separation = pc.separation_deg;
+    candidates.push_back(b);
+  }
+  stats->candidates = static_cast<int>(candidates.size());
+  if (candidates.empty()) {
+    return absl::InvalidArgumentError("no Voronoi pole lies inside the mesh: is it closed and "
+                                      "consistently oriented (outward normals)?");
+  }
+  std::sort(candidates.begin(), candidates.end(), [](const Ball& x, const Ball& y) {
+    return std::tie(x.radius, x.domain_distance, x.separation) >
+           std::tie(y.radius, y.domain_distance, y.separation);
+  });
+  std::vector<Ball> balls;
+  for (const Ball& c : candidates) {
+    bool free = true;
+    for (const Ball& b : balls) {
+      const double gap = options.ball_spacing * (b.radius + c.radius);
+      if ((b.centre - c.centre).squaredNorm() < gap * gap) {
+        free = false;
+        break;
+      }
+    }
+    if (free) balls.push_back(c);
+    if (balls.size() >= 4000) break;
+  }
+  stats->essential_balls = static_cast<int>(balls.size());
+  timer.Stage("essential_balls");
+  if (absl::Status s = ReportProgress(progress, 0.4, "joints"); !s.ok()) return s;
+
+  // ---- 5a. Domain surfaces: competitive region growing over face adjacency.
+  const int nb = static_cast<int>(balls.size());
+  std::vector<int> face_label(nf, -1);
+  {
+    std::vector<Vector3d> centroid(nf);
+    for (size_t i = 0; i < nf; ++i) {
+      const mesh::Face& f = mesh.faces[i];
+      centroid[i] = (V[f[0]] + V[f[1]] + V[f[2]]) / 3.0;
+    }
+    using Item = std::tuple<double, uint32_t, int>;
+    std::priority_queue<Item, std::vector<Item>, std::greater<Item>> heap;
+    auto cost = [&](uint32_t face, int l) {
+      return (centroid[face] - balls[l].centre).norm() - balls[l].radius;
+    };
+    for (int l = 0; l < nb; ++l) heap.emplace(cost(balls[l].face, l), balls[l].face, l);
+    while (!heap.empty()) {
+      const auto [c, face, l] = heap.top();
+      heap.pop();
+      if (face_label[face] >= 0) continue;
+      face_label[face] = l;
+      for (uint32_t g : face_neighbours[face]) {
+        if (face_label[g] < 0) heap.emplace(cost(g, l), g, l);
+      }
+    }
+  }
+
+  // ---- 3b. End points: the domain point whose surface holds a prong tip.
+  std::vector<std::vector<uint32_t>> vertex_faces(nv);
+  for (uint32_t i = 0; i < nf; ++i) {
+    for (int k = 0; k < 3; ++k) vertex_faces[mesh.faces[i][k]].push_back(i);
+  }
+  std::vector<int> end_tip(nb, -1);  // ball -> tip vertex
+  for (const meshopt::Prong& p : *prongs) {
+    int l = -1;
+    for (uint32_t f : vertex_faces[p.tip]) {
+      if (face_label[f] >= 0) {
+        l = face_label[f];
+        break;
+      }
+    }
+    if (l >= 0 && end_tip[l] < 0) end_tip[l] = static_cast<int>(p.tip);
+  }
+  const std::vector<Vector3d> dirs = dcg_internal::SphereDirections(options.force_rays);
+  const std::vector<Vector3d> snake_dirs = dcg_internal::SphereDirections(options.snake_rays);
+  const double n_exp = options.force_exponent;
+
+  // ---- 4. Connection points: descend |F| inside the own ball; end points move tipwards.
+  std::vector<Vector3d> position(nb);
+  for (int l = 0; l < nb; ++l) {
+    if ((l & 15) == 0) {
+      if (absl::Status s = ReportProgress(progress, 0.45 + 0.15 * l / nb, "connection_points");
+          !s.ok()) {
+        return s;
+      }
+    }
+    const Ball& b = balls[l];
+    Vector3d x = b.centre;
+    if (end_tip[l] >= 0) {
+      const Vector3d tip = V[end_tip[l]];
+      const Vector3d d = tip - b.centre;
+      const double len = d.norm();
+      if (len > 0) {
+        const Vector3d u = d / len;
+        const double step = 0.1 * b.radius;
+        for (double s = step; s < len; s += step) {
+          const Vector3d y = b.centre + s * u;
+          if (oracle.Distance(y) < options.end_radius_fraction * b.radius) break;
+          if (!oracle.Inside(y)) break;
+          x = y;
+        }
+      }
+    } else {
+      Vector3d f = oracle.Force(x, dirs, n_exp);
+      double step = 0.15 * b.radius;
+      for (int it = 0; it < options.force_iterations && f.norm() > 0; ++it) {
+        const Vector3d y = x + step * f.normalized();
+        if ((y - b.centre).norm() > 0.9 * b.radius) break;
+        const Vector3d fy = oracle.Force(y, dirs, n_exp);
+        if (fy.norm() >= f.norm()) {
+          step *= 0.5;
+          if (step < 0.02 * b.radius) break;
+          continue;
+        }
+        x = y;
+        f = fy;
+      }
+    }
+    position[l] = x;
+  }
+  // Merge connection points that met.
+  UnionFind merged(nb);
+  for (int i = 0; i < nb; ++i) {
+    if (end_tip[i] >= 0) continue;
+    for (int j = i + 1; j < nb; ++j) {
+      if (end_tip[j] >= 0) continue;
+      const double lim = options.merge_fraction * std::min(balls[i].radius, balls[j].radius);
+      if ((position[i] - position[j]).squaredNorm() < lim * lim) merged.Union(i, j);
+    }
+  }
+  // Node per merged group (the representative is the lowest index = largest ball).
+  std::vector<int> node_of(nb, -1);
+  std::vector<int> node_ball;
+  for (int l = 0; l < nb; ++l) {
+    const int r = merged.Find(l);
+    if (node_of[r] < 0) {
+      node_of[r] = static_cast<int>(node_ball.size());
+      node_ball.push_back(r);
+    }
+    node_of[l] = node_of[r];
+  }
+  const int nn = static_cast<int>(node_ball.size());
+  std::vector<int> node_faces(nn, 0);
+  for (size_t i = 0; i < nf; ++i) {
+    if (face_label[i] >= 0) ++node_faces[node_of[face_label[i]]];
+  }
+  std::vector<Vector3d> node_pos(nn);
+  std::vector<char> node_end(nn, 0);
+  for (int k = 0; k < nn; ++k) {
+    node_pos[k] = position[node_ball[k]];
+    node_end[k] = end_tip[node_ball[k]] >= 0;
+  }
+  stats->end_points = static_cast<int>(std::count(node_end.begin(), node_end.end(), 1));
+  stats->connection_points = nn - stats->end_points;
+  timer.Stage("connection_points");
+  if (absl::Status s = ReportProgress(progress, 0.6, "joints"); !s.ok()) return s;
+
+  // ---- 5b. Domain point connectivity (Definition 5): one link per connected piece of
+  // the boundary between two domain surfaces.
+  std::vector<Link> links;
+  {
+    std::map<std::pair<int, int>, std::vector<std::pair<uint32_t, uint32_t>>> boundary;
+    for (const FacePair& p : adjacent) {
+      const int la = face_label[p.f], lb = face_label[p.g];
+      if (la < 0 || lb < 0) continue;
+      int a = node_of[la], b = node_of[lb];
+      if (a == b) continue;
+      if (a > b) std::swap(a, b);
+      boundary[{a, b}].emplace_back(p.a, p.b);
+    }
+    std::unordered_map<uint32_t, int> local;
+    for (const auto& [pair, list] : boundary) {
+      local.clear();
+      for (const auto& e : list) {
+        local.emplace(e.first, static_cast<int>(local.size()));
+        local.emplace(e.second, static_cast<int>(local.size()));
+      }
+      UnionFind pieces(local.size());
+      for (const auto& e : list) pieces.Union(local[e.first], local[e.second]);
+      std::map<int, std::pair<Vector3d, double>> sums;  // piece -> (weighted sum, length)
+      for (const auto& e : list) {
+        const int r = pieces.Find(local[e.first]);
+        const double len = (V[e.first] - V[e.second]).norm();
+        auto& s = sums.try_emplace(r, Vector3d::Zero(), 0.0).first->second;
+        s.first += 0.5 * len * (V[e.first] + V[e.second]);
+        s.second += len;
+      }
+      for (const auto& [piece, s] : sums) {
+        Link link;
+        link.a = pair.first;
+        link.b = pair.second;
+        link.mid = s.second > 0 ? Vector3d(s.first / s.second)
+                                : Vector3d(0.5 * (node_pos[link.a] + node_pos[link.b]));
+        links.push_back(link);
+      }
+    }
+  }
+  stats->links_before_pruning = static_cast<int>(links.size());
+  // Link cost: mean |F| along a -> mid -> b; a sample outside the mesh costs a lot.
+  for (size_t i = 0; i < links.size(); ++i) {
+    if ((i & 31) == 0) {
+      if (absl::Status s = ReportProgress(progress, 0.6 + 0.1 * i / links.size(), "cycles");
+          !s.ok()) {
+        return s;
+      }
+    }
+    Link& link = links[i];
+    const Vector3d pa = node_pos[link.a], pb = node_pos[link.b];
+    const Vector3d pts[3] = {0.5 * (pa + link.mid), link.mid, 0.5 * (link.mid + pb)};
+    double sum = 0;
+    for (const Vector3d& q : pts) {
+      if (!oracle.Inside(q)) {
+        sum += 1e6 / diagonal;
+      } else {
+        sum += oracle.Force(q, dirs, n_exp).norm();
+      }
+    }
+    link.cost = sum / 3.0;
+  }
+  // ---- 6. Cycle pruning: minimum spanning forest by cost, then genus cycles back.
+  std::vector<int> order(links.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(),
+            [&](int x, int y) { return links[x].cost < links[y].cost; });
+  {
+    UnionFind forest(nn);
+    std::vector<std::vector<std::pair<int, int>>> tree(nn);  // (neighbour, link)
+    std::vector<int> rejected;
+    for (int i : order) {
+      if (forest.Union(links[i].a, links[i].b)) {
+        links[i].keep = true;
+        tree[links[i].a].emplace_back(links[i].b, i);
+        tree[links[i].b].emplace_back(links[i].a, i);
+      } else {
+        rejected.push_back(i);
+      }
+    }
+    int kept_cycles = 0;
+    if (options.keep_genus_cycles) {
+      for (int i : rejected) {
+        if (kept_cycles >= genus) break;
+        // Cycle = tree path a..b (BFS over kept links) + this link.
+        const int a = links[i].a, b = links[i].b;
+        std::vector<int> prev(nn, -2), prev_link(nn, -1);
+        std::queue<int> q;
+        q.push(a);
+        prev[a] = -1;
+        while (!q.empty() && prev[b] == -2) {
+          const int x = q.front();
+          q.pop();
+          for (const auto& [y, li] : tree[x]) {
+            if (prev[y] != -2) continue;
+            prev[y] = x;
+            prev_link[y] = li;
+            q.push(y);
+          }
+        }
+        if (prev[b] == -2) continue;
+        std::vector<Vector3d> loop;
+        for (int x = b; x != a; x = prev[x]) {
+          loop.push_back(node_pos[x]);
+          loop.push_back(links[prev_link[x]].mid);
+        }
+        loop.push_back(node_pos[a]);
+        loop.push_back(links[i].mid);
+        Vector3d o = Vector3d::Zero();
+        for (const Vector3d& p : loop) o += p;
+        o /= static_cast<double>(loop.size());
+        // Contractible inside the shape if the fan from the centroid stays inside.
+        bool outside = !oracle.Inside(o);
+        for (size_t k = 0; k < loop.size() && !outside; ++k) {
+          const Vector3d& p = loop[k];
+          const Vector3d& r = loop[(k + 1) % loop.size()];
+          for (int s = 1; s <= 4 && !outside; ++s) {
+            for (int t = 0; t <= 4 - s && !outside; ++t) {
+              const double u = s / 5.0, v = t / 5.0;
+              outside = !oracle.Inside(o + u * (p - o) + v * (r - o));
+            }
+          }
+        }
+        if (!outside) continue;
+        links[i].keep = true;
+        tree[a].emplace_back(b, i);
+        tree[b].emplace_back(a, i);
+        ++kept_cycles;
+      }
+    }
+    stats->cycles = kept_cycles;
+  }
+  // Leaves that are not end points are pruned (their surfaces join the neighbour).
+  std::vector<int> degree(nn, 0);
+  std::vector<std::vector<int>> node_links(nn);
+  for (size_t i = 0; i < links.size(); ++i) {
+    if (!links[i].keep) continue;
+    ++degree[links[i].a];
+    ++degree[links[i].b];
+    node_links[links[i].a].push_back(static_cast<int>(i));
+    node_links[links[i].b].push_back(static_cast<int>(i));
+  }
+  std::vector<char> alive(nn, 1);
+  for (int k = 0; k < nn; ++k) alive[k] = node_faces[k] > 0;
+  {
+    std::vector<int> stack;
+    for (int k = 0; k < nn; ++k) {
+      if (degree[k] == 1 && !node_end[k]) stack.push_back(k);
+    }
+    while (!stack.empty()) {
+      const int k = stack.back();
+      stack.pop_back();
+      if (!alive[k] || degree[k] != 1 || node_end[k]) continue;
+      alive[k] = 0;
+      for (int li : node_links[k]) {
+        if (!links[li].keep) continue;
+        links[li].keep = false;
+        const int other = links[li].a == k ? links[li].b : links[li].a;
+        --degree[k];
+        --degree[other];
+        if (degree[other] == 1 && !node_end[other]) stack.push_back(other);
+      }
+    }
+  }
+  // A node left without links is dropped unless it is alone in its mesh component (a
+  // sphere-like part has a one-point skeleton).
+  {
+    std::vector<int> linked_in(nf, 0);
+    for (int k = 0; k < nn; ++k) {
+      if (alive[k] && degree[k] > 0) linked_in[comps.Find(balls[node_ball[k]].face)] = 1;
+    }
+    std::vector<int> single_in(nf, 0);
+    for (int k = 0; k < nn; ++k) {
+      if (!alive[k] || degree[k] > 0) continue;
+      const int c = comps.Find(balls[node_ball[k]].face);
+      if (linked_in[c] || single_in[c]) {
+        alive[k] = 0;
+      } else {
+        single_in[c] = 1;
+      }
+    }
+  }
+  timer.Stage("joints_and_cycles");
+  if (absl::Status s = ReportProgress(progress, 0.75, "refinement"); !s.ok()) return s;
+
+  // ---- 7. Refinement: snake on planes perpendicular to each link.
+  const double spacing = options.polyline_spacing * diagonal;
+  Skeleton skeleton;
+  skeleton.method = "dcg";
+  std::vector<int> out_index(nn, -1);
+  for (int k = 0; k < nn; ++k) {
+    if (!alive[k]) continue;
+    out_index[k] = static_cast<int>(skeleton.nodes.size());
+    SkeletonNode node;
+    node.position = node_pos[k];
+    node.radius = oracle.Distance(node_pos[k]);
+    skeleton.nodes.push_back(node);
+  }
+  int kept_links = 0;
+  for (size_t i = 0; i < links.size(); ++i) {
+    if (!links[i].keep) continue;
+    ++kept_links;
+    if ((kept_links & 7) == 0) {
+      if (absl::Status s = ReportProgress(
+              progress, 0.75 + 0.2 * kept_links / std::max<size_t>(1, links.size()), "refinement");
+          !s.ok()) {
+        return s;
+      }
+    }
+    const Link& link = links[i];
+    // The boundary centroid is the link's cutting-plane point when it lies well inside
+    // (a ring around a limb); a boundary arc on a large part has its centroid near the
+    // surface, and the straight segment is the better start for the snake.
+    const double r_min = std::min(oracle.Distance(node_pos[link.a]), oracle.Distance(node_pos[link.b]));
+    const bool via_mid = oracle.Inside(link.mid) && oracle.Distance(link.mid) >= 0.5 * r_min;
+    std::vector<Vector3d> line =
+        via_mid ? Resample({node_pos[link.a], link.mid, node_pos[link.b]}, 2 * spacing, 64)
+                : Resample({node_pos[link.a], node_pos[link.b]}, 2 * spacing, 64);
+    for (int it = 0; it < options.snake_iterations && line.size() > 2; ++it) {
+      std::vector<Vector3d> next = line;
+      for (size_t j = 1; j + 1 < line.size(); ++j) {
+        const Vector3d t = (line[j + 1] - line[j - 1]).normalized();
+        const double d = oracle.Distance(line[j]);
+        const Vector3d internal = 0.5 * (line[j - 1] + line[j + 1]) - line[j];
+        const Vector3d external = oracle.Force(line[j], snake_dirs, n_exp) * (1.5 * d * d);
+        Vector3d delta = options.snake_w1 * internal + options.snake_w2 * external;
+        delta -= delta.dot(t) * t;
+        const double len = delta.norm();
+        if (len > 0.5 * d) delta *= 0.5 * d / len;
+        next[j] = line[j] + delta;
+      }
+      line.swap(next);
+    }
+    // Dense output and the final inside check.
+    std::vector<Vector3d> dense = Resample(line, 0.25 * spacing, 2000);
+    const double r_end = std::max(1e-9 * diagonal,
+                                  std::min(balls[node_ball[link.a]].radius,
+                                           balls[node_ball[link.b]].radius));
+    for (size_t j = 1; j + 1 < dense.size(); ++j) {
+      if (oracle.Inside(dense[j])) continue;
+      ++stats->moved_inside;
+      Vector3d closest;
+      uint32_t face = 0;
+      oracle.Distance(dense[j], &closest, &face);
+      bool fixed = false;
+      for (double delta = 0.05 * r_end; delta <= r_end && !fixed; delta *= 2) {
+        const Vector3d q = closest - delta * face_normal[face];
+        if (oracle.Inside(q)) {
+          dense[j] = q;
+          fixed = true;
+        }
+      }
+      if (!fixed) {
+        dense[j] = (dense[j] - dense.front()).norm() < (dense[j] - dense.back()).norm()
+                       ? dense.front()
+                       : dense.back();
+      }
+    }
+    SkeletonEdge edge;
+    edge.a = out_index[link.a];
+    edge.b = out_index[link.b];
+    edge.polyline = std::move(dense);
+    skeleton.edges.push_back(std::move(edge));
+  }
+  stats->links = kept_links;
+  AssignNodeTypes(&skeleton);
+  timer.Stage("refinement");
+  if (absl::Status s = ReportProgress(progress, 1.0, "done"); !s.ok()) return s;
+  return skeleton;
+}
+
+}  // namespace lightbone::skeleton
