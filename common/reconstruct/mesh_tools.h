@@ -1,0 +1,34 @@
+// File: mesh_tools.h
+//
+// Mesh post-processing for reconstruction (internal; CGAL inside mesh_tools.cc and
+// poisson.cc only): largest components, hole filling, Poisson surface reconstruction.
+#ifndef LIGHTBONE_COMMON_RECONSTRUCT_MESH_TOOLS_H_
+#define LIGHTBONE_COMMON_RECONSTRUCT_MESH_TOOLS_H_
+
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "absl/status/statusor.h"
+#include "common/mesh/mesh.h"
+
+namespace lightbone::reconstruct {
+
+// Drops connected components (by shared vertices) with fewer than `min_fraction` of the
+// largest one's faces, and unreferenced vertices. Returns the number of components dropped.
+int KeepLargeComponents(mesh::TriangleMesh* mesh, double min_fraction);
+
+// Fills every hole (boundary cycle) with CGAL's triangulate_refine_and_fair_hole; returns
+// the number of holes filled.
+absl::StatusOr<int> FillHoles(mesh::TriangleMesh* mesh);
+
+// Screened-free Poisson reconstruction (Kazhdan et al. 2006) of oriented points with
+// CGAL's Poisson_reconstruction_function and its surface mesher; `spacing` sets the
+// output's approximate edge length.
+absl::StatusOr<mesh::TriangleMesh> PoissonReconstruct(const std::vector<Eigen::Vector3f>& points,
+                                                      const std::vector<Eigen::Vector3f>& normals,
+                                                      double spacing);
+
+}  // namespace lightbone::reconstruct
+
+#endif  // LIGHTBONE_COMMON_RECONSTRUCT_MESH_TOOLS_H_
