@@ -313,7 +313,7 @@ bool EdgeCollapser::Collapse(uint32_t u, uint32_t v, const Vec3d& p, const Hook&
 }
 
 absl::Status EdgeCollapser::Run(size_t target_faces, double max_error, const ProgressFn& progress,
-                                const Hook& hook, CollapseStats* stats) {
+                                const Hook& hook, CollapseStats* stats, const char* stage) {
   const size_t start = live_faces_;
   size_t steps = 0;
   Entry e;
@@ -321,7 +321,7 @@ absl::Status EdgeCollapser::Run(size_t target_faces, double max_error, const Pro
     if ((++steps & 8191) == 0 && progress) {
       const double total = static_cast<double>(start - std::min(start, target_faces));
       const double frac = total > 0 ? static_cast<double>(start - live_faces_) / total : 1.0;
-      absl::Status s = ReportProgress(progress, std::min(1.0, frac), "simplify");
+      absl::Status s = ReportProgress(progress, std::min(1.0, frac), stage);
       if (!s.ok()) return s;
     }
     if (!Dequeue(&e)) break;

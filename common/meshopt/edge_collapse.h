@@ -69,8 +69,9 @@ class EdgeCollapser {
   // Collapses in order of increasing error until at most `target_faces` faces remain or no
   // valid collapse is left; a collapse whose error exceeds `max_error` (absolute, 0 = no
   // bound) is skipped.
+  // `stage` names the work in progress reports.
   absl::Status Run(size_t target_faces, double max_error, const ProgressFn& progress,
-                   const Hook& hook, CollapseStats* stats);
+                   const Hook& hook, CollapseStats* stats, const char* stage = "simplify");
 
   // The current mesh: live vertices in their original order, live faces in theirs.
   // `old_to_new` (optional) gets the new index of every original vertex or kNone.

@@ -191,7 +191,7 @@ absl::StatusOr<std::string> EncodeProgressive(const mesh::TriangleMesh& mesh,
     records.push_back(r);
   };
   internal::CollapseStats stats;
-  if (absl::Status s = engine.Run(options.base_faces, 0.0, progress, hook, &stats); !s.ok()) {
+  if (absl::Status s = engine.Run(options.base_faces, 0.0, progress, hook, &stats, "progressive encode"); !s.ok()) {
     return s;
   }
   if (!hook_status.ok()) return hook_status;

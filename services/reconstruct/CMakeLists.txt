@@ -15,3 +15,8 @@ endif()
 add_executable(lightbone-reconstruct main.cc)
 target_link_libraries(lightbone-reconstruct PRIVATE lightbone_reconstruct_service absl::flags
   absl::flags_parse absl::flags_usage)
+
+# The CLI's reconstruct commands (clients/cli/reconstruct_commands.cc, linked with
+# lightbone_reconstruct_proto) decode and write meshes with common/meshopt: whoever links
+# the reconstruct stubs also gets the progressive decoder and the mesh writer.
+target_link_libraries(lightbone_reconstruct_proto INTERFACE lightbone_meshopt)
