@@ -1,25 +1,33 @@
 // File: cascade_index.cc
 //
 // The early-jump-out cascade (Chen et al. 2003, sec. 3.2); the stages are listed in
-// cascade_index.h. Per candidate and stage:
-//   - the model's packed 4-bit plane record (100 images) is unpacked into bytes;
-//   - a table T[q][w][k] of SADs between the stage's query images q and view w of model
-//     light field k (k innermost, padded to 16 lanes) is filled (SSE2 _mm_sad_epu8, or
-//     scalar loops);
-//   - for each query light field j and rotation r the rows T[q(j, v)][perm[r][v]] of the
-//     stage's views v are summed lane-wise (saturating 16-bit adds; the sums are at most
-//     10 * 35 * 15 = 5,250, so they never saturate and equal the scalar 32-bit sums),
-//     giving the 10 alignments (j, k = 0..9, r) at once; stages 1-3 keep the minimum,
-//     stage 4 the 16 smallest (a signed compare against the 16th best skips most rows).
-// The scalar path does the same arithmetic in the same order, so both give identical
-// results (tested).
+// cascade_index.h. Per candidate and reject stage:
+//   - a table T[q][t] (uint16) of the L1 distances between each of the stage's query
+//     images q and each model image t is filled; t = w * 10 + k for view w of model
+//     light field k, so the 10 light fields of one view are adjacent (positions
+//     100..111 repeat images 0..11: padding that loads may read);
+//   - for each of the stage's query light fields j and the 60 rotations r, the rows
+//     T[q(j, v)][perm[r][v] * 10 ...] of the stage's views v are summed lane-wise, which
+//     gives the 10 alignments (j, k = 0..9, r) at once in lanes 0..9 of one vector (lanes
+//     10..15 hold sums of other images and are ignored); the stage distance is the
+//     minimum over j, r and lanes 0..9.
+// Table fill with AVX2: _mm256_sad_epu8 of a query image (broadcast) against 32 bytes of
+// model images; four SAD results hold 16 distances in their 64-bit lanes and are merged
+// into one vector of 16 uint16 by shifts and ors. Stage 1 reads 8-byte records (8
+// Zernike nibbles, unpacked from the plane with one and/shift per 32 bytes), whose slot
+// order in the plane is chosen so that the merged lanes come out in t order; stages 2-3
+// read the first 16 bytes of the 48-byte records of the descriptor (two records per
+// ymm, the two 8-byte halves added after the SAD). No sum can reach 2^16 (stage 1: at
+// most 3 x 8 x 15; stages 2-3: at most 10 x 16 x 255 = 40,800), so 16-bit adds are exact
+// and the scalar kernels, which add the same integers in 32 bits, give identical
+// results.
 #include "common/index/cascade_index.h"
 
 #include "common/index/id_table.h"
 #include "common/lfd/cpu_features.h"
 
-#include <emmintrin.h>
 #include <immintrin.h>
+#include <time.h>
 
 #include <algorithm>
 #include <chrono>
@@ -38,23 +46,30 @@
 namespace lightbone::index {
 namespace {
 
+using internal::kPlaneBytes;
 using lfd::kDescriptorBytes;
 using lfd::kImageStride;
 using lfd::kImages;
 using lfd::kLightFields;
 using lfd::kRotations;
 using lfd::kViews;
-using lfd::kZernike;
-using internal::kPacked1;
-using internal::kPacked2;
-using internal::kPacked4;
 
-constexpr int kLanes = 16;
-constexpr int kStride4 = 48;  // unpacked stage-4 image: 35 values, zero padded
+constexpr int kPositions = 112;      // table positions t (100 images + 12 repeated)
+constexpr int kStage1Coefs = 8;      // Zernike moments of stage 1 (4 bits each)
 
-constexpr size_t kPlane1Bytes = size_t{kImages} * kPacked1;
-constexpr size_t kPlane2Bytes = size_t{kImages} * kPacked2;
-constexpr size_t kPlane4Bytes = size_t{kImages} * kPacked4;
+// Record (light field k, view w) of the image at table position t.
+constexpr int RecordOfPosition(int t) {
+  const int u = t % kImages;
+  return (u % kLightFields) * kViews + u / kLightFields;
+}
+
+// Stage-1 plane: slot s = 16g + 4p + l (group g, 32-byte block p of the group, 8-byte
+// record l of the block) holds the image of position 16g + 4l + p (the order in which the
+// merged SAD lanes come out, see FillPlaneAvx2).
+constexpr int PositionOfSlot(int s) {
+  const int g = s / 16, p = (s % 16) / 4, l = s % 4;
+  return 16 * g + 4 * l + p;
+}
 
 // Greedy spread of `n` views starting at view 0.
 std::vector<int> SpreadViews(int n) {
@@ -83,462 +98,377 @@ std::vector<int> SpreadViews(int n) {
   return chosen;
 }
 
-struct alignas(64) Table {
-  uint16_t d[kImages][kViews][kLanes];  // [query image of the stage][model view][model LF]
+// One reject stage: which query light fields and views, and which coefficients.
+struct StageSpec {
+  int nj;              // query light fields 0..nj-1
+  int nv;              // views per light field
+  int views[kViews];   // the views
+  bool plane;          // stage-1 plane (8 coefficients, 4 bits) or the 8-bit descriptor
+  int blocks;          // descriptor stages: bit b set = bytes [16b, 16b + 16) of each record
+  uint8_t coefs[kStage1Coefs];  // plane stage: the coefficients
 };
 
-struct Scratch {
-  alignas(16) uint8_t model[kImages * kStride4];  // unpacked model images
-  Table table;
-};
-
-// The query's unpacked images for each stage.
-struct Query {
-  const uint8_t* full = nullptr;
-  int nj[4] = {2, 5, 7, kLightFields};     // query light fields per stage
-  int nv[4] = {3, 5, kViews, kViews};      // views per light field per stage
-  int stride[4] = {8, 16, 16, kStride4};   // unpacked bytes per image
-  int views[4][kViews];                    // the stage's views
-  std::vector<uint8_t> images[4];          // [j * nv + v][stride]
-};
-
-Query PrepareQuery(const uint8_t* q) {
-  Query out;
-  out.full = q;
-  for (int s = 0; s < 4; ++s) {
-    for (int v = 0; v < kViews; ++v) out.views[s][v] = v;
+std::array<StageSpec, kCascadeRejectStages> MakeStages(const CascadeOptions& o) {
+  std::array<StageSpec, kCascadeRejectStages> s{};
+  for (int i = 0; i < kCascadeRejectStages; ++i) {
+    s[i].nj = std::clamp(o.stage_light_fields[i], 1, kLightFields);
+    s[i].nv = std::clamp(o.stage_views[i], 1, kViews);
+    s[i].plane = i == 0;
+    s[i].blocks = i == 0 ? 0 : (o.stage_blocks[i] & 7) != 0 ? (o.stage_blocks[i] & 7) : 1;
+    for (int c = 0; c < kStage1Coefs; ++c) {
+      s[i].coefs[c] = std::min<uint8_t>(o.stage1_coefficients[c], lfd::kCoefficients - 1);
+    }
+    const std::vector<int> views = SpreadViews(s[i].nv);
+    for (int v = 0; v < s[i].nv; ++v) s[i].views[v] = views[v];
   }
-  for (int i = 0; i < 3; ++i) out.views[0][i] = Stage1Views()[i];
-  for (int i = 0; i < 5; ++i) out.views[1][i] = Stage2Views()[i];
-  const int values[4] = {8, 16, 16, kZernike};
-  for (int s = 0; s < 4; ++s) {
-    out.images[s].assign(size_t(out.nj[s]) * out.nv[s] * out.stride[s], 0);
-    for (int j = 0; j < out.nj[s]; ++j) {
-      for (int vi = 0; vi < out.nv[s]; ++vi) {
-        const uint8_t* rec = q + (j * kViews + out.views[s][vi]) * kImageStride;
-        uint8_t* dst = out.images[s].data() + (j * out.nv[s] + vi) * out.stride[s];
-        for (int c = 0; c < values[s]; ++c) dst[c] = rec[c] >> 4;
+  return s;
+}
+
+const std::array<StageSpec, kCascadeRejectStages>& DefaultStages() {
+  static const std::array<StageSpec, kCascadeRejectStages> stages = MakeStages(CascadeOptions{});
+  return stages;
+}
+
+constexpr int kMaxQueryImages = kLightFields * kViews;
+
+// A query descriptor prepared for the stages: each stage's query images as 32-byte
+// broadcast vectors (stage 1: the 8 nibbles x 4; stages 2-3: the 16 bytes x 2), and the
+// row offsets perm[r][view] * 10 per stage.
+struct PreparedQuery {
+  const uint8_t* full = nullptr;
+  std::array<StageSpec, kCascadeRejectStages> spec;
+  alignas(32) uint8_t images[kCascadeRejectStages][kMaxQueryImages][3][32];
+  uint8_t offset[kCascadeRejectStages][kRotations][kViews];
+};
+
+void Prepare(const uint8_t* q, const std::array<StageSpec, kCascadeRejectStages>& spec,
+             PreparedQuery* out) {
+  out->full = q;
+  out->spec = spec;
+  const auto& perms = lfd::RotationPermutations();
+  for (int s = 0; s < kCascadeRejectStages; ++s) {
+    const StageSpec& st = spec[s];
+    for (int j = 0; j < st.nj; ++j) {
+      for (int vi = 0; vi < st.nv; ++vi) {
+        const uint8_t* rec = q + (j * kViews + st.views[vi]) * kImageStride;
+        if (st.plane) {
+          uint8_t* dst = out->images[s][j * st.nv + vi][0];
+          for (int rep = 0; rep < 4; ++rep) {
+            for (int c = 0; c < kStage1Coefs; ++c) dst[rep * 8 + c] = rec[st.coefs[c]] >> 4;
+          }
+        } else {
+          for (int b = 0; b < 3; ++b) {
+            uint8_t* dst = out->images[s][j * st.nv + vi][b];
+            std::memcpy(dst, rec + 16 * b, 16);
+            std::memcpy(dst + 16, rec + 16 * b, 16);
+          }
+        }
+      }
+    }
+    for (int r = 0; r < kRotations; ++r) {
+      for (int vi = 0; vi < st.nv; ++vi) {
+        out->offset[s][r][vi] = static_cast<uint8_t>(perms[r][st.views[vi]] * kLightFields);
+      }
+    }
+  }
+}
+
+struct alignas(64) Table {
+  uint16_t d[kMaxQueryImages][kPositions];
+};
+
+// ---- scalar kernels ----
+
+// The stage-1 model image of position t: 8 Zernike nibbles.
+void PlaneImageScalar(const uint8_t* plane, int t, uint8_t out[kStage1Coefs]) {
+  // Find the slot of position t (inverse of PositionOfSlot: the same 4x4 transpose).
+  const int g = t / 16, l = (t % 16) / 4, p = t % 4;
+  const int slot = 16 * g + 4 * p + l;
+  const int block = slot / 4;  // 32-byte block of the unpacked plane
+  const int h = block / 2;     // packed 32-byte block
+  const bool high = block % 2 == 1;
+  const uint8_t* src = plane + 32 * h + 8 * (slot % 4);
+  for (int c = 0; c < kStage1Coefs; ++c) out[c] = high ? src[c] >> 4 : src[c] & 0x0F;
+}
+
+void FillScalar(const PreparedQuery& q, int s, const uint8_t* plane, const uint8_t* full,
+                Table* t) {
+  const StageSpec& st = q.spec[s];
+  const int nq = st.nj * st.nv;
+  if (st.plane) {
+    uint8_t model[kPositions][kStage1Coefs];
+    for (int p = 0; p < kPositions; ++p) PlaneImageScalar(plane, p, model[p]);
+    for (int qi = 0; qi < nq; ++qi) {
+      const uint8_t* a = q.images[s][qi][0];
+      for (int p = 0; p < kPositions; ++p) {
+        uint32_t sum = 0;
+        for (int c = 0; c < kStage1Coefs; ++c) sum += std::abs(a[c] - model[p][c]);
+        t->d[qi][p] = static_cast<uint16_t>(sum);
+      }
+    }
+    return;
+  }
+  for (int qi = 0; qi < nq; ++qi) {
+    for (int p = 0; p < kPositions; ++p) {
+      const uint8_t* b = full + RecordOfPosition(p) * kImageStride;
+      uint32_t sum = 0;
+      for (int blk = 0; blk < 3; ++blk) {
+        if ((st.blocks >> blk & 1) == 0) continue;
+        const uint8_t* a = q.images[s][qi][blk];
+        for (int c = 0; c < 16; ++c) sum += std::abs(a[c] - b[16 * blk + c]);
+      }
+      t->d[qi][p] = static_cast<uint16_t>(sum);
+    }
+  }
+}
+
+uint32_t ReduceScalar(const PreparedQuery& q, int s, const Table& t) {
+  const StageSpec& st = q.spec[s];
+  uint32_t best = std::numeric_limits<uint32_t>::max();
+  for (int j = 0; j < st.nj; ++j) {
+    for (int r = 0; r < kRotations; ++r) {
+      for (int k = 0; k < kLightFields; ++k) {
+        uint32_t sum = 0;
+        for (int vi = 0; vi < st.nv; ++vi) sum += t.d[j * st.nv + vi][q.offset[s][r][vi] + k];
+        best = std::min(best, std::min<uint32_t>(sum, 0xFFFF));  // as the saturating adds
+      }
+    }
+  }
+  return best;
+}
+
+// ---- AVX2 kernels ----
+
+// Four SAD results (16 sums < 2^16 in their 64-bit lanes) -> 16 uint16: lane 4l + p holds
+// lane l of x_p.
+__attribute__((target("avx2"))) inline __m256i Merge4(__m256i x0, __m256i x1, __m256i x2,
+                                                      __m256i x3) {
+  return _mm256_or_si256(_mm256_or_si256(x0, _mm256_slli_epi64(x1, 16)),
+                         _mm256_or_si256(_mm256_slli_epi64(x2, 32), _mm256_slli_epi64(x3, 48)));
+}
+
+__attribute__((target("avx2"))) void FillPlaneAvx2(const PreparedQuery& q, int s,
+                                                    const uint8_t* plane, Table* t) {
+  const StageSpec& st = q.spec[s];
+  const int nq = st.nj * st.nv;
+  const __m256i nib = _mm256_set1_epi8(0x0F);
+  for (int g = 0; g < kPositions / 16; ++g) {
+    const __m256i p0 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(plane + 64 * g));
+    const __m256i p1 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(plane + 64 * g + 32));
+    const __m256i y0 = _mm256_and_si256(p0, nib);
+    const __m256i y1 = _mm256_and_si256(_mm256_srli_epi16(p0, 4), nib);
+    const __m256i y2 = _mm256_and_si256(p1, nib);
+    const __m256i y3 = _mm256_and_si256(_mm256_srli_epi16(p1, 4), nib);
+    for (int qi = 0; qi < nq; ++qi) {
+      const __m256i a = _mm256_load_si256(reinterpret_cast<const __m256i*>(q.images[s][qi][0]));
+      const __m256i m = Merge4(_mm256_sad_epu8(a, y0), _mm256_sad_epu8(a, y1),
+                               _mm256_sad_epu8(a, y2), _mm256_sad_epu8(a, y3));
+      _mm256_store_si256(reinterpret_cast<__m256i*>(t->d[qi] + 16 * g), m);
+    }
+  }
+}
+
+// Byte offsets of the records loaded for stages 2-3: for group g and quad p, the two
+// ymm [rec(16g+p) | rec(16g+8+p)] and [rec(16g+4+p) | rec(16g+12+p)] (after the SAD and
+// the fold, 64-bit lane l of quad p holds position 16g + 4l + p).
+struct QuadOffsets {
+  int lo_a[kPositions / 4], hi_a[kPositions / 4], lo_c[kPositions / 4], hi_c[kPositions / 4];
+};
+const QuadOffsets& Quads() {
+  static const QuadOffsets o = [] {
+    QuadOffsets o{};
+    for (int g = 0; g < kPositions / 16; ++g) {
+      for (int p = 0; p < 4; ++p) {
+        const int i = 4 * g + p;
+        o.lo_a[i] = RecordOfPosition(16 * g + p) * kImageStride;
+        o.hi_a[i] = RecordOfPosition(16 * g + 8 + p) * kImageStride;
+        o.lo_c[i] = RecordOfPosition(16 * g + 4 + p) * kImageStride;
+        o.hi_c[i] = RecordOfPosition(16 * g + 12 + p) * kImageStride;
+      }
+    }
+    return o;
+  }();
+  return o;
+}
+
+__attribute__((target("avx2"))) inline __m256i Load2(const uint8_t* hi, const uint8_t* lo) {
+  return _mm256_inserti128_si256(
+      _mm256_castsi128_si256(_mm_loadu_si128(reinterpret_cast<const __m128i*>(lo))),
+      _mm_loadu_si128(reinterpret_cast<const __m128i*>(hi)), 1);
+}
+
+// SAD of `a` against [A | C] pairs: the two 8-byte halves folded -> [a0, c0, a1, c1] in
+// the 64-bit lanes, i.e. positions 16g+p, 16g+4+p, 16g+8+p, 16g+12+p.
+__attribute__((target("avx2"))) inline __m256i Fold(__m256i a, __m256i ya, __m256i yc) {
+  const __m256i sa = _mm256_sad_epu8(a, ya), sc = _mm256_sad_epu8(a, yc);
+  return _mm256_add_epi64(_mm256_unpacklo_epi64(sa, sc), _mm256_unpackhi_epi64(sa, sc));
+}
+
+template <int kBlocks>
+__attribute__((target("avx2"))) void FillFullAvx2(const PreparedQuery& q, int s,
+                                                   const uint8_t* full, Table* t) {
+  const StageSpec& st = q.spec[s];
+  const int nq = st.nj * st.nv;
+  const QuadOffsets& o = Quads();
+  for (int g = 0; g < kPositions / 16; ++g) {
+    __m256i ya[3][4], yc[3][4];
+    for (int b = 0; b < 3; ++b) {
+      if ((kBlocks >> b & 1) == 0) continue;
+      for (int p = 0; p < 4; ++p) {
+        const int i = 4 * g + p;
+        ya[b][p] = Load2(full + o.hi_a[i] + 16 * b, full + o.lo_a[i] + 16 * b);
+        yc[b][p] = Load2(full + o.hi_c[i] + 16 * b, full + o.lo_c[i] + 16 * b);
+      }
+    }
+    for (int qi = 0; qi < nq; ++qi) {
+      __m256i x[4] = {_mm256_setzero_si256(), _mm256_setzero_si256(), _mm256_setzero_si256(),
+                      _mm256_setzero_si256()};
+      for (int b = 0; b < 3; ++b) {
+        if ((kBlocks >> b & 1) == 0) continue;
+        const __m256i a = _mm256_load_si256(reinterpret_cast<const __m256i*>(q.images[s][qi][b]));
+        for (int p = 0; p < 4; ++p) x[p] = _mm256_add_epi64(x[p], Fold(a, ya[b][p], yc[b][p]));
+      }
+      _mm256_store_si256(reinterpret_cast<__m256i*>(t->d[qi] + 16 * g), Merge4(x[0], x[1], x[2], x[3]));
+    }
+  }
+}
+
+template <int kNv>
+__attribute__((target("avx2"))) uint32_t ReduceAvx2(const PreparedQuery& q, int s, int nj,
+                                                     const Table& t) {
+  __m256i best = _mm256_set1_epi16(-1);
+  for (int j = 0; j < nj; ++j) {
+    const uint16_t* rows[kNv];
+    for (int vi = 0; vi < kNv; ++vi) rows[vi] = t.d[j * kNv + vi];
+    for (int r = 0; r < kRotations; ++r) {
+      const uint8_t* off = q.offset[s][r];
+      __m256i acc = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(rows[0] + off[0]));
+      for (int vi = 1; vi < kNv; ++vi) {
+        acc = _mm256_adds_epu16(
+            acc, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(rows[vi] + off[vi])));
+      }
+      best = _mm256_min_epu16(best, acc);
+    }
+  }
+  // Lanes 10..15 are other images' sums: mask them, then the horizontal minimum.
+  best = _mm256_or_si256(best, _mm256_setr_epi16(0, 0, 0, 0, 0, 0, 0, 0, 0, 0, -1, -1, -1, -1,
+                                                 -1, -1));
+  const __m128i m = _mm_min_epu16(_mm256_castsi256_si128(best), _mm256_extracti128_si256(best, 1));
+  return static_cast<uint32_t>(_mm_cvtsi128_si32(_mm_minpos_epu16(m)) & 0xFFFF);
+}
+
+uint32_t StageDistance(const PreparedQuery& q, int s, const uint8_t* plane, const uint8_t* full,
+                       bool avx2, Table* t) {
+  const StageSpec& st = q.spec[s];
+  if (!avx2) {
+    FillScalar(q, s, plane, full, t);
+    return ReduceScalar(q, s, *t);
+  }
+  if (st.plane) {
+    FillPlaneAvx2(q, s, plane, t);
+  } else {
+    switch (st.blocks) {
+      case 1: FillFullAvx2<1>(q, s, full, t); break;
+      case 2: FillFullAvx2<2>(q, s, full, t); break;
+      case 3: FillFullAvx2<3>(q, s, full, t); break;
+      case 4: FillFullAvx2<4>(q, s, full, t); break;
+      case 5: FillFullAvx2<5>(q, s, full, t); break;
+      case 6: FillFullAvx2<6>(q, s, full, t); break;
+      default: FillFullAvx2<7>(q, s, full, t); break;
+    }
+  }
+  switch (st.nv) {
+    case 1:
+      return ReduceAvx2<1>(q, s, st.nj, *t);
+    case 2:
+      return ReduceAvx2<2>(q, s, st.nj, *t);
+    case 3:
+      return ReduceAvx2<3>(q, s, st.nj, *t);
+    case 4:
+      return ReduceAvx2<4>(q, s, st.nj, *t);
+    case 5:
+      return ReduceAvx2<5>(q, s, st.nj, *t);
+    case 6:
+      return ReduceAvx2<6>(q, s, st.nj, *t);
+    case 7:
+      return ReduceAvx2<7>(q, s, st.nj, *t);
+    case 8:
+      return ReduceAvx2<8>(q, s, st.nj, *t);
+    case 9:
+      return ReduceAvx2<9>(q, s, st.nj, *t);
+    default:
+      return ReduceAvx2<kViews>(q, s, st.nj, *t);
+  }
+}
+
+// ---- sketch stage ----
+
+struct PreparedSketch {
+  std::vector<std::array<uint8_t, 32>> images;  // 8 nibbles x 4 per sketch record
+};
+
+PreparedSketch PrepareSketch(const uint8_t* sketch, int count, const uint8_t* coefs) {
+  PreparedSketch out;
+  out.images.resize(count);
+  for (int i = 0; i < count; ++i) {
+    for (int rep = 0; rep < 4; ++rep) {
+      for (int c = 0; c < kStage1Coefs; ++c) {
+        out.images[i][rep * 8 + c] = sketch[i * kImageStride + coefs[c]] >> 4;
       }
     }
   }
   return out;
 }
 
-// Unpacks a plane record of `bytes` per image into `stride` bytes per image.
-void Unpack(const uint8_t* packed, int bytes, int stride, uint8_t* out) {
-  for (int i = 0; i < kImages; ++i) {
-    const uint8_t* p = packed + i * bytes;
-    uint8_t* o = out + i * stride;
-    for (int b = 0; b < bytes; ++b) {
-      o[b] = p[b] & 0x0F;
-      o[b + bytes] = p[b] >> 4;
+uint32_t SketchStageScalar(const PreparedSketch& sk, const uint8_t* plane) {
+  uint8_t model[kPositions][kStage1Coefs];
+  for (int p = 0; p < kPositions; ++p) PlaneImageScalar(plane, p, model[p]);
+  uint32_t total = 0;
+  for (const auto& a : sk.images) {
+    uint32_t best = std::numeric_limits<uint32_t>::max();
+    for (int p = 0; p < kPositions; ++p) {
+      uint32_t sum = 0;
+      for (int c = 0; c < kStage1Coefs; ++c) sum += std::abs(a[c] - model[p][c]);
+      best = std::min(best, sum);
     }
-    for (int b = 2 * bytes; b < stride; ++b) o[b] = 0;
+    total += best;
   }
+  return total;
 }
 
-inline uint32_t SadScalar(const uint8_t* a, const uint8_t* b, int stride) {
-  uint32_t sum = 0;
-  for (int i = 0; i < stride; ++i) sum += static_cast<uint32_t>(std::abs(a[i] - b[i]));
-  return sum;
+__attribute__((target("avx2"))) uint32_t SketchStageAvx2(const PreparedSketch& sk,
+                                                         const uint8_t* plane) {
+  const __m256i nib = _mm256_set1_epi8(0x0F);
+  __m256i y[kPositions / 4];
+  for (int h = 0; h < kPositions / 16; ++h) {
+    const __m256i p0 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(plane + 64 * h));
+    const __m256i p1 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(plane + 64 * h + 32));
+    y[4 * h] = _mm256_and_si256(p0, nib);
+    y[4 * h + 1] = _mm256_and_si256(_mm256_srli_epi16(p0, 4), nib);
+    y[4 * h + 2] = _mm256_and_si256(p1, nib);
+    y[4 * h + 3] = _mm256_and_si256(_mm256_srli_epi16(p1, 4), nib);
+  }
+  uint32_t total = 0;
+  for (const auto& img : sk.images) {
+    const __m256i a = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(img.data()));
+    __m256i best = _mm256_set1_epi16(-1);
+    for (int g = 0; g < kPositions / 16; ++g) {
+      best = _mm256_min_epu16(best, Merge4(_mm256_sad_epu8(a, y[4 * g]), _mm256_sad_epu8(a, y[4 * g + 1]),
+                                           _mm256_sad_epu8(a, y[4 * g + 2]),
+                                           _mm256_sad_epu8(a, y[4 * g + 3])));
+    }
+    const __m128i m = _mm_min_epu16(_mm256_castsi256_si128(best), _mm256_extracti128_si256(best, 1));
+    total += static_cast<uint32_t>(_mm_cvtsi128_si32(_mm_minpos_epu16(m)) & 0xFFFF);
+  }
+  return total;
 }
 
-// Unpacks with SSE2; same bytes as Unpack.
-void UnpackSse2(const uint8_t* packed, int bytes, uint8_t* out) {
-  const __m128i nib = _mm_set1_epi8(0x0F);
-  if (bytes == kPacked1) {  // 4 images per 16 bytes -> 8 unpacked bytes each
-    for (int i = 0; i < kImages / 4; ++i) {
-      const __m128i x = _mm_loadu_si128(reinterpret_cast<const __m128i*>(packed + 16 * i));
-      const __m128i lo = _mm_and_si128(x, nib), hi = _mm_and_si128(_mm_srli_epi16(x, 4), nib);
-      _mm_storeu_si128(reinterpret_cast<__m128i*>(out + 32 * i), _mm_unpacklo_epi32(lo, hi));
-      _mm_storeu_si128(reinterpret_cast<__m128i*>(out + 32 * i + 16), _mm_unpackhi_epi32(lo, hi));
-    }
-  } else if (bytes == kPacked2) {  // 2 images per 16 bytes -> 16 unpacked bytes each
-    for (int i = 0; i < kImages / 2; ++i) {
-      const __m128i x = _mm_loadu_si128(reinterpret_cast<const __m128i*>(packed + 16 * i));
-      const __m128i lo = _mm_and_si128(x, nib), hi = _mm_and_si128(_mm_srli_epi16(x, 4), nib);
-      _mm_storeu_si128(reinterpret_cast<__m128i*>(out + 32 * i), _mm_unpacklo_epi64(lo, hi));
-      _mm_storeu_si128(reinterpret_cast<__m128i*>(out + 32 * i + 16), _mm_unpackhi_epi64(lo, hi));
-    }
-  } else {  // 18 packed bytes -> 48 (36 values, zero padded); the last load ends at 1,798
-    for (int i = 0; i < kImages; ++i) {
-      const uint8_t* p = packed + i * kPacked4;
-      uint8_t* o = out + i * kStride4;
-      const __m128i x = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p));
-      _mm_storeu_si128(reinterpret_cast<__m128i*>(o + 32), _mm_setzero_si128());
-      _mm_storeu_si128(reinterpret_cast<__m128i*>(o), _mm_and_si128(x, nib));
-      _mm_storeu_si128(reinterpret_cast<__m128i*>(o + 18),
-                       _mm_and_si128(_mm_srli_epi16(x, 4), nib));
-      o[16] = p[16] & 0x0F;
-      o[17] = p[17] & 0x0F;
-      o[34] = p[16] >> 4;
-      o[35] = p[17] >> 4;
-    }
-  }
-}
+// ---- search plumbing ----
 
-// [sum of a's two 64-bit halves, sum of b's]: the two SADs of 16-byte blocks.
-inline __m128i PairSums(__m128i a, __m128i b) {
-  return _mm_add_epi64(_mm_unpacklo_epi64(a, b), _mm_unpackhi_epi64(a, b));
-}
-
-// Four vectors of two 64-bit sums (each < 32768) -> eight 16-bit lanes in order.
-inline __m128i Lanes8(__m128i x01, __m128i x23, __m128i x45, __m128i x67) {
-  return _mm_packs_epi32(_mm_packs_epi32(x01, x23), _mm_packs_epi32(x45, x67));
-}
-
-// Lanes 8..15 of a row: light fields 8 and 9, then the 0xFFFF padding.
-inline __m128i Lanes89(__m128i x89) {
-  const __m128i pad = _mm_set_epi16(-1, -1, -1, -1, -1, -1, 0, 0);
-  const __m128i z = _mm_setzero_si128();
-  return _mm_or_si128(_mm_packs_epi32(_mm_packs_epi32(x89, z), z), pad);
-}
-
-inline __m128i Load(const uint8_t* p) { return _mm_loadu_si128(reinterpret_cast<const __m128i*>(p)); }
-
-// SADs of `a` against the model images of view w in light fields k and k + 1, as two
-// 64-bit sums.
-template <int kStride>
-inline __m128i SadPair(const __m128i* a, const uint8_t* model, int k, int w) {
-  const uint8_t* b0 = model + (k * kViews + w) * kStride;
-  const uint8_t* b1 = b0 + kViews * kStride;
-  if constexpr (kStride == 8) {
-    const __m128i b = _mm_castpd_si128(_mm_loadh_pd(
-        _mm_castsi128_pd(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(b0))),
-        reinterpret_cast<const double*>(b1)));
-    return _mm_sad_epu8(a[0], b);
-  } else {
-    __m128i s0 = _mm_sad_epu8(a[0], Load(b0)), s1 = _mm_sad_epu8(a[0], Load(b1));
-    for (int o = 1; o < kStride / 16; ++o) {
-      s0 = _mm_add_epi64(s0, _mm_sad_epu8(a[o], Load(b0 + 16 * o)));
-      s1 = _mm_add_epi64(s1, _mm_sad_epu8(a[o], Load(b1 + 16 * o)));
-    }
-    return PairSums(s0, s1);
-  }
-}
-
-template <int kStride>
-void FillTableSse2(const Query& q, int s, const uint8_t* model, Table* t) {
-  const int nq = q.nj[s] * q.nv[s];
-  for (int qi = 0; qi < nq; ++qi) {
-    const uint8_t* a = q.images[s].data() + qi * kStride;
-    __m128i av[kStride == 8 ? 1 : kStride / 16];
-    if constexpr (kStride == 8) {
-      const __m128i x = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(a));
-      av[0] = _mm_unpacklo_epi64(x, x);
-    } else {
-      for (int o = 0; o < kStride / 16; ++o) av[o] = Load(a + 16 * o);
-    }
-    auto& rows = t->d[qi];
-    for (int w = 0; w < kViews; ++w) {
-      const __m128i lo = Lanes8(SadPair<kStride>(av, model, 0, w), SadPair<kStride>(av, model, 2, w),
-                                SadPair<kStride>(av, model, 4, w), SadPair<kStride>(av, model, 6, w));
-      _mm_store_si128(reinterpret_cast<__m128i*>(rows[w]), lo);
-      _mm_store_si128(reinterpret_cast<__m128i*>(rows[w] + 8),
-                      Lanes89(SadPair<kStride>(av, model, 8, w)));
-    }
-  }
-}
-
-// AVX2: two query images per ymm (one per 128-bit half) against each model image
-// broadcast to both halves; each half then follows the SSE2 code above exactly.
-template <int kStride>
-__attribute__((target("avx2"))) inline __m256i SadPairAvx2(const __m256i* a, const uint8_t* model,
-                                                            int k, int w) {
-  const uint8_t* b0 = model + (k * kViews + w) * kStride;
-  const uint8_t* b1 = b0 + kViews * kStride;
-  if constexpr (kStride == 8) {
-    const __m128i b = _mm_castpd_si128(_mm_loadh_pd(
-        _mm_castsi128_pd(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(b0))),
-        reinterpret_cast<const double*>(b1)));
-    return _mm256_sad_epu8(a[0], _mm256_broadcastsi128_si256(b));
-  } else {
-    __m256i s0 = _mm256_sad_epu8(a[0], _mm256_broadcastsi128_si256(Load(b0)));
-    __m256i s1 = _mm256_sad_epu8(a[0], _mm256_broadcastsi128_si256(Load(b1)));
-    for (int o = 1; o < kStride / 16; ++o) {
-      s0 = _mm256_add_epi64(s0, _mm256_sad_epu8(a[o], _mm256_broadcastsi128_si256(Load(b0 + 16 * o))));
-      s1 = _mm256_add_epi64(s1, _mm256_sad_epu8(a[o], _mm256_broadcastsi128_si256(Load(b1 + 16 * o))));
-    }
-    return _mm256_add_epi64(_mm256_unpacklo_epi64(s0, s1), _mm256_unpackhi_epi64(s0, s1));
-  }
-}
-
-template <int kStride>
-__attribute__((target("avx2"))) void FillTableAvx2(const Query& q, int s, const uint8_t* model,
-                                                    Table* t) {
-  const int nq = q.nj[s] * q.nv[s];
-  const __m256i pad = _mm256_set_epi16(-1, -1, -1, -1, -1, -1, 0, 0, -1, -1, -1, -1, -1, -1, 0, 0);
-  const __m256i z = _mm256_setzero_si256();
-  int qi = 0;
-  for (; qi + 1 < nq; qi += 2) {
-    const uint8_t* a0 = q.images[s].data() + qi * kStride;
-    const uint8_t* a1 = a0 + kStride;
-    __m256i av[kStride == 8 ? 1 : kStride / 16];
-    if constexpr (kStride == 8) {
-      const __m128i x = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(a0));
-      const __m128i y = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(a1));
-      av[0] = _mm256_set_m128i(_mm_unpacklo_epi64(y, y), _mm_unpacklo_epi64(x, x));
-    } else {
-      for (int o = 0; o < kStride / 16; ++o) av[o] = _mm256_set_m128i(Load(a1 + 16 * o), Load(a0 + 16 * o));
-    }
-    auto& rows0 = t->d[qi];
-    auto& rows1 = t->d[qi + 1];
-    for (int w = 0; w < kViews; ++w) {
-      const __m256i lo = _mm256_packs_epi32(
-          _mm256_packs_epi32(SadPairAvx2<kStride>(av, model, 0, w), SadPairAvx2<kStride>(av, model, 2, w)),
-          _mm256_packs_epi32(SadPairAvx2<kStride>(av, model, 4, w), SadPairAvx2<kStride>(av, model, 6, w)));
-      const __m256i hi = _mm256_or_si256(
-          _mm256_packs_epi32(_mm256_packs_epi32(SadPairAvx2<kStride>(av, model, 8, w), z), z), pad);
-      _mm_store_si128(reinterpret_cast<__m128i*>(rows0[w]), _mm256_castsi256_si128(lo));
-      _mm_store_si128(reinterpret_cast<__m128i*>(rows1[w]), _mm256_extracti128_si256(lo, 1));
-      _mm_store_si128(reinterpret_cast<__m128i*>(rows0[w] + 8), _mm256_castsi256_si128(hi));
-      _mm_store_si128(reinterpret_cast<__m128i*>(rows1[w] + 8), _mm256_extracti128_si256(hi, 1));
-    }
-  }
-  if (qi < nq) {  // odd count: the last image with SSE2
-    const uint8_t* a = q.images[s].data() + qi * kStride;
-    __m128i av[kStride == 8 ? 1 : kStride / 16];
-    if constexpr (kStride == 8) {
-      const __m128i x = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(a));
-      av[0] = _mm_unpacklo_epi64(x, x);
-    } else {
-      for (int o = 0; o < kStride / 16; ++o) av[o] = Load(a + 16 * o);
-    }
-    auto& rows = t->d[qi];
-    for (int w = 0; w < kViews; ++w) {
-      _mm_store_si128(reinterpret_cast<__m128i*>(rows[w]),
-                      Lanes8(SadPair<kStride>(av, model, 0, w), SadPair<kStride>(av, model, 2, w),
-                             SadPair<kStride>(av, model, 4, w), SadPair<kStride>(av, model, 6, w)));
-      _mm_store_si128(reinterpret_cast<__m128i*>(rows[w] + 8), Lanes89(SadPair<kStride>(av, model, 8, w)));
-    }
-  }
-}
-
-bool HaveAvx2();
-
-void FillTable(const Query& q, int s, const uint8_t* model, bool simd, bool avx2, Table* t) {
-  if (simd && avx2) {
-    if (q.stride[s] == 8) {
-      FillTableAvx2<8>(q, s, model, t);
-    } else if (q.stride[s] == 16) {
-      FillTableAvx2<16>(q, s, model, t);
-    } else {
-      FillTableAvx2<kStride4>(q, s, model, t);
-    }
-    return;
-  }
-  if (simd) {
-    if (q.stride[s] == 8) {
-      FillTableSse2<8>(q, s, model, t);
-    } else if (q.stride[s] == 16) {
-      FillTableSse2<16>(q, s, model, t);
-    } else {
-      FillTableSse2<kStride4>(q, s, model, t);
-    }
-    return;
-  }
-  const int nq = q.nj[s] * q.nv[s];
-  const int stride = q.stride[s];
-  for (int qi = 0; qi < nq; ++qi) {
-    const uint8_t* a = q.images[s].data() + qi * stride;
-    for (int k = 0; k < kLightFields; ++k) {
-      for (int w = 0; w < kViews; ++w) {
-        t->d[qi][w][k] = static_cast<uint16_t>(SadScalar(a, model + (k * kViews + w) * stride, stride));
-      }
-    }
-    for (int w = 0; w < kViews; ++w) {
-      for (int k = kLightFields; k < kLanes; ++k) t->d[qi][w][k] = 0xFFFF;
-    }
-  }
-}
-
-inline __m128i MinU16(__m128i a, __m128i b) { return _mm_sub_epi16(a, _mm_subs_epu16(a, b)); }
-
-// Minimum over (j, k, r) of the stage-s partial distance.
-uint32_t ReduceMin(const Query& q, int s, const Table& t, bool simd) {
-  const auto& perms = lfd::RotationPermutations();
-  const int nv = q.nv[s];
-  if (simd) {
-    __m128i best_lo = _mm_set1_epi16(-1), best_hi = _mm_set1_epi16(-1);
-    for (int j = 0; j < q.nj[s]; ++j) {
-      for (int r = 0; r < kRotations; ++r) {
-        __m128i lo = _mm_setzero_si128(), hi = _mm_setzero_si128();
-        for (int vi = 0; vi < nv; ++vi) {
-          const __m128i* row = reinterpret_cast<const __m128i*>(
-              t.d[j * nv + vi][perms[r][q.views[s][vi]]]);
-          lo = _mm_adds_epu16(lo, _mm_load_si128(row));
-          hi = _mm_adds_epu16(hi, _mm_load_si128(row + 1));
-        }
-        best_lo = MinU16(best_lo, lo);
-        best_hi = MinU16(best_hi, hi);
-      }
-    }
-    alignas(16) uint16_t lanes[kLanes];
-    _mm_store_si128(reinterpret_cast<__m128i*>(lanes), best_lo);
-    _mm_store_si128(reinterpret_cast<__m128i*>(lanes + 8), best_hi);
-    return *std::min_element(lanes, lanes + kLightFields);
-  }
-  uint32_t best = std::numeric_limits<uint32_t>::max();
-  for (int j = 0; j < q.nj[s]; ++j) {
-    for (int r = 0; r < kRotations; ++r) {
-      for (int k = 0; k < kLightFields; ++k) {
-        uint32_t sum = 0;
-        for (int vi = 0; vi < nv; ++vi) sum += t.d[j * nv + vi][perms[r][q.views[s][vi]]][k];
-        best = std::min(best, sum);
-      }
-    }
-  }
-  return best;
-}
-
-// The 16 smallest stage-4 alignments, ascending; an equal sum found later ranks after.
-struct Top {
-  std::array<Alignment, kKeptAlignments> a;
-  int n = 0;
-  uint16_t Threshold() const { return n < kKeptAlignments ? 0x7FFF : a[kKeptAlignments - 1].sum; }
-  void Insert(uint16_t sum, int j, int k, int r) {
-    if (sum >= Threshold()) return;
-    int p = n < kKeptAlignments ? n : kKeptAlignments - 1;
-    while (p > 0 && a[p - 1].sum > sum) {
-      a[p] = a[p - 1];
-      --p;
-    }
-    a[p] = Alignment{sum, static_cast<uint8_t>(j), static_cast<uint8_t>(k),
-                     static_cast<uint8_t>(r)};
-    if (n < kKeptAlignments) ++n;
-  }
-};
-
-void ReduceTop(const Query& q, const Table& t, bool simd, Top* top) {
-  const auto& perms = lfd::RotationPermutations();
-  constexpr int s = 3;
-  for (int j = 0; j < kLightFields; ++j) {
-    for (int r = 0; r < kRotations; ++r) {
-      const uint8_t* p = perms[r].data();
-      if (simd) {
-        __m128i lo = _mm_setzero_si128(), hi = _mm_setzero_si128();
-        for (int v = 0; v < kViews; ++v) {
-          const __m128i* row = reinterpret_cast<const __m128i*>(t.d[j * kViews + v][p[v]]);
-          lo = _mm_adds_epu16(lo, _mm_load_si128(row));
-          hi = _mm_adds_epu16(hi, _mm_load_si128(row + 1));
-        }
-        // Real lanes are <= 5,250, so a signed compare is exact; padding lanes masked.
-        const __m128i thr = _mm_set1_epi16(static_cast<int16_t>(top->Threshold()));
-        const int mask = _mm_movemask_epi8(_mm_cmplt_epi16(lo, thr)) |
-                         ((_mm_movemask_epi8(_mm_cmplt_epi16(hi, thr)) & 0xF) << 16);
-        if (mask == 0) continue;
-        alignas(16) uint16_t lanes[kLanes];
-        _mm_store_si128(reinterpret_cast<__m128i*>(lanes), lo);
-        _mm_store_si128(reinterpret_cast<__m128i*>(lanes + 8), hi);
-        for (int k = 0; k < kLightFields; ++k) {
-          if (mask & (1 << (2 * k))) top->Insert(lanes[k], j, k, r);
-        }
-      } else {
-        for (int k = 0; k < kLightFields; ++k) {
-          uint32_t sum = 0;
-          for (int v = 0; v < kViews; ++v) sum += t.d[j * kViews + v][p[v]][k];
-          top->Insert(static_cast<uint16_t>(sum), j, k, r);
-        }
-      }
-    }
-  }
-  (void)s;
-}
-
-__attribute__((target("avx2"))) uint32_t ReduceMinAvx2(const Query& q, int s, const Table& t) {
-  const auto& perms = lfd::RotationPermutations();
-  const int nv = q.nv[s];
-  __m256i best = _mm256_set1_epi16(-1);
-  for (int j = 0; j < q.nj[s]; ++j) {
-    for (int r = 0; r < kRotations; ++r) {
-      __m256i acc = _mm256_setzero_si256();
-      for (int vi = 0; vi < nv; ++vi) {
-        acc = _mm256_adds_epu16(acc, _mm256_load_si256(reinterpret_cast<const __m256i*>(
-                                         t.d[j * nv + vi][perms[r][q.views[s][vi]]])));
-      }
-      best = _mm256_min_epu16(best, acc);
-    }
-  }
-  alignas(32) uint16_t lanes[kLanes];
-  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes), best);
-  return *std::min_element(lanes, lanes + kLightFields);
-}
-
-__attribute__((target("avx2"))) void ReduceTopAvx2(const Table& t, Top* top) {
-  const auto& perms = lfd::RotationPermutations();
-  for (int j = 0; j < kLightFields; ++j) {
-    for (int r = 0; r < kRotations; ++r) {
-      const uint8_t* p = perms[r].data();
-      __m256i acc = _mm256_load_si256(reinterpret_cast<const __m256i*>(t.d[j * kViews][p[0]]));
-      for (int v = 1; v < kViews; ++v) {
-        acc = _mm256_adds_epu16(
-            acc, _mm256_load_si256(reinterpret_cast<const __m256i*>(t.d[j * kViews + v][p[v]])));
-      }
-      // Real lanes are <= 5,250, so a signed compare is exact; padding lanes masked.
-      const __m256i thr = _mm256_set1_epi16(static_cast<int16_t>(top->Threshold()));
-      const int mask = _mm256_movemask_epi8(_mm256_cmpgt_epi16(thr, acc)) & 0xFFFFF;
-      if (mask == 0) continue;
-      alignas(32) uint16_t lanes[kLanes];
-      _mm256_store_si256(reinterpret_cast<__m256i*>(lanes), acc);
-      for (int k = 0; k < kLightFields; ++k) {
-        if (mask & (1 << (2 * k))) top->Insert(lanes[k], j, k, r);
-      }
-    }
-  }
-}
-
-bool HaveAvx2() {
-  static const bool have = !lfd::DisabledByEnv("LIGHTBONE_INDEX_NO_AVX2") && lfd::CpuHasAvx2();
-  return have;
-}
-
-// Stage s (0-based, 0..2) partial distance from the model's packed plane record.
-uint32_t StagePartial(const Query& q, int s, const uint8_t* plane, bool simd, bool avx2,
-                      Scratch* scratch) {
-  if (simd) {
-    UnpackSse2(plane, s == 0 ? kPacked1 : kPacked2, scratch->model);
-  } else {
-    Unpack(plane, s == 0 ? kPacked1 : kPacked2, q.stride[s], scratch->model);
-  }
-  FillTable(q, s, scratch->model, simd, avx2, &scratch->table);
-  if (simd && avx2) return ReduceMinAvx2(q, s, scratch->table);
-  return ReduceMin(q, s, scratch->table, simd);
-}
-
-void Stage4(const Query& q, const uint8_t* plane, bool simd, bool avx2, Scratch* scratch,
-            Top* top) {
-  if (simd) {
-    UnpackSse2(plane, kPacked4, scratch->model);
-  } else {
-    Unpack(plane, kPacked4, kStride4, scratch->model);
-  }
-  FillTable(q, 3, scratch->model, simd, avx2, &scratch->table);
-  top->n = 0;
-  if (simd && avx2) {
-    ReduceTopAvx2(scratch->table, top);
-  } else {
-    ReduceTop(q, scratch->table, simd, top);
-  }
-}
-
-uint32_t FinalDistance(const uint8_t* query, const uint8_t* model, const Top& top) {
-  const auto& perms = lfd::RotationPermutations();
-  uint32_t best = std::numeric_limits<uint32_t>::max();
-  for (int i = 0; i < top.n; ++i) {
-    const Alignment& a = top.a[i];
-    uint32_t sum = 0;
-    for (int v = 0; v < kViews; ++v) {
-      sum += lfd::ImageDistance(query + (a.j * kViews + v) * kImageStride,
-                                model + (a.k * kViews + perms[a.r][v]) * kImageStride);
-    }
-    best = std::min(best, sum);
-  }
-  return best;
-}
-
-bool UseSimd() {
-  static const bool use = !lfd::DisabledByEnv("LIGHTBONE_INDEX_NO_SIMD") && lfd::CpuHasSse2();
-  return use;
+double ThreadCpuMs() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
 }
 
 size_t ThreadCount(int requested, size_t n, size_t min_per_thread) {
@@ -565,34 +495,70 @@ void ParallelFor(size_t n, size_t threads, Fn fn) {
   for (auto& w : workers) w.join();
 }
 
-// Positions of the candidates that survive the mean cut (distance <= mean), never fewer
-// than `floor` (then all with distance <= the floor-th smallest).
-std::vector<size_t> Cut(const std::vector<uint32_t>& dist, size_t floor) {
+// Positions of the `keep` smallest distances, and every one tying the largest of them
+// (all of them when keep >= n), in ascending position order.
+std::vector<size_t> Cut(const std::vector<uint32_t>& dist, size_t keep) {
   const size_t n = dist.size();
   std::vector<size_t> kept;
-  if (n <= floor) {
+  if (keep >= n) {
     kept.resize(n);
     for (size_t i = 0; i < n; ++i) kept[i] = i;
     return kept;
   }
-  uint64_t sum = 0;
-  for (uint32_t d : dist) sum += d;
-  for (size_t i = 0; i < n; ++i) {
-    if (uint64_t{dist[i]} * n <= sum) kept.push_back(i);
-  }
-  if (kept.size() >= floor) return kept;
   std::vector<uint32_t> sorted = dist;
-  std::nth_element(sorted.begin(), sorted.begin() + (floor - 1), sorted.end());
-  const uint32_t limit = sorted[floor - 1];
-  kept.clear();
+  std::nth_element(sorted.begin(), sorted.begin() + (keep - 1), sorted.end());
+  const uint32_t limit = sorted[keep - 1];
+  kept.reserve(keep + keep / 8);
   for (size_t i = 0; i < n; ++i) {
     if (dist[i] <= limit) kept.push_back(i);
   }
   return kept;
 }
 
-void PackInto(const uint8_t* descriptor, std::vector<uint8_t>* plane, size_t slot, int bytes) {
-  internal::PackPlane(descriptor, bytes, plane->data() + slot * kImages * bytes);
+size_t KeepCount(size_t floor_factor, double fraction, size_t k, size_t n) {
+  const double by_fraction = std::ceil(fraction * static_cast<double>(n));
+  return std::max({k, floor_factor * k, static_cast<size_t>(by_fraction)});
+}
+
+bool AllowAvx2() {
+  static const bool use = !lfd::DisabledByEnv("LIGHTBONE_INDEX_NO_SIMD") &&
+                          !lfd::DisabledByEnv("LIGHTBONE_INDEX_NO_AVX2") && lfd::CpuHasAvx2();
+  return use;
+}
+
+struct Scored {
+  uint32_t distance;
+  uint32_t slot;
+};
+
+// Scores `slots` with score(slot) over `threads` workers, each keeping a bounded max-heap
+// of its k best, merged with MergeTopK (ties by id).
+template <typename Score>
+std::vector<SearchHit> TopK(const std::vector<std::string>& ids, const std::vector<uint32_t>& slots,
+                            size_t k, size_t threads, Score score) {
+  std::vector<std::vector<SearchHit>> lists(std::max<size_t>(1, threads));
+  auto before = [&ids](const Scored& a, const Scored& b) {
+    return a.distance != b.distance ? a.distance < b.distance : ids[a.slot] < ids[b.slot];
+  };
+  ParallelFor(slots.size(), threads, [&](size_t begin, size_t end, size_t t) {
+    std::priority_queue<Scored, std::vector<Scored>, decltype(before)> heap(before);
+    for (size_t i = begin; i < end; ++i) {
+      const Scored s{score(slots[i]), slots[i]};
+      if (heap.size() < k) {
+        heap.push(s);
+      } else if (before(s, heap.top())) {
+        heap.pop();
+        heap.push(s);
+      }
+    }
+    auto& out = lists[t];
+    out.reserve(heap.size());
+    while (!heap.empty()) {
+      out.push_back(SearchHit{ids[heap.top().slot], heap.top().distance});
+      heap.pop();
+    }
+  });
+  return MergeTopK(std::move(lists), k);
 }
 
 }  // namespace
@@ -615,35 +581,83 @@ const std::array<int, 5>& Stage2Views() {
 
 namespace internal {
 
-void PackPlane(const uint8_t* descriptor, int bytes, uint8_t* out) {
-  for (int i = 0; i < kImages; ++i) {
-    const uint8_t* rec = descriptor + i * kImageStride;
-    for (int b = 0; b < bytes; ++b) {
-      const uint8_t lo = rec[b] >> 4;
-      const uint8_t hi = b + bytes < kZernike ? rec[b + bytes] >> 4 : 0;
-      out[i * bytes + b] = static_cast<uint8_t>(lo | (hi << 4));
+void PackPlane(const uint8_t* descriptor, uint8_t* out) {
+  PackPlane(descriptor, out, CascadeOptions{});
+}
+
+void PackPlane(const uint8_t* descriptor, uint8_t* out, const CascadeOptions& options) {
+  const StageSpec st = MakeStages(options)[0];
+  const uint8_t* coefs = st.coefs;
+  // Unpacked: 112 slots x 8 nibbles = 28 blocks of 32 bytes; packed block h holds block
+  // 2h in its low and block 2h + 1 in its high nibbles.
+  uint8_t unpacked[kPositions * kStage1Coefs];
+  for (int slot = 0; slot < kPositions; ++slot) {
+    const uint8_t* rec = descriptor + RecordOfPosition(PositionOfSlot(slot)) * kImageStride;
+    for (int c = 0; c < kStage1Coefs; ++c) unpacked[slot * kStage1Coefs + c] = rec[coefs[c]] >> 4;
+  }
+  for (int h = 0; h < static_cast<int>(kPlaneBytes) / 32; ++h) {
+    for (int b = 0; b < 32; ++b) {
+      out[32 * h + b] = static_cast<uint8_t>(unpacked[64 * h + b] | (unpacked[64 * h + 32 + b] << 4));
     }
   }
 }
 
-PairStages ComparePair(const uint8_t* query, const uint8_t* model, int level) {
-  const bool simd = level >= 1;
-  const bool avx2 = level >= 2 && HaveAvx2();
-  const Query q = PrepareQuery(query);
-  std::vector<uint8_t> p1(kPlane1Bytes), p2(kPlane2Bytes), p4(kPlane4Bytes);
-  PackPlane(model, kPacked1, p1.data());
-  PackPlane(model, kPacked2, p2.data());
-  PackPlane(model, kPacked4, p4.data());
-  auto scratch = std::make_unique<Scratch>();
-  PairStages out;
-  out.stage[0] = StagePartial(q, 0, p1.data(), simd, avx2, scratch.get());
-  out.stage[1] = StagePartial(q, 1, p2.data(), simd, avx2, scratch.get());
-  out.stage[2] = StagePartial(q, 2, p2.data(), simd, avx2, scratch.get());
-  Top top;
-  Stage4(q, p4.data(), simd, avx2, scratch.get(), &top);
-  out.top = top.a;
-  out.final_distance = FinalDistance(query, model, top);
+bool UseAvx2() { return AllowAvx2(); }
+
+std::array<uint32_t, kCascadeRejectStages> StageDistances(const uint8_t* query,
+                                                          const uint8_t* model, bool simd) {
+  return StageDistances(query, model, simd, CascadeOptions{});
+}
+
+std::array<uint32_t, kCascadeRejectStages> StageDistances(const uint8_t* query,
+                                                          const uint8_t* model, bool simd,
+                                                          const CascadeOptions& options) {
+  auto q = std::make_unique<PreparedQuery>();
+  Prepare(query, MakeStages(options), q.get());
+  uint8_t plane[kPlaneBytes];
+  PackPlane(model, plane, options);
+  auto t = std::make_unique<Table>();
+  std::array<uint32_t, kCascadeRejectStages> out{};
+  for (int s = 0; s < kCascadeRejectStages; ++s) {
+    out[s] = StageDistance(*q, s, plane, model, simd && AllowAvx2(), t.get());
+  }
   return out;
+}
+
+uint32_t StageDistanceReference(const uint8_t* query, const uint8_t* model, int stage) {
+  const StageSpec& st = DefaultStages()[stage];
+  const auto& perms = lfd::RotationPermutations();
+  uint32_t best = std::numeric_limits<uint32_t>::max();
+  for (int j = 0; j < st.nj; ++j) {
+    for (int k = 0; k < kLightFields; ++k) {
+      for (int r = 0; r < kRotations; ++r) {
+        uint32_t sum = 0;
+        for (int vi = 0; vi < st.nv; ++vi) {
+          const int v = st.views[vi];
+          const uint8_t* a = query + (j * kViews + v) * kImageStride;
+          const uint8_t* b = model + (k * kViews + perms[r][v]) * kImageStride;
+          if (st.plane) {
+            for (int c = 0; c < kStage1Coefs; ++c) {
+              sum += std::abs((a[st.coefs[c]] >> 4) - (b[st.coefs[c]] >> 4));
+            }
+          } else {
+            for (int c = 0; c < kImageStride; ++c) {
+              if (st.blocks >> (c / 16) & 1) sum += std::abs(a[c] - b[c]);
+            }
+          }
+        }
+        best = std::min(best, std::min<uint32_t>(sum, 0xFFFF));
+      }
+    }
+  }
+  return best;
+}
+
+uint32_t SketchStageDistance(const uint8_t* sketch, int count, const uint8_t* model, bool simd) {
+  uint8_t plane[kPlaneBytes];
+  PackPlane(model, plane);
+  const PreparedSketch sk = PrepareSketch(sketch, count, DefaultStages()[0].coefs);
+  return simd && AllowAvx2() ? SketchStageAvx2(sk, plane) : SketchStageScalar(sk, plane);
 }
 
 }  // namespace internal
@@ -655,22 +669,17 @@ void CascadeIndex::Add(const std::string& id, const uint8_t* descriptor) {
   if (inserted) {
     ids_.push_back(id);
     if (full_.size() + kDescriptorBytes > full_.capacity()) {
-      // 1/4 growth, as FlatIndex: the planes are most of the memory.
+      // Grow by 1/4 rather than doubling, as FlatIndex: the arrays are most of the
+      // memory. (Bulk loads call Reserve first.)
       const size_t want = ids_.size() + ids_.size() / 4 + 64;
       full_.reserve(want * kDescriptorBytes);
-      plane1_.reserve(want * kPlane1Bytes);
-      plane2_.reserve(want * kPlane2Bytes);
-      plane4_.reserve(want * kPlane4Bytes);
+      plane1_.reserve(want * kPlaneBytes);
     }
     full_.resize(ids_.size() * kDescriptorBytes);
-    plane1_.resize(ids_.size() * kPlane1Bytes);
-    plane2_.resize(ids_.size() * kPlane2Bytes);
-    plane4_.resize(ids_.size() * kPlane4Bytes);
+    plane1_.resize(ids_.size() * kPlaneBytes);
   }
   std::memcpy(full_.data() + slot * kDescriptorBytes, descriptor, kDescriptorBytes);
-  PackInto(descriptor, &plane1_, slot, kPacked1);
-  PackInto(descriptor, &plane2_, slot, kPacked2);
-  PackInto(descriptor, &plane4_, slot, kPacked4);
+  internal::PackPlane(descriptor, plane1_.data() + slot * kPlaneBytes, options_);
 }
 
 bool CascadeIndex::Remove(const std::string& id) {
@@ -681,21 +690,16 @@ bool CascadeIndex::Remove(const std::string& id) {
   const size_t last = ids_.size() - 1;
   slots_.erase(it);
   if (hole != last) {
-    auto move = [&](std::vector<uint8_t>* v, size_t bytes) {
-      std::memcpy(v->data() + hole * bytes, v->data() + last * bytes, bytes);
-    };
-    move(&full_, kDescriptorBytes);
-    move(&plane1_, kPlane1Bytes);
-    move(&plane2_, kPlane2Bytes);
-    move(&plane4_, kPlane4Bytes);
+    std::memcpy(full_.data() + hole * kDescriptorBytes, full_.data() + last * kDescriptorBytes,
+                kDescriptorBytes);
+    std::memcpy(plane1_.data() + hole * kPlaneBytes, plane1_.data() + last * kPlaneBytes,
+                kPlaneBytes);
     ids_[hole] = std::move(ids_[last]);
     slots_[ids_[hole]] = hole;
   }
   ids_.pop_back();
   full_.resize(ids_.size() * kDescriptorBytes);
-  plane1_.resize(ids_.size() * kPlane1Bytes);
-  plane2_.resize(ids_.size() * kPlane2Bytes);
-  plane4_.resize(ids_.size() * kPlane4Bytes);
+  plane1_.resize(ids_.size() * kPlaneBytes);
   return true;
 }
 
@@ -703,9 +707,7 @@ void CascadeIndex::Reserve(size_t models) {
   absl::MutexLock lock(&mu_);
   if (models <= ids_.size()) return;
   full_.reserve(models * kDescriptorBytes);
-  plane1_.reserve(models * kPlane1Bytes);
-  plane2_.reserve(models * kPlane2Bytes);
-  plane4_.reserve(models * kPlane4Bytes);
+  plane1_.reserve(models * kPlaneBytes);
   ids_.reserve(models);
   slots_.reserve(models);
 }
@@ -717,52 +719,54 @@ size_t CascadeIndex::size() const {
 
 size_t CascadeIndex::MemoryBytes() const {
   absl::ReaderMutexLock lock(&mu_);
-  return full_.capacity() + plane1_.capacity() + plane2_.capacity() + plane4_.capacity() +
-         IdTableBytes(ids_, slots_);
+  return full_.capacity() + plane1_.capacity() + IdTableBytes(ids_, slots_);
 }
 
 bool CascadeIndex::PlanesConsistent() const {
   absl::ReaderMutexLock lock(&mu_);
   const size_t n = ids_.size();
   if (slots_.size() != n || full_.size() != n * kDescriptorBytes ||
-      plane1_.size() != n * kPlane1Bytes || plane2_.size() != n * kPlane2Bytes ||
-      plane4_.size() != n * kPlane4Bytes) {
+      plane1_.size() != n * kPlaneBytes) {
     return false;
   }
-  std::vector<uint8_t> p(kPlane4Bytes);
+  uint8_t p[kPlaneBytes];
   for (size_t slot = 0; slot < n; ++slot) {
     auto it = slots_.find(ids_[slot]);
     if (it == slots_.end() || it->second != slot) return false;
-    const uint8_t* d = full_.data() + slot * kDescriptorBytes;
-    internal::PackPlane(d, kPacked1, p.data());
-    if (std::memcmp(p.data(), plane1_.data() + slot * kPlane1Bytes, kPlane1Bytes) != 0) return false;
-    internal::PackPlane(d, kPacked2, p.data());
-    if (std::memcmp(p.data(), plane2_.data() + slot * kPlane2Bytes, kPlane2Bytes) != 0) return false;
-    internal::PackPlane(d, kPacked4, p.data());
-    if (std::memcmp(p.data(), plane4_.data() + slot * kPlane4Bytes, kPlane4Bytes) != 0) return false;
+    internal::PackPlane(full_.data() + slot * kDescriptorBytes, p, options_);
+    if (std::memcmp(p, plane1_.data() + slot * kPlaneBytes, kPlaneBytes) != 0) return false;
   }
   return true;
 }
 
 std::vector<SearchHit> CascadeIndex::SearchModel(const uint8_t* query,
                                                  const SearchOptions& options) const {
-  return SearchModel(query, options, nullptr);
+  return SearchModels(std::vector<const uint8_t*>{query}, options, nullptr);
 }
 
-std::vector<SearchHit> CascadeIndex::SearchModel(const uint8_t* query,
-                                                 const SearchOptions& options,
+std::vector<SearchHit> CascadeIndex::SearchModel(const uint8_t* query, const SearchOptions& options,
                                                  CascadeStats* stats) const {
-  if (stats != nullptr) *stats = CascadeStats{};
-  absl::ReaderMutexLock lock(&mu_);
-  const size_t n = ids_.size();
-  if (n == 0 || options.k == 0) return {};
+  return SearchModels(std::vector<const uint8_t*>{query}, options, stats);
+}
 
+std::vector<SearchHit> CascadeIndex::SearchModels(const std::vector<const uint8_t*>& queries,
+                                                  const SearchOptions& options) const {
+  return SearchModels(queries, options, nullptr);
+}
+
+namespace {
+
+// The candidate slots: every slot not excluded.
+std::vector<uint32_t> Candidates(const std::vector<std::string>& ids,
+                                 const absl::flat_hash_map<std::string, size_t>& slots,
+                                 const SearchOptions& options) {
+  const size_t n = ids.size();
   std::vector<char> excluded;
   if (!options.exclude_ids.empty()) {
     excluded.assign(n, 0);
     for (const auto& id : options.exclude_ids) {
-      auto it = slots_.find(id);
-      if (it != slots_.end()) excluded[it->second] = 1;
+      auto it = slots.find(id);
+      if (it != slots.end()) excluded[it->second] = 1;
     }
   }
   std::vector<uint32_t> cand;
@@ -770,126 +774,172 @@ std::vector<SearchHit> CascadeIndex::SearchModel(const uint8_t* query,
   for (size_t slot = 0; slot < n; ++slot) {
     if (excluded.empty() || !excluded[slot]) cand.push_back(static_cast<uint32_t>(slot));
   }
+  return cand;
+}
+
+uint32_t ExactDistance(const std::vector<const uint8_t*>& queries, const uint8_t* model,
+                       bool simd) {
+  uint32_t best = std::numeric_limits<uint32_t>::max();
+  for (const uint8_t* q : queries) {
+    best = std::min(best, simd ? lfd::ModelDistance(q, model)
+                               : lfd::internal::ModelDistanceScalar(q, model));
+  }
+  return best;
+}
+
+}  // namespace
+
+std::vector<SearchHit> CascadeIndex::Exhaustive(const std::vector<const uint8_t*>& queries,
+                                                const SearchOptions& options,
+                                                CascadeStats* stats) const {
+  const std::vector<uint32_t> cand = Candidates(ids_, slots_, options);
+  if (cand.empty()) return {};
+  if (stats != nullptr) {
+    stats->exhaustive = true;
+    stats->candidates = cand.size();
+    stats->kept.fill(cand.size());
+  }
+  const bool simd = options_.allow_simd;
+  return TopK(ids_, cand, std::min(options.k, cand.size()),
+              ThreadCount(options.threads, cand.size(), 32 / queries.size() + 1),
+              [&](uint32_t slot) {
+                return ExactDistance(queries, full_.data() + size_t{slot} * kDescriptorBytes, simd);
+              });
+}
+
+std::vector<SearchHit> CascadeIndex::SearchModels(const std::vector<const uint8_t*>& queries,
+                                                  const SearchOptions& options,
+                                                  CascadeStats* stats) const {
+  if (stats != nullptr) *stats = CascadeStats{};
+  if (queries.empty()) return {};
+  absl::ReaderMutexLock lock(&mu_);
+  const size_t n = ids_.size();
+  if (n == 0 || options.k == 0) return {};
+  if (options.exhaustive) return Exhaustive(queries, options, stats);
+
+  std::vector<uint32_t> cand = Candidates(ids_, slots_, options);
   if (cand.empty()) return {};
   const size_t k = std::min(options.k, cand.size());
-  const size_t floor = std::max(k, options_.min_survivors_factor * k);
   if (stats != nullptr) stats->candidates = cand.size();
 
-  const Query q = PrepareQuery(query);
-  const bool simd = UseSimd();
-  const bool avx2 = simd && HaveAvx2();
+  const bool avx2 = options_.allow_simd && AllowAvx2();
+  const auto spec = MakeStages(options_);
+  std::vector<std::unique_ptr<PreparedQuery>> prepared;
+  for (const uint8_t* q : queries) {
+    prepared.push_back(std::make_unique<PreparedQuery>());
+    Prepare(q, spec, prepared.back().get());
+  }
   const size_t max_threads = ThreadCount(options.threads, n, 1);
-  std::vector<std::unique_ptr<Scratch>> scratch(max_threads);
-  for (auto& s : scratch) s = std::make_unique<Scratch>();
+  std::vector<std::unique_ptr<Table>> tables(max_threads);
+  for (auto& t : tables) t = std::make_unique<Table>();
 
   auto clock = std::chrono::steady_clock::now();
+  double cpu = ThreadCpuMs();
   auto lap = [&](int pass) {
     if (stats == nullptr) return;
     const auto now = std::chrono::steady_clock::now();
+    const double now_cpu = ThreadCpuMs();
     stats->ms[pass] = std::chrono::duration<double, std::milli>(now - clock).count();
+    stats->cpu_ms[pass] = now_cpu - cpu;
     clock = now;
+    cpu = now_cpu;
   };
   std::vector<uint32_t> dist;
-  // Stages 1-3.
-  for (int s = 0; s < 3; ++s) {
+  for (int s = 0; s < kCascadeRejectStages; ++s) {
+    const size_t floor = std::max(options_.min_survivors_factor, options_.stage_floor_factor[s]);
+    const size_t keep = KeepCount(floor, options_.keep_fraction[s], k, n);
+    if (options_.keep_fraction[s] >= 1.0 || keep >= cand.size()) {
+      if (stats != nullptr) stats->kept[s] = cand.size();
+      lap(s);
+      continue;
+    }
     dist.assign(cand.size(), 0);
-    const std::vector<uint8_t>& plane = s == 0 ? plane1_ : plane2_;
-    const size_t record = s == 0 ? kPlane1Bytes : kPlane2Bytes;
     ParallelFor(cand.size(), ThreadCount(options.threads, cand.size(), options_.min_per_thread),
                 [&](size_t begin, size_t end, size_t t) {
+                  Table* table = tables[t].get();
                   for (size_t i = begin; i < end; ++i) {
-                    dist[i] = StagePartial(q, s, plane.data() + cand[i] * record, simd, avx2,
-                                           scratch[t].get());
+                    const size_t slot = cand[i];
+                    const uint8_t* plane = plane1_.data() + slot * kPlaneBytes;
+                    const uint8_t* full = full_.data() + slot * kDescriptorBytes;
+                    uint32_t d = std::numeric_limits<uint32_t>::max();
+                    for (const auto& q : prepared) {
+                      d = std::min(d, StageDistance(*q, s, plane, full, avx2, table));
+                    }
+                    dist[i] = d;
                   }
                 });
-    const std::vector<size_t> kept = Cut(dist, floor);
+    const std::vector<size_t> kept = Cut(dist, keep);
     std::vector<uint32_t> next(kept.size());
     for (size_t i = 0; i < kept.size(); ++i) next[i] = cand[kept[i]];
     cand.swap(next);
     if (stats != nullptr) stats->kept[s] = cand.size();
     lap(s);
   }
-  // Stage 4: 16 best alignments per candidate.
-  std::vector<Top> tops(cand.size());
-  dist.assign(cand.size(), 0);
-  ParallelFor(cand.size(), ThreadCount(options.threads, cand.size(), options_.min_per_thread / 4),
-              [&](size_t begin, size_t end, size_t t) {
-                for (size_t i = begin; i < end; ++i) {
-                  Stage4(q, plane4_.data() + cand[i] * kPlane4Bytes, simd, avx2, scratch[t].get(),
-                         &tops[i]);
-                  dist[i] = tops[i].a[0].sum;
-                }
-              });
-  const std::vector<size_t> kept = Cut(dist, floor);
-  if (stats != nullptr) stats->kept[3] = kept.size();
-  lap(3);
-  // Stages 5-6 on the survivors.
-  std::vector<uint32_t> final_dist(kept.size());
-  ParallelFor(kept.size(), ThreadCount(options.threads, kept.size(), options_.min_per_thread / 4),
-              [&](size_t begin, size_t end, size_t) {
-                for (size_t i = begin; i < end; ++i) {
-                  final_dist[i] = FinalDistance(query, full_.data() + cand[kept[i]] * kDescriptorBytes,
-                                                tops[kept[i]]);
-                }
-              });
-  lap(4);
-
-  // Bounded max-heap of the k best (distance, slot), ties by id.
-  struct Scored {
-    uint32_t distance;
-    size_t slot;
-  };
-  auto before = [this](const Scored& a, const Scored& b) {
-    return a.distance != b.distance ? a.distance < b.distance : ids_[a.slot] < ids_[b.slot];
-  };
-  std::priority_queue<Scored, std::vector<Scored>, decltype(before)> heap(before);
-  for (size_t i = 0; i < kept.size(); ++i) {
-    const Scored s{final_dist[i], cand[kept[i]]};
-    if (heap.size() < k) {
-      heap.push(s);
-    } else if (before(s, heap.top())) {
-      heap.pop();
-      heap.push(s);
-    }
-  }
-  std::vector<SearchHit> hits(heap.size());
-  for (size_t i = hits.size(); i-- > 0;) {
-    hits[i] = SearchHit{ids_[heap.top().slot], heap.top().distance};
-    heap.pop();
-  }
+  const bool simd = options_.allow_simd;
+  auto hits = TopK(ids_, cand, k,
+                   ThreadCount(options.threads, cand.size(), 16 / queries.size() + 1),
+                   [&](uint32_t slot) {
+                     return ExactDistance(queries, full_.data() + size_t{slot} * kDescriptorBytes,
+                                          simd);
+                   });
+  lap(kCascadeRejectStages);
   return hits;
 }
 
 std::vector<SearchHit> CascadeIndex::SearchSketch(const uint8_t* sketch, int count,
                                                   const SearchOptions& options) const {
+  return SearchSketch(sketch, count, options, nullptr);
+}
+
+std::vector<SearchHit> CascadeIndex::SearchSketch(const uint8_t* sketch, int count,
+                                                  const SearchOptions& options,
+                                                  CascadeStats* stats) const {
+  if (stats != nullptr) *stats = CascadeStats{};
   if (count <= 0) return {};
   absl::ReaderMutexLock lock(&mu_);
   const size_t n = ids_.size();
   if (n == 0 || options.k == 0) return {};
-  std::vector<char> excluded(n, 0);
-  for (const auto& id : options.exclude_ids) {
-    auto it = slots_.find(id);
-    if (it != slots_.end()) excluded[it->second] = 1;
-  }
+  std::vector<uint32_t> cand = Candidates(ids_, slots_, options);
+  if (cand.empty()) return {};
+  const size_t k = std::min(options.k, cand.size());
+  if (stats != nullptr) stats->candidates = cand.size();
+  const bool avx2 = options_.allow_simd && AllowAvx2();
+  // One sketch record against 100 images is ~0.1 us: threads need thousands of models.
   const size_t min_per_thread = 4096 / static_cast<size_t>(count) + 1;
-  const size_t threads = ThreadCount(options.threads, n, min_per_thread);
-  std::vector<std::vector<SearchHit>> lists(threads);
-  ParallelFor(n, threads, [&](size_t begin, size_t end, size_t t) {
-    std::vector<std::pair<uint32_t, size_t>> scored;
-    for (size_t slot = begin; slot < end; ++slot) {
-      if (excluded[slot]) continue;
-      scored.emplace_back(lfd::SketchDistance(sketch, count, full_.data() + slot * kDescriptorBytes),
-                          slot);
-    }
-    // MergeTopK below keeps the global k; each worker hands over only its own k best.
-    auto rank = [this](const std::pair<uint32_t, size_t>& a, const std::pair<uint32_t, size_t>& b) {
-      return a.first != b.first ? a.first < b.first : ids_[a.second] < ids_[b.second];
-    };
-    const size_t keep = std::min(options.k, scored.size());
-    std::partial_sort(scored.begin(), scored.begin() + keep, scored.end(), rank);
-    for (size_t i = 0; i < keep; ++i) lists[t].push_back(SearchHit{ids_[scored[i].second], scored[i].first});
-  });
-  return MergeTopK(std::move(lists), options.k);
+  auto clock = std::chrono::steady_clock::now();
+  const size_t keep = KeepCount(options_.sketch_floor_factor, options_.sketch_keep_fraction, k, n);
+  if (!options.exhaustive && keep < cand.size()) {
+    const PreparedSketch sk = PrepareSketch(sketch, count, MakeStages(options_)[0].coefs);
+    std::vector<uint32_t> dist(cand.size());
+    ParallelFor(cand.size(), ThreadCount(options.threads, cand.size(), 4 * min_per_thread),
+                [&](size_t begin, size_t end, size_t) {
+                  for (size_t i = begin; i < end; ++i) {
+                    const uint8_t* plane = plane1_.data() + size_t{cand[i]} * kPlaneBytes;
+                    dist[i] = avx2 ? SketchStageAvx2(sk, plane) : SketchStageScalar(sk, plane);
+                  }
+                });
+    const std::vector<size_t> kept = Cut(dist, keep);
+    std::vector<uint32_t> next(kept.size());
+    for (size_t i = 0; i < kept.size(); ++i) next[i] = cand[kept[i]];
+    cand.swap(next);
+  } else if (stats != nullptr) {
+    stats->exhaustive = true;
+  }
+  if (stats != nullptr) {
+    stats->kept[0] = cand.size();
+    stats->ms[0] = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - clock).count();
+  }
+  auto hits = TopK(ids_, cand, k, ThreadCount(options.threads, cand.size(), min_per_thread),
+                   [&](uint32_t slot) {
+                     return lfd::SketchDistance(sketch, count,
+                                                full_.data() + size_t{slot} * kDescriptorBytes);
+                   });
+  if (stats != nullptr) {
+    stats->ms[kCascadeRejectStages] =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - clock).count() -
+        stats->ms[0];
+  }
+  return hits;
 }
 
 }  // namespace lightbone::index

@@ -1,40 +1,41 @@
 // File: cascade_index.h
 //
-// The early-jump-out cascade of Chen et al. 2003, sec. 3.2, as a second ShardIndex. Every
-// model is first compared with a cheap partial distance; after each of stages 1-4 the
-// candidates whose stage distance exceeds the mean over the stage's candidates are
-// rejected, and only the survivors reach the exact 8-bit comparison:
+// The early-jump-out cascade of Chen et al. 2003, sec. 3.2: the default ShardIndex. Every
+// model is first compared with a cheap partial distance; after each reject stage only
+// the best-ranked candidates go on, and the survivors of the last one get the exact
+// LightField distance (lfd::ModelDistance), so every distance it reports is exact and
+// the ranking among the survivors is the exhaustive one.
 //   1. query light fields {0, 1} x all 10 of the model x 60 rotations, 3 views of each
-//      query light field (kStage1Views), the first 8 Zernike moments at 4 bits;
-//   2. query light fields 0-4, 5 views (kStage2Views), the first 16 Zernike at 4 bits;
-//   3. query light fields 0-6, all 10 views, the first 16 Zernike at 4 bits;
-//   4. all 10 x 10 light fields x 60 rotations, all 35 Zernike at 4 bits; the 16 best
-//      alignments (query light field, model light field, rotation) are kept per model;
-//   5+6. the full 8-bit records (35 Zernike + 10 Fourier) over those 16 alignments. The
-//      paper adds the Fourier coefficients as a separate 6th step; without a rejection
-//      between them both are one 48-byte SAD, so they are fused.
-// The final distance is ModelDistance restricted to the 16 kept alignments, hence >= the
-// exhaustive ModelDistance (equal when its best alignment is among the 16).
+//      query light field (Stage1Views), the first 8 Zernike moments at 4 bits (the
+//      paper's stage 1), from a 448-byte per-model plane scanned front to back;
+//   2. query light fields 0-4, 5 views (Stage2Views), the first 16 Zernike moments (the
+//      paper's stage 2), read from the 8-bit descriptor itself;
+//   3. query light fields 0-6, all 10 views, the first 16 Zernike (the paper's stage 3),
+//      also from the 8-bit descriptor;
+//   4-6. the full 8-bit match over all 6,000 alignments, Zernike and Fourier together.
+// Deviations from the paper, each measured (see /work/notes/cascade-figures.md and
+// lightbone-bench-cascade):
+//   - Stages 2-3 read the 8-bit Zernike bytes of the stored descriptor instead of 4-bit
+//     planes of their own: one copy of the data serves them, the final stage and
+//     exhaustive search, and the extra memory is the 448-byte stage-1 plane only.
+//   - The paper's 4th stage (all alignments at 4-bit Zernike, keeping the top 16 for the
+//     8-bit stages 5-6) costs as much as the full 8-bit match here (both are one SAD
+//     table of 100 x 100 records), and restricting the 8-bit stages to 16 alignments
+//     lost 1.2% of recall@10 on its own, so stages 4-6 are one exact full match.
+//   - The cut after a stage is a rank (keep the best max(floor * k, fraction * n) by the
+//     stage distance, every tie of the last one kept) rather than the mean: selecting a
+//     rank is O(n) like the mean, and unlike the mean it keeps enough candidates in small
+//     shards and few in large ones.
+// A query may be several descriptors (the same model under other camera orientations);
+// a model's stage and final distances are then the minimum over them.
 //
-// Deviation from the paper: a stage never leaves fewer than
-// max(k, min_survivors_factor * k) candidates; when the mean cut would, every candidate
-// whose stage distance is <= that many-th smallest one survives.
-//
-// Each stage reads its own contiguous slot-major plane (4-bit values packed two per
-// byte): 400, 800 and 1,800 bytes per model for stages 1, 2-3 and 4, plus the
-// 4,800-byte descriptor for stages 5-6 and sketches. Work within a stage is split over
-// threads; the mean is taken over all candidates after the stage, so results do not
-// depend on the thread count. Thread-safe like FlatIndex (reader lock for searches).
-//
-// Measured (lightbone-bench-cascade, one thread, this 2-core AVX2 machine): on the 395
-// real furniture-dev descriptors, each queried against the rest, recall@10 against
-// FlatIndex is 0.963 (0.931 with the mean cut alone, 0.988 with no rejection at all: the
-// 16-alignment restriction alone loses 1.2%); stages 1-4 keep 54%, 50%, 46%, 86% of
-// their input (the floor dominates stage 4 at this size). At 10k models (real ones
-// replicated with small byte perturbations) stages keep 54%, 51%, 44%, 36%, about 4% of
-// the models reach stages 5-6, and a search takes 30 ms against FlatIndex's 83 ms
-// (1k: 2.9 vs 8.1 ms); stage 4 (~11 us per candidate, as costly as one ModelDistance)
-// takes 40% of it. Memory: 7.9 kB per model against FlatIndex's 4.9 kB.
+// Memory per model: the 4,800-byte descriptor + the 448-byte plane + the id table.
+// The kernels use AVX2 when the CPU has it, else portable scalar code (results are
+// identical: integer sums in the same order of magnitude with no saturation; tested).
+// LIGHTBONE_INDEX_NO_AVX2 or LIGHTBONE_INDEX_NO_SIMD (environment) force the scalar
+// path. Work within a stage is split over threads; the cut is taken over all candidates
+// after the stage, so results do not depend on the thread count. Thread-safe like
+// FlatIndex (reader lock for searches).
 #ifndef LIGHTBONE_COMMON_INDEX_CASCADE_INDEX_H_
 #define LIGHTBONE_COMMON_INDEX_CASCADE_INDEX_H_
 
@@ -51,8 +52,7 @@
 
 namespace lightbone::index {
 
-inline constexpr int kCascadeRejectStages = 4;  // stages 1-4 reject
-inline constexpr int kKeptAlignments = 16;
+inline constexpr int kCascadeRejectStages = 3;  // stages 1-3 reject
 
 // Views of each query light field compared in stages 1 and 2 (stage 3 uses all 10):
 // chosen greedily from view 0 so each next view has the smallest largest |cos| to those
@@ -61,25 +61,42 @@ const std::array<int, 3>& Stage1Views();
 const std::array<int, 5>& Stage2Views();
 
 struct CascadeOptions {
-  // A stage keeps at least max(k, min_survivors_factor * k) candidates (0: mean cut only,
-  // still never fewer than k).
-  size_t min_survivors_factor = 4;
+  // Reject stage s keeps the best max(floor_s * k, keep_fraction[s] * n) candidates by
+  // its stage distance (n: the models searched; every candidate tying the last kept one
+  // is kept too), where floor_s = max(min_survivors_factor, stage_floor_factor[s]).
+  // A keep_fraction >= 1 skips the stage. A k of the whole shard never rejects.
+  size_t min_survivors_factor = 10;
+  std::array<size_t, kCascadeRejectStages> stage_floor_factor = {100, 30, 12};
+  std::array<double, kCascadeRejectStages> keep_fraction = {0.12, 0.02, 0.005};
+  // Query light fields (0..n-1) and views per light field of stages 1-3 (the paper's
+  // 2 x 3, 5 x 5, 7 x 10); views are spread greedily as Stage1Views.
+  std::array<int, kCascadeRejectStages> stage_light_fields = {2, 5, 7};
+  std::array<int, kCascadeRejectStages> stage_views = {3, 5, 10};
+  // Stages 2-3: which 16-byte blocks of each 48-byte record they compare (bit b: bytes
+  // 16b..16b+15; 1 = the first 16 Zernike moments, 4 = Zernike 32-34 and the 10 Fourier
+  // coefficients). Stage 1: the coefficients its plane holds (indices into the record).
+  std::array<int, kCascadeRejectStages> stage_blocks = {0, 5, 5};
+  std::array<uint8_t, 8> stage1_coefficients = {0, 1, 2, 3, 4, 5, 6, 7};
+  // Sketch queries: the stage-1 plane ranks every model by the sketch distance over the
+  // first 8 Zernike moments at 4 bits; the best max(sketch_floor_factor * k,
+  // sketch_keep_fraction * n) get the exact sketch distance.
+  size_t sketch_floor_factor = 100;
+  double sketch_keep_fraction = 0.05;
   // Below this many candidates per thread a stage runs on one thread.
   size_t min_per_thread = 64;
+  // False: the portable scalar kernels even where AVX2 exists (tests compare the two).
+  bool allow_simd = true;
 };
 
-// How many candidates each stage saw and kept (for tests and benchmarks).
+// How many candidates each stage saw and kept, and where the time went (tests, benches).
 struct CascadeStats {
   size_t candidates = 0;                            // scored by stage 1
-  std::array<size_t, kCascadeRejectStages> kept{};  // survivors after stages 1..4
-  std::array<double, 5> ms{};  // wall time of stages 1, 2, 3, 4 (with their cuts), 5-6
-};
-
-// One alignment: light field j of the query, light field k of the model, rotation r
-// (view v of the query corresponds to view RotationPermutations()[r][v] of the model).
-struct Alignment {
-  uint16_t sum = 0;  // stage-4 distance (4-bit Zernike)
-  uint8_t j = 0, k = 0, r = 0;
+  std::array<size_t, kCascadeRejectStages> kept{};  // survivors after stages 1..3
+  // Wall time of stages 1, 2, 3 (each with its cut), the final exact match, and unused.
+  std::array<double, 5> ms{};
+  // CPU time of the calling thread in the same spans (the stage's CPU time on 1 thread).
+  std::array<double, 5> cpu_ms{};
+  bool exhaustive = false;  // the search matched every model exactly
 };
 
 class CascadeIndex final : public ShardIndex {
@@ -92,50 +109,69 @@ class CascadeIndex final : public ShardIndex {
   void Reserve(size_t models) override;
   size_t size() const override;
   size_t MemoryBytes() const override;
+  // options.exhaustive: the full match on every model (FlatIndex's answer).
   std::vector<SearchHit> SearchModel(const uint8_t* query,
                                      const SearchOptions& options) const override;
-  // Exhaustive over the 8-bit records, as FlatIndex.
+  // Distance = min over the query descriptors (at least one).
+  std::vector<SearchHit> SearchModels(const std::vector<const uint8_t*>& queries,
+                                      const SearchOptions& options) const override;
+  // Through the sketch cascade (see CascadeOptions), or exhaustive with
+  // options.exhaustive.
   std::vector<SearchHit> SearchSketch(const uint8_t* sketch, int count,
                                       const SearchOptions& options) const override;
 
-  // SearchModel, also reporting the stage counts (stats may be null).
+  // The same, also reporting the stage counts and times (stats may be null).
   std::vector<SearchHit> SearchModel(const uint8_t* query, const SearchOptions& options,
                                      CascadeStats* stats) const;
+  std::vector<SearchHit> SearchModels(const std::vector<const uint8_t*>& queries,
+                                      const SearchOptions& options, CascadeStats* stats) const;
+  // stats->kept[0]: models that got the exact sketch distance.
+  std::vector<SearchHit> SearchSketch(const uint8_t* sketch, int count,
+                                      const SearchOptions& options, CascadeStats* stats) const;
 
-  // Whether the planes of every slot equal what Add derives from its descriptor and the
+  // Whether the plane of every slot equals what Add derives from its descriptor and the
   // id maps agree (for tests after Add/Remove sequences).
   bool PlanesConsistent() const;
 
+  const CascadeOptions& options() const { return options_; }
+
  private:
+  std::vector<SearchHit> Exhaustive(const std::vector<const uint8_t*>& queries,
+                                    const SearchOptions& options, CascadeStats* stats) const
+      ABSL_SHARED_LOCKS_REQUIRED(mu_);
+
   CascadeOptions options_;
   mutable absl::Mutex mu_;
-  std::vector<uint8_t> plane1_ ABSL_GUARDED_BY(mu_);  // stage 1: 100 x 4 bytes per slot
-  std::vector<uint8_t> plane2_ ABSL_GUARDED_BY(mu_);  // stages 2-3: 100 x 8 bytes
-  std::vector<uint8_t> plane4_ ABSL_GUARDED_BY(mu_);  // stage 4: 100 x 18 bytes
-  std::vector<uint8_t> full_ ABSL_GUARDED_BY(mu_);    // stages 5-6: kDescriptorBytes
+  std::vector<uint8_t> plane1_ ABSL_GUARDED_BY(mu_);  // stage 1: kPlaneBytes per slot
+  std::vector<uint8_t> full_ ABSL_GUARDED_BY(mu_);    // kDescriptorBytes per slot
   std::vector<std::string> ids_ ABSL_GUARDED_BY(mu_);
   absl::flat_hash_map<std::string, size_t> slots_ ABSL_GUARDED_BY(mu_);
 };
 
 // Exposed for tests and benchmarks.
 namespace internal {
-// Bytes per image of the packed planes of stages 1, 2-3 and 4.
-inline constexpr int kPacked1 = 4, kPacked2 = 8, kPacked4 = 18;
-// Packs the first 2 * bytes Zernike values of each image (8-bit >> 4) into `out`
-// (kImages * bytes): byte i of an image holds value i in its low and value i + bytes in
-// its high nibble (values >= 35 are 0).
-void PackPlane(const uint8_t* descriptor, int bytes, uint8_t* out);
-// The 16 best stage-4 alignments of `model` for `query` (ascending sum, ties in
-// (j, r, k) scan order) and the stage distances of stages 1-3, computed from full
-// descriptors with the kernels of `level`: 0 scalar, 1 SSE2, 2 SSE2 fills with AVX2
-// reductions (1 without AVX2); all must agree exactly. SearchModel uses 2, or 1 when the
-// environment variable LIGHTBONE_INDEX_NO_AVX2 is set, or 0 with LIGHTBONE_INDEX_NO_SIMD.
-struct PairStages {
-  std::array<uint32_t, 3> stage{};  // stages 1-3
-  std::array<Alignment, kKeptAlignments> top{};
-  uint32_t final_distance = 0;  // min over `top` of the full 8-bit distance
-};
-PairStages ComparePair(const uint8_t* query, const uint8_t* model, int level);
+// Bytes of a model's stage-1 plane: 112 image slots (the 100 images, 12 repeated) x the
+// first 8 Zernike moments >> 4, two per byte.
+inline constexpr size_t kPlaneBytes = 448;
+void PackPlane(const uint8_t* descriptor, uint8_t* out);  // default options
+void PackPlane(const uint8_t* descriptor, uint8_t* out, const CascadeOptions& options);
+// Whether the AVX2 kernels are used (CPU has AVX2, no environment switch).
+bool UseAvx2();
+// The stage distances of stages 1-3 (default CascadeOptions) of `model` for `query`, with the AVX2 kernels
+// (simd, where the CPU has AVX2) or the scalar ones; both must agree exactly.
+std::array<uint32_t, kCascadeRejectStages> StageDistances(const uint8_t* query,
+                                                          const uint8_t* model, bool simd);
+// The same with the stages of `options`.
+std::array<uint32_t, kCascadeRejectStages> StageDistances(const uint8_t* query,
+                                                          const uint8_t* model, bool simd,
+                                                          const CascadeOptions& options);
+// The scalar definition of stage s (0-based), straight from the descriptors: min over
+// the stage's query light fields j, model light fields k and rotations r of the sum over
+// the stage's views v of the L1 distance of the stage's coefficients.
+uint32_t StageDistanceReference(const uint8_t* query, const uint8_t* model, int stage);
+// The sketch stage distance (sum over sketches of the min over the 100 images of the
+// 4-bit 8-Zernike L1).
+uint32_t SketchStageDistance(const uint8_t* sketch, int count, const uint8_t* model, bool simd);
 }  // namespace internal
 
 }  // namespace lightbone::index

@@ -192,6 +192,29 @@ std::vector<SearchHit> FlatIndex::SearchModel(const uint8_t* query,
               [query](const uint8_t* model) { return lfd::ModelDistance(query, model); });
 }
 
+std::vector<SearchHit> ShardIndex::SearchModels(const std::vector<const uint8_t*>& queries,
+                                                const SearchOptions& options) const {
+  if (queries.size() == 1) return SearchModel(queries[0], options);
+  std::vector<std::vector<SearchHit>> lists;
+  lists.reserve(queries.size());
+  for (const uint8_t* q : queries) lists.push_back(SearchModel(q, options));
+  return MergeTopK(std::move(lists), options.k);
+}
+
+std::vector<SearchHit> FlatIndex::SearchModels(const std::vector<const uint8_t*>& queries,
+                                               const SearchOptions& options) const {
+  if (queries.empty()) return {};
+  if (queries.size() == 1) return SearchModel(queries[0], options);
+  return Scan(options, kMinModelsPerThreadModel / queries.size() + 1,
+              [&queries](const uint8_t* model) {
+                uint32_t best = lfd::ModelDistance(queries[0], model);
+                for (size_t i = 1; i < queries.size(); ++i) {
+                  best = std::min(best, lfd::ModelDistance(queries[i], model));
+                }
+                return best;
+              });
+}
+
 std::vector<SearchHit> FlatIndex::SearchSketch(const uint8_t* sketch, int count,
                                                const SearchOptions& options) const {
   if (count <= 0) return {};

@@ -25,10 +25,13 @@ struct SearchOptions {
   size_t k = 10;
   absl::flat_hash_set<std::string> exclude_ids;
   int threads = 0;  // 0: hardware concurrency
+  // Match every model exactly, skipping any early rejection (CascadeIndex); FlatIndex
+  // always does.
+  bool exhaustive = false;
 };
 
 // Interface for the ways of searching a shard (faiss's Index is the model): the flat
-// exhaustive scan now, the early-jump-out cascade later.
+// exhaustive scan and the early-jump-out cascade (cascade_index.h).
 class ShardIndex {
  public:
   virtual ~ShardIndex() = default;
@@ -43,6 +46,12 @@ class ShardIndex {
   // Ascending distance, ties by ascending id; at most options.k hits.
   virtual std::vector<SearchHit> SearchModel(const uint8_t* query,
                                              const SearchOptions& options) const = 0;
+  // Several descriptors of one query (e.g. the model under other camera orientations):
+  // a model's distance is the minimum over them. Empty `queries`: no hits. The default
+  // merges one search per query, which is exact: a model in the top k by its minimum
+  // is in the top k of the query that attains it.
+  virtual std::vector<SearchHit> SearchModels(const std::vector<const uint8_t*>& queries,
+                                              const SearchOptions& options) const;
   // `count` sketch records (kImageStride bytes each).
   virtual std::vector<SearchHit> SearchSketch(const uint8_t* sketch, int count,
                                               const SearchOptions& options) const = 0;
@@ -57,6 +66,9 @@ class FlatIndex final : public ShardIndex {
   size_t MemoryBytes() const override;
   std::vector<SearchHit> SearchModel(const uint8_t* query,
                                      const SearchOptions& options) const override;
+  // One scan, each model scored by the minimum over the queries.
+  std::vector<SearchHit> SearchModels(const std::vector<const uint8_t*>& queries,
+                                      const SearchOptions& options) const override;
   std::vector<SearchHit> SearchSketch(const uint8_t* sketch, int count,
                                       const SearchOptions& options) const override;
 

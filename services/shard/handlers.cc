@@ -170,9 +170,17 @@ absl::Status HandleSearch(ShardState* state, const v1::ShardSearchRequest& reque
     return absl::InvalidArgumentError(
         absl::StrCat("", request.exclude_ids_size(), " exclude_ids, at most ", kMaxExcludeIds));
   }
+  if (request.extra_lfd_size() > kMaxExtraLfd) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "", request.extra_lfd_size(), " extra_lfd descriptors, at most ", kMaxExtraLfd));
+  }
+  if (request.extra_lfd_size() > 0 && request.query_case() != v1::ShardSearchRequest::kLfd) {
+    return absl::InvalidArgumentError("extra_lfd is only allowed with an lfd query");
+  }
   index::SearchOptions options;
   options.k = request.k();
   options.threads = state->search_threads;
+  options.exhaustive = request.exhaustive();
   for (const auto& id : request.exclude_ids()) {
     if (id.size() > kMaxIdBytes) {
       return absl::InvalidArgumentError(
@@ -186,9 +194,20 @@ absl::Status HandleSearch(ShardState* state, const v1::ShardSearchRequest& reque
   std::vector<index::SearchHit> hits;
   switch (request.query_case()) {
     case v1::ShardSearchRequest::kLfd:
+    {
       LB_RETURN_IF_ERROR(ValidateDescriptor(request.lfd()));
-      hits = state->index->SearchModel(Bytes(request.lfd().data()), options);
+      std::vector<const uint8_t*> queries = {Bytes(request.lfd().data())};
+      for (int i = 0; i < request.extra_lfd_size(); ++i) {
+        absl::Status valid = ValidateDescriptor(request.extra_lfd(i));
+        if (!valid.ok()) {
+          return absl::InvalidArgumentError(
+              absl::StrCat("extra_lfd ", i, ": ", valid.message()));
+        }
+        queries.push_back(Bytes(request.extra_lfd(i).data()));
+      }
+      hits = state->index->SearchModels(queries, options);
       break;
+    }
     case v1::ShardSearchRequest::kSketch:
       LB_RETURN_IF_ERROR(ValidateSketch(request.sketch()));
       hits = state->index->SearchSketch(Bytes(request.sketch().data()),

@@ -31,10 +31,12 @@ inline constexpr size_t kDefaultListLimit = 1000;
 inline constexpr int kMaxSketchImages = 16;
 inline constexpr size_t kMaxThumbnailBytes = 4 << 20;
 inline constexpr size_t kMaxExcludeIds = 10000;
+inline constexpr int kMaxExtraLfd = 63;  // query-side extra orientations per search
 
-// Which ShardIndex searches the shard: the exhaustive scan (exact) or the early-jump-out
-// cascade (sec. 3.2; faster on large shards, recall@10 about 0.96 of the exhaustive
-// ranking on furniture-dev, see common/index/cascade_index.h).
+// Which ShardIndex searches the shard: the early-jump-out cascade of sec. 3.2 (the
+// default: exact distances for the models it keeps, recall@10 >= 0.99 of the exhaustive
+// ranking, see common/index/cascade_index.h) or the flat exhaustive scan. Either answers
+// ShardSearchRequest.exhaustive with the full match on every model.
 enum class IndexKind { kFlat, kCascade };
 
 // "flat" / "cascade" (flag values); InvalidArgument otherwise.
@@ -46,7 +48,7 @@ struct ShardState {
   std::unique_ptr<index::ShardIndex> index;  // never null after OpenShard
   index::RebuildStats rebuild;  // how the index was filled at open
   double startup_ms = 0;        // store open + index rebuild
-  int search_threads = 0;       // per search; 0: hardware concurrency
+  int search_threads = 0;       // per search; 0: hardware concurrency (--search_threads)
 
   // A write of one id (store, then index) holds that id's stripe, so concurrent Put and
   // Delete of the same id leave the index agreeing with the store.
@@ -60,7 +62,7 @@ struct ShardState {
 // `kind` from it; descriptors of another version are skipped and counted in
 // state->rebuild.
 absl::StatusOr<std::unique_ptr<ShardState>> OpenShard(const std::string& data_dir,
-                                                      IndexKind kind = IndexKind::kFlat);
+                                                      IndexKind kind = IndexKind::kCascade);
 
 // InvalidArgument naming the problem, or OK.
 absl::Status ValidateId(const std::string& id);
@@ -69,6 +71,8 @@ absl::Status HandlePut(ShardState* state, const v1::PutRequest& request, v1::Put
 absl::Status HandleGet(ShardState* state, const v1::GetRequest& request, v1::GetResponse* response);
 absl::Status HandleDelete(ShardState* state, const v1::DeleteRequest& request,
                           v1::DeleteResponse* response);
+// An lfd query is searched with `lfd` and every `extra_lfd` (a model's distance is the
+// minimum over them); `exhaustive` matches every model fully, skipping the cascade.
 absl::Status HandleSearch(ShardState* state, const v1::ShardSearchRequest& request,
                           v1::ShardSearchResponse* response);
 absl::Status HandleList(ShardState* state, const v1::ListRequest& request,

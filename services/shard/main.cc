@@ -20,9 +20,11 @@
 ABSL_FLAG(std::string, addr, "127.0.0.1:50053", "host:port to serve ShardService on.");
 ABSL_FLAG(std::string, data_dir, "",
           "Folder of this shard's RocksDB (required; created if missing).");
-ABSL_FLAG(std::string, index, "flat",
-          "Search index: flat (exhaustive, exact) or cascade (the early-jump-out cascade of "
-          "sec. 3.2: faster on large shards, recall@10 about 0.96 of flat's ranking).");
+ABSL_FLAG(std::string, index, "cascade",
+          "Search index: cascade (the early-jump-out cascade of sec. 3.2: exact distances, "
+          "recall@10 >= 0.99 of the exhaustive ranking, several times faster on large "
+          "shards) or flat (exhaustive scan). Requests with exhaustive=true are matched "
+          "fully by either.");
 ABSL_FLAG(int, search_threads, 0,
           "Threads scanning the index per search (0: one per hardware thread).");
 
@@ -31,7 +33,7 @@ int main(int argc, char** argv) {
   absl::SetProgramUsageMessage(
       "Lightbone shard server: stores models durably in RocksDB and answers LightField "
       "similarity searches over them.\n"
-      "Usage: lightbone-shard --data_dir=DIR [--addr=127.0.0.1:50053] [--index=flat|cascade] "
+      "Usage: lightbone-shard --data_dir=DIR [--addr=127.0.0.1:50053] [--index=cascade|flat] "
       "[--search_threads=N]");
   // --help lists this binary's flags and the common server flags (absl's default matches
   // flags by the program's file name, which is not main.cc's).

@@ -120,6 +120,42 @@ TEST(FlatIndexTest, EqualsBruteForceRankingForOneAndFourThreads) {
   }
 }
 
+// Several query descriptors (query-side orientations): a model's distance is the minimum
+// over them, from the one-scan FlatIndex::SearchModels and from the ShardIndex default
+// (one search per query, merged), which must agree.
+TEST(FlatIndexTest, SearchModelsTakesTheMinimumOverTheQueries) {
+  const Corpus c = MakeCorpus(200, 21);
+  FlatIndex index;
+  AddAll(c, &index);
+  std::mt19937 rng(4);
+  const auto q0 = RandomDescriptor(&rng);
+  const auto q2 = RandomDescriptor(&rng);
+  // The second query is a stored model: it must come first at distance 0.
+  const std::vector<const uint8_t*> queries = {q0.data(), c.descriptors[57].data(), q2.data()};
+  for (size_t k : {size_t{1}, size_t{9}, size_t{250}}) {
+    for (int threads : {1, 3}) {
+      const auto want = BruteForce(c, k, [&](const uint8_t* m) {
+        uint32_t d = UINT32_MAX;
+        for (const uint8_t* q : queries) d = std::min(d, lfd::ModelDistance(q, m));
+        return d;
+      });
+      const auto got = index.SearchModels(queries, Options(k, threads));
+      ExpectSameHits(want, got);
+      ASSERT_FALSE(got.empty());
+      EXPECT_EQ(got[0].id, c.ids[57]);
+      EXPECT_EQ(got[0].distance, 0u);
+      ExpectSameHits(want, index.ShardIndex::SearchModels(queries, Options(k, threads)));
+    }
+  }
+  ExpectSameHits(index.SearchModel(q0.data(), Options(5, 1)),
+                 index.SearchModels({q0.data()}, Options(5, 1)));
+  EXPECT_TRUE(index.SearchModels({}, Options(5, 1)).empty());
+  // The exhaustive flag changes nothing for the flat index.
+  SearchOptions o = Options(7, 2);
+  o.exhaustive = true;
+  ExpectSameHits(index.SearchModel(q0.data(), Options(7, 2)), index.SearchModel(q0.data(), o));
+}
+
 TEST(FlatIndexTest, TiesAreOrderedById) {
   std::mt19937 rng(5);
   const auto shared = RandomDescriptor(&rng);
