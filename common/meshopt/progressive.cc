@@ -387,7 +387,8 @@ absl::Status ProgressiveDecoder::ApplySplit(std::string_view* in) {
   std::sort(scratch_.begin(), scratch_.end());
   scratch_.erase(std::unique(scratch_.begin(), scratch_.end()), scratch_.end());
   if (a_index >= scratch_.size()) return Corrupt("vertex split neighbour out of range");
-  if (k >= vf.size()) return Corrupt("vertex split moves every face of its vertex");
+  // (k == faces of v is legitimate on a boundary vertex whose old faces all touched u.)
+  if (k > vf.size()) return Corrupt("vertex split moves more faces than its vertex has");
   const uint32_t a = scratch_[a_index];
   // Walk v's fan from the face (v, a, .) over k faces.
   auto corner = [&](uint32_t fi, uint32_t* next, uint32_t* prev) {
