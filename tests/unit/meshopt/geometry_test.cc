@@ -19,7 +19,7 @@ mesh::TriangleMesh Tetrahedron() {
   return tet;
 }
 
-TEST(Topology, HandCheckedCases) {
+TEST(MeshoptTopology, HandCheckedCases) {
   mesh::TriangleMesh tet = Tetrahedron();
   TopologyReport t = AnalyzeTopology(tet);
   EXPECT_TRUE(t.IsClosedManifold());
@@ -47,14 +47,14 @@ TEST(Topology, HandCheckedCases) {
   EXPECT_FALSE(t.IsManifold());
 }
 
-TEST(Topology, CgalMeshesGenus) {
+TEST(MeshoptTopology, CgalMeshesGenus) {
   EXPECT_EQ(AnalyzeTopology(Load("eight.off")).euler, -2);  // genus 2
   EXPECT_TRUE(AnalyzeTopology(Load("armadillo.off")).IsClosedManifold());
 }
 
 // A copy moved by d along x is at Hausdorff distance d (attained where the surface faces
 // x), and a mesh is at distance 0 from itself.
-TEST(Distance, TranslatedCopy) {
+TEST(MeshoptDistance, TranslatedCopy) {
   const mesh::TriangleMesh a = Load("cow.off");
   DistanceOptions o;
   o.samples = 20000;
@@ -76,7 +76,7 @@ TEST(Distance, TranslatedCopy) {
 
 // Isotropic remeshing to 1 % of the diagonal: the mean edge length lands near the target,
 // the surface stays close, topology and the boundary are kept.
-TEST(Remesh, ReachesTargetEdgeLength) {
+TEST(MeshoptRemesh, ReachesTargetEdgeLength) {
   for (const char* name : {"cow.off", "mushroom.off"}) {
     const mesh::TriangleMesh in = Load(name);
     RemeshOptions o;
@@ -118,7 +118,7 @@ TEST(Remesh, ReachesTargetEdgeLength) {
 }
 
 // The PLY writer's output is read back bit-exactly by the loader; OFF too.
-TEST(MeshWrite, PlyAndOffReadBack) {
+TEST(MeshoptMeshWrite, PlyAndOffReadBack) {
   const mesh::TriangleMesh in = Load("bull.off");
   for (const char* format : {"ply", "off"}) {
     auto bytes = EncodeMesh(in, format);

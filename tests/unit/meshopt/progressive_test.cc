@@ -17,10 +17,10 @@ std::string Encode(const mesh::TriangleMesh& m, ProgressiveInfo* info = nullptr)
   return bytes.ok() ? *bytes : std::string();
 }
 
-class RoundTrip : public ::testing::TestWithParam<const char*> {};
+class MeshoptRoundTrip : public ::testing::TestWithParam<const char*> {};
 
 // The full decode gives back the input's vertices bit for bit and its oriented faces.
-TEST_P(RoundTrip, FullDecodeIsExact) {
+TEST_P(MeshoptRoundTrip, FullDecodeIsExact) {
   const mesh::TriangleMesh in = Load(GetParam());
   ProgressiveInfo info;
   const std::string bytes = Encode(in, &info);
@@ -36,13 +36,13 @@ TEST_P(RoundTrip, FullDecodeIsExact) {
   EXPECT_LT(double(bytes.size()) / in.vertices.size(), 16.0);
 }
 
-INSTANTIATE_TEST_SUITE_P(CgalMeshes, RoundTrip,
+INSTANTIATE_TEST_SUITE_P(CgalMeshes, MeshoptRoundTrip,
                          ::testing::Values("hand.off", "eight.off", "bull.off", "armadillo.off",
                                            "mushroom.off", "cheese.off", "fandisk.off"));
 
 // Every prefix of the stream (every vertex count from the base up) decodes to a 2-manifold
 // with the input's Euler characteristic and boundary; large meshes are sampled.
-TEST(Progressive, EveryPrefixIsManifold) {
+TEST(MeshoptProgressive, EveryPrefixIsManifold) {
   for (const auto& [name, step] : {std::pair{"eight.off", 1}, std::pair{"mushroom.off", 7},
                                    std::pair{"bull.off", 97}}) {
     const mesh::TriangleMesh in = Load(name);
@@ -64,7 +64,7 @@ TEST(Progressive, EveryPrefixIsManifold) {
 
 // Bytes fed in random pieces: the mesh only ever refines, every level is manifold, and the
 // end equals the one-shot decode.
-TEST(Progressive, StreamingDecoderRefinesAsBytesArrive) {
+TEST(MeshoptProgressive, StreamingDecoderRefinesAsBytesArrive) {
   const mesh::TriangleMesh in = Load("camel.off");
   const std::string bytes = Encode(in);
   std::mt19937 rng(3);
@@ -90,7 +90,7 @@ TEST(Progressive, StreamingDecoderRefinesAsBytesArrive) {
 
 // The units StreamProgressive sends: concatenated they are the stream; the first alone is
 // the base mesh.
-TEST(Progressive, SplitIntoUnits) {
+TEST(MeshoptProgressive, SplitIntoUnits) {
   const mesh::TriangleMesh in = Load("cow.off");
   ProgressiveInfo info;
   const std::string bytes = Encode(in, &info);
@@ -107,7 +107,7 @@ TEST(Progressive, SplitIntoUnits) {
   EXPECT_FALSE(d.Complete());
 }
 
-TEST(Progressive, BaseFacesOption) {
+TEST(MeshoptProgressive, BaseFacesOption) {
   const mesh::TriangleMesh in = Load("bull.off");
   ProgressiveOptions options;
   options.base_faces = 1000;
@@ -123,7 +123,7 @@ TEST(Progressive, BaseFacesOption) {
 
 // Every cut of a stream is refused by the one-shot decoder with a message saying it was
 // truncated, while the streaming decoder keeps the last complete level (manifold).
-TEST(Progressive, TruncatedStreamsAreClearErrors) {
+TEST(MeshoptProgressive, TruncatedStreamsAreClearErrors) {
   const mesh::TriangleMesh in = Load("hand.off");
   const std::string bytes = Encode(in);
   for (size_t cut = 0; cut < bytes.size(); cut += (cut < 200 ? 1 : 131)) {
@@ -139,7 +139,7 @@ TEST(Progressive, TruncatedStreamsAreClearErrors) {
 
 // Any changed byte is caught (checksums, magic, version) with InvalidArgument; extra bytes
 // after the end too.
-TEST(Progressive, CorruptedStreamsAreClearErrors) {
+TEST(MeshoptProgressive, CorruptedStreamsAreClearErrors) {
   const mesh::TriangleMesh in = Load("eight.off");
   const std::string bytes = Encode(in);
   std::mt19937 rng(7);
@@ -157,7 +157,7 @@ TEST(Progressive, CorruptedStreamsAreClearErrors) {
   EXPECT_NE(DecodeProgressive(v2).status().message().find("version"), std::string::npos);
 }
 
-TEST(Progressive, NonManifoldOrInvalidInputIsRefused) {
+TEST(MeshoptProgressive, NonManifoldOrInvalidInputIsRefused) {
   mesh::TriangleMesh in = Load("cow.off");
   const uint32_t a = in.faces[0][0], b = in.faces[0][1];
   in.vertices.push_back({1, 2, 3});

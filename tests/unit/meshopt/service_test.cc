@@ -34,7 +34,7 @@ mesh::TriangleMesh Parse(const v1::MeshFile& f) {
   return m.ok() ? *m : mesh::TriangleMesh{};
 }
 
-TEST(Handlers, SimplifyReturnsAClosedMeshAtTheTarget) {
+TEST(ReconstructHandlers, SimplifyReturnsAClosedMeshAtTheTarget) {
   v1::SimplifyRequest req;
   *req.mutable_mesh() = MeshFileOf("armadillo.off");
   req.set_target_faces(4000);
@@ -56,7 +56,7 @@ TEST(Handlers, SimplifyReturnsAClosedMeshAtTheTarget) {
   EXPECT_TRUE(resp.topology().manifold());
 }
 
-TEST(Handlers, BadRequestsAreInvalidArgument) {
+TEST(ReconstructHandlers, BadRequestsAreInvalidArgument) {
   v1::SimplifyResponse resp;
   v1::SimplifyRequest empty;
   empty.set_target_faces(10);
@@ -87,7 +87,7 @@ TEST(Handlers, BadRequestsAreInvalidArgument) {
             absl::StatusCode::kInvalidArgument);
 }
 
-TEST(Handlers, ProgressStopsLongWork) {
+TEST(ReconstructHandlers, ProgressStopsLongWork) {
   v1::SimplifyRequest req;
   *req.mutable_mesh() = MeshFileOf("armadillo.off");
   req.set_target_faces(10);
@@ -96,7 +96,7 @@ TEST(Handlers, ProgressStopsLongWork) {
             absl::StatusCode::kCancelled);
 }
 
-TEST(Handlers, ReconstructValidatesScans) {
+TEST(ReconstructHandlers, ReconstructValidatesScans) {
   v1::ReconstructResponse resp;
   EXPECT_EQ(HandleReconstruct({}, &resp).code(), absl::StatusCode::kInvalidArgument);
   v1::ReconstructRequest only_options;
@@ -122,7 +122,7 @@ TEST(Handlers, ReconstructValidatesScans) {
   }
 }
 
-class ServerTest : public ::testing::Test {
+class ReconstructServerTest : public ::testing::Test {
  protected:
   void SetUp() override {
     service::ServerOptions options;
@@ -147,7 +147,7 @@ class ServerTest : public ::testing::Test {
 
 // BuildProgressive and StreamProgressive agree: the streamed pieces concatenate to the
 // built stream, arrive coarse first with growing sizes, and decode to the input exactly.
-TEST_F(ServerTest, StreamProgressiveSendsBaseThenRefinements) {
+TEST_F(ReconstructServerTest, StreamProgressiveSendsBaseThenRefinements) {
   const v1::MeshFile file = MeshFileOf("armadillo.off");
   const mesh::TriangleMesh input = Parse(file);
   v1::BuildProgressiveRequest build;
@@ -200,7 +200,7 @@ TEST_F(ServerTest, StreamProgressiveSendsBaseThenRefinements) {
   }
 }
 
-TEST_F(ServerTest, SimplifyOverTheWireAndDeadlines) {
+TEST_F(ReconstructServerTest, SimplifyOverTheWireAndDeadlines) {
   v1::SimplifyRequest req;
   *req.mutable_mesh() = MeshFileOf("bull.off");
   req.set_target_faces(1000);
@@ -226,7 +226,7 @@ TEST_F(ServerTest, SimplifyOverTheWireAndDeadlines) {
   }
 }
 
-TEST_F(ServerTest, ReconstructWithoutScans) {
+TEST_F(ReconstructServerTest, ReconstructWithoutScans) {
   grpc::ClientContext ctx;
   Deadline(&ctx, 10000);
   v1::ReconstructResponse resp;

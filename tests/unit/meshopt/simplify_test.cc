@@ -38,11 +38,11 @@ struct Case {
   double fraction;
 };
 
-class SimplifyClosed : public ::testing::TestWithParam<Case> {};
+class MeshoptSimplifyClosed : public ::testing::TestWithParam<Case> {};
 
 // A closed mesh reaches the face target exactly (each interior collapse removes two
 // faces) and stays a closed 2-manifold with the same Euler characteristic (genus).
-TEST_P(SimplifyClosed, ReachesTargetKeepsClosedManifoldAndGenus) {
+TEST_P(MeshoptSimplifyClosed, ReachesTargetKeepsClosedManifoldAndGenus) {
   const mesh::TriangleMesh in = Load(GetParam().name);
   const TopologyReport before = AnalyzeTopology(in);
   ASSERT_TRUE(before.IsClosedManifold()) << before.Summary();
@@ -62,7 +62,7 @@ TEST_P(SimplifyClosed, ReachesTargetKeepsClosedManifoldAndGenus) {
   EXPECT_EQ(after.vertices, out->vertices.size());  // no unreferenced vertices
 }
 
-INSTANTIATE_TEST_SUITE_P(CgalMeshes, SimplifyClosed,
+INSTANTIATE_TEST_SUITE_P(CgalMeshes, MeshoptSimplifyClosed,
                          ::testing::Values(Case{"armadillo.off", 0.1}, Case{"armadillo.off", 0.01},
                                            Case{"eight.off", 0.2}, Case{"cow.off", 0.05},
                                            Case{"camel.off", 0.02}, Case{"fandisk.off", 0.1}));
@@ -70,7 +70,7 @@ INSTANTIATE_TEST_SUITE_P(CgalMeshes, SimplifyClosed,
 // Sampled two-sided Hausdorff distance at 10 % and 1 % of the armadillo's 52 k faces. CGAL's
 // Garland-Heckbert edge collapse measures 0.33 % and 1.98 % of the diagonal on this mesh
 // (tests/bench/meshopt, /work/notes/meshopt-figures.md); the bounds allow 1.5 x that.
-TEST(Simplify, HausdorffDistanceComparableToCgalGarlandHeckbert) {
+TEST(MeshoptSimplify, HausdorffDistanceComparableToCgalGarlandHeckbert) {
   const mesh::TriangleMesh in = Load("armadillo.off");
   DistanceOptions d;
   d.samples = 60000;
@@ -90,7 +90,7 @@ TEST(Simplify, HausdorffDistanceComparableToCgalGarlandHeckbert) {
 
 // The error bound: every collapse done is within it, a tighter bound keeps more faces, and
 // the surface stays within a small multiple of the bound.
-TEST(Simplify, ErrorBoundIsRespected) {
+TEST(MeshoptSimplify, ErrorBoundIsRespected) {
   const mesh::TriangleMesh in = Load("bull.off");
   size_t previous = 0;
   for (double bound : {0.004, 0.001, 0.0002}) {
@@ -114,7 +114,7 @@ TEST(Simplify, ErrorBoundIsRespected) {
 
 // On open meshes the boundary is kept exactly by default: the same boundary edges, with
 // bit-identical endpoints; with free boundaries it may shrink but stays manifold.
-TEST(Simplify, BoundariesKeptOnOpenMeshes) {
+TEST(MeshoptSimplify, BoundariesKeptOnOpenMeshes) {
   for (const char* name : {"mushroom.off", "lion-head.off"}) {
     const mesh::TriangleMesh in = Load(name);
     const auto boundary = BoundaryEdges(in);
@@ -141,7 +141,7 @@ TEST(Simplify, BoundariesKeptOnOpenMeshes) {
 }
 
 // A tetrahedron cannot lose a vertex without folding: nothing collapses, no crash.
-TEST(Simplify, TetrahedronIsMinimal) {
+TEST(MeshoptSimplify, TetrahedronIsMinimal) {
   mesh::TriangleMesh tet;
   tet.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
   tet.faces = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
@@ -157,7 +157,7 @@ TEST(Simplify, TetrahedronIsMinimal) {
 
 // Non-manifold input (three sheets on one edge) is simplified around its locked
 // non-manifold vertices without crashing or adding new non-manifold elements.
-TEST(Simplify, NonManifoldEdgeIsLocked) {
+TEST(MeshoptSimplify, NonManifoldEdgeIsLocked) {
   mesh::TriangleMesh in = Load("cow.off");
   const uint32_t a = in.faces[0][0], b = in.faces[0][1];
   in.vertices.push_back({10, 10, 10});
@@ -174,7 +174,7 @@ TEST(Simplify, NonManifoldEdgeIsLocked) {
   EXPECT_EQ(after.inconsistent_edges, 0u);
 }
 
-TEST(Simplify, BadInputIsInvalidArgument) {
+TEST(MeshoptSimplify, BadInputIsInvalidArgument) {
   SimplifyOptions options;
   options.target_faces = 10;
   EXPECT_EQ(Simplify(mesh::TriangleMesh{}, options).status().code(),
@@ -195,7 +195,7 @@ TEST(Simplify, BadInputIsInvalidArgument) {
   EXPECT_EQ(Simplify(m, negative).status().code(), absl::StatusCode::kInvalidArgument);
 }
 
-TEST(Simplify, ProgressCanCancel) {
+TEST(MeshoptSimplify, ProgressCanCancel) {
   const mesh::TriangleMesh in = Load("armadillo.off");
   SimplifyOptions options;
   options.target_faces = 100;
