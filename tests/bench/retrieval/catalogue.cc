@@ -247,6 +247,13 @@ absl::StatusOr<RealSet> LoadOrExtractRealSet(const RealOptions& o) {
 
 std::string Catalogue::Id(size_t i) { return absl::StrFormat("m%07zu", i); }
 
+size_t Catalogue::Parent(size_t i) const {
+  if (i < real_->size()) return i;
+  uint64_t state = seed_ * 0xd1342543de82ef95ULL + i * 0x9e3779b97f4a7c15ULL;
+  SplitMix(&state);
+  return SplitMix(&state) % real_->size();
+}
+
 size_t Catalogue::Fill(size_t i, uint8_t* out) const {
   const size_t r = real_->size();
   if (i < r) {
@@ -263,18 +270,22 @@ size_t Catalogue::Fill(size_t i, uint8_t* out) const {
     std::swap(lf[k], lf[SplitMix(&state) % (k + 1)]);
   }
   const auto& perms = lfd::RotationPermutations();
-  const int span = 2 * noise_ + 1;
+  // This model's amplitude: log-uniform in [noise / 2, 2 * noise] (real transformed copies
+  // lie at widely spread distances from their originals, not at one distance).
+  const double u = static_cast<double>(SplitMix(&state) >> 11) * 0x1.0p-53;
+  const int amplitude = static_cast<int>(std::lround(noise_ * std::exp2(2 * u - 1)));
+  const int span = 2 * amplitude + 1;
   for (int l = 0; l < lfd::kLightFields; ++l) {
     const auto& perm = perms[SplitMix(&state) % lfd::kRotations];
     for (int v = 0; v < lfd::kViews; ++v) {
       const uint8_t* from = src + (lf[l] * lfd::kViews + perm[v]) * kImageStride;
       uint8_t* to = out + (l * lfd::kViews + v) * kImageStride;
       std::memcpy(to, from, kImageStride);
-      if (noise_ == 0) continue;
+      if (amplitude == 0) continue;
       uint64_t bits = 0;
       for (int c = 0; c < lfd::kCoefficients; ++c) {
         if (c % 8 == 0) bits = SplitMix(&state);
-        const int offset = static_cast<int>(((bits & 0xff) * span) >> 8) - noise_;
+        const int offset = static_cast<int>(((bits & 0xff) * span) >> 8) - amplitude;
         bits >>= 8;
         to[c] = static_cast<uint8_t>(std::clamp(int{to[c]} + offset, 0, 255));
       }

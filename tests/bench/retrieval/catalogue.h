@@ -17,7 +17,8 @@
 //    from the real set; its 10 light fields put in a random order; each light field's 10
 //    views permuted by one of the 60 rotations of the dodecahedron (drawn per light
 //    field); and every Zernike and Fourier byte moved by an independent offset uniform in
-//    [-noise, +noise] (clamped to 0..255; the padding stays 0). The reordering and the
+//    [-a, +a] (clamped to 0..255; the padding stays 0), with the model's amplitude a drawn
+//    log-uniformly in [noise / 2, 2 * noise]. The reordering and the
 //    view permutation leave every LightField distance unchanged (the match minimizes
 //    over light-field pairs and the 60 rotations) but make the bytes differ from the
 //    parent's everywhere, so no layout shortcut (or the cascade's choice of views) sees a
@@ -68,6 +69,8 @@ class Catalogue {
   // Writes model i's kDescriptorBytes bytes into out; returns its real parent (itself
   // for a real model).
   size_t Fill(size_t i, uint8_t* out) const;
+  // Model i's real parent (itself for a real model), without generating it.
+  size_t Parent(size_t i) const;
   static std::string Id(size_t i);
   bool IsReal(size_t i) const { return i < real_->size(); }
   const RealSet& real() const { return *real_; }

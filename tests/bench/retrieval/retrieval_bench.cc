@@ -50,6 +50,8 @@
 
 #include <malloc.h>
 
+#include "absl/container/flat_hash_map.h"
+#include "absl/container/flat_hash_set.h"
 #include "absl/flags/flag.h"
 #include "absl/flags/parse.h"
 #include "absl/flags/usage.h"
@@ -88,7 +90,9 @@ ABSL_FLAG(std::string, data, "", "Catalogue folder (default <source>/data/bench)
 ABSL_FLAG(int, base_port, 53100,
           "Gateway port; descriptor +1, shards +2.., an empty shard for the RSS baseline +20.");
 ABSL_FLAG(uint64_t, seed, 1, "Seed of the synthetic catalogue.");
-ABSL_FLAG(int, noise, 10, "Per-coefficient noise of synthetic models (+-bytes).");
+ABSL_FLAG(int, noise, 20,
+          "Median per-coefficient noise amplitude of synthetic models (+-bytes; each model's "
+          "amplitude is log-uniform in [noise/2, 2 noise]).");
 ABSL_FLAG(int, variants, 8, "Transformed re-extracted copies per real mesh.");
 ABSL_FLAG(int, extract_threads, 2, "Threads extracting the real set (first run only).");
 ABSL_FLAG(int, write_threads, 16, "Threads writing the shards' stores (synced puts group-commit).");
@@ -98,6 +102,8 @@ ABSL_FLAG(bool, exhaustive_queries, true,
           "Also query the cascade stack with SearchRequest.exhaustive and score it.");
 ABSL_FLAG(bool, keep_stores, true, "Keep the shards' stores for later runs.");
 ABSL_FLAG(std::string, bin, "", "Folder of lightbone-shard/-gateway/-descriptor (default: this binary's).");
+ABSL_FLAG(std::string, descriptor_binary, "",
+          "lightbone-descriptor to run for mesh queries (default: --bin's).");
 ABSL_FLAG(size_t, distance_queries, 40, "Queries of the distance-distribution statistics.");
 ABSL_FLAG(std::string, real_data, "", "Repository data folder (default <source>/data or $LIGHTBONE_DATA).");
 ABSL_FLAG(std::string, tsv, "", "furniture-dev.tsv (default <source>/../shared/data/... or $LIGHTBONE_SHARED).");
@@ -238,11 +244,13 @@ std::unique_ptr<index::ShardIndex> MakeIndex(const std::string& kind) {
 }
 
 // Fills `index` with the whole catalogue, generating descriptors in parallel chunks.
-double FillIndex(const Catalogue& cat, index::ShardIndex* idx, int threads) {
+constexpr size_t kChunk = 4096;
+
+// `buf`: kChunk * kDescriptorBytes bytes of scratch (allocated by the caller before its
+// RSS baseline).
+double FillIndex(const Catalogue& cat, index::ShardIndex* idx, int threads, std::vector<uint8_t>& buf) {
   const auto t0 = Clock::now();
   idx->Reserve(cat.size());
-  constexpr size_t kChunk = 4096;
-  std::vector<uint8_t> buf(kChunk * kDescriptorBytes);
   for (size_t base = 0; base < cat.size(); base += kChunk) {
     const size_t n = std::min(kChunk, cat.size() - base);
     std::atomic<size_t> next{0};
@@ -261,16 +269,35 @@ double FillIndex(const Catalogue& cat, index::ShardIndex* idx, int threads) {
 struct InProcessResult {
   json j;
   std::vector<Ranking> rankings;  // all-threads 3D queries, in query order
+  std::vector<Ranking> novel;     // the same with the query's whole family excluded
 };
+
+// Per query: the ids of every model of its family (its mesh's real copies and all their
+// synthetic descendants). Excluding them makes the query a shape the catalogue does not
+// hold, whose top 10 are other shapes: a harder test of the cascade than the near copies.
+std::vector<absl::flat_hash_set<std::string>> FamilyIds(const Catalogue& cat, const std::vector<Query>& queries) {
+  const RealSet& real = cat.real();
+  std::vector<absl::flat_hash_set<std::string>> out(queries.size());
+  absl::flat_hash_map<uint32_t, std::vector<size_t>> by_family;
+  for (size_t q = 0; q < queries.size(); ++q) by_family[real.family[queries[q].index]].push_back(q);
+  for (size_t i = 0; i < cat.size(); ++i) {
+    auto it = by_family.find(real.family[cat.Parent(i)]);
+    if (it == by_family.end()) continue;
+    for (size_t q : it->second) out[q].insert(Catalogue::Id(i));
+  }
+  return out;
+}
 
 InProcessResult RunInProcess(const Catalogue& cat, const std::string& kind,
                              const std::vector<Query>& queries, size_t single_queries,
-                             int all_threads) {
+                             int all_threads,
+                             const std::vector<absl::flat_hash_set<std::string>>& families) {
+  std::vector<uint8_t> buf(kChunk * kDescriptorBytes, 1);
   malloc_trim(0);
   const double rss0 = RssBytes(0);
   auto idx = MakeIndex(kind);
   std::fprintf(stderr, "in-process %s: filling %zu models\n", kind.c_str(), cat.size());
-  const double fill_ms = FillIndex(cat, idx.get(), all_threads);
+  const double fill_ms = FillIndex(cat, idx.get(), all_threads, buf);
   const double rss1 = RssBytes(0);
   InProcessResult out;
   json& j = out.j;
@@ -315,6 +342,20 @@ InProcessResult RunInProcess(const Catalogue& cat, const std::string& kind,
     std::fprintf(stderr, "  %s %d threads: p50 %.1f ms wall, %.1f ms CPU\n", kind.c_str(), all_threads,
                  j["all_threads"]["wall_ms"]["p50"].get<double>(),
                  j["all_threads"]["cpu_ms"]["p50"].get<double>());
+  }
+  // All threads, the query's family excluded.
+  {
+    std::vector<double> wall, excluded;
+    options.threads = all_threads;
+    for (size_t q = 0; q < queries.size(); ++q) {
+      options.exclude_ids = families[q];
+      excluded.push_back(static_cast<double>(families[q].size()));
+      const auto t0 = Clock::now();
+      auto hits = idx->SearchModel(queries[q].descriptor.data(), options);
+      wall.push_back(MsSince(t0));
+      out.novel.push_back(FromHits(hits));
+    }
+    j["family_excluded"] = {{"wall_ms", Latency(wall)}, {"excluded_per_query", Summary(excluded)}};
   }
   // Sketch: two silhouette records of the query model (light field 0, views 0 and 5), one
   // thread. The same search runs for either index (exhaustive over the 8-bit records).
@@ -395,10 +436,18 @@ std::shared_ptr<grpc::Channel> Channel(int port) {
 // Polls the health service until SERVING; ms from the process's spawn, or -1 on timeout
 // or exit.
 double WaitServing(const Process& p, int port, double timeout_s) {
-  auto stub = grpc::health::v1::Health::NewStub(Channel(port));
   while (std::chrono::duration<double>(Clock::now() - p.started).count() < timeout_s) {
     int status;
     if (waitpid(p.pid, &status, WNOHANG) == p.pid) return -1;
+    // A fresh channel each time: a channel whose first connect failed waits out gRPC's
+    // reconnect backoff (seconds), which would be counted as start-up time.
+    grpc::ChannelArguments args;
+    args.SetInt(GRPC_ARG_USE_LOCAL_SUBCHANNEL_POOL, 1);
+    args.SetInt(GRPC_ARG_INITIAL_RECONNECT_BACKOFF_MS, 10);
+    args.SetInt(GRPC_ARG_MIN_RECONNECT_BACKOFF_MS, 10);
+    args.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, 20);
+    auto stub = grpc::health::v1::Health::NewStub(grpc::CreateCustomChannel(
+        absl::StrCat("127.0.0.1:", port), grpc::InsecureChannelCredentials(), args));
     grpc::ClientContext ctx;
     ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::milliseconds(500));
     grpc::health::v1::HealthCheckRequest req;
@@ -601,7 +650,11 @@ json RunStack(const Catalogue& cat, int shards, const std::string& kind, const s
 
   const bool mesh = absl::GetFlag(FLAGS_mesh_queries) > 0;
   if (mesh) {
-    st.descriptor = Spawn(bin + "/lightbone-descriptor", {absl::StrCat("--addr=127.0.0.1:", base_port + 1)},
+    const std::string descriptor = absl::GetFlag(FLAGS_descriptor_binary).empty()
+                                       ? bin + "/lightbone-descriptor"
+                                       : absl::GetFlag(FLAGS_descriptor_binary);
+    j["descriptor_binary"] = descriptor;
+    st.descriptor = Spawn(descriptor, {absl::StrCat("--addr=127.0.0.1:", base_port + 1)},
                           log_dir + "/descriptor.log");
   }
   std::vector<std::string> addrs;
@@ -657,6 +710,7 @@ json RunStack(const Catalogue& cat, int shards, const std::string& kind, const s
   if (kind == "cascade" && absl::GetFlag(FLAGS_exhaustive_queries) && truth != nullptr) {
     std::vector<double> wall, recall;
     size_t agree = 0;
+    const double c0 = SumCpu(st.shards);
     for (size_t q = 0; q < queries.size(); ++q) {
       GatewayQuery r = Search(stub.get(), ById(queries[q], true));
       if (!r.ok) continue;
@@ -664,12 +718,15 @@ json RunStack(const Catalogue& cat, int shards, const std::string& kind, const s
       recall.push_back(Recall(r.ranking, (*truth)[q], 10));
       if (SameRanking(r.ranking, (*truth)[q])) ++agree;
     }
+    const double cpu = SumCpu(st.shards) - c0;
     j["by_id_exhaustive_flag"] = {
         {"wall_ms", Latency(wall)},
+        {"shard_cpu_ms_per_query", wall.empty() ? 0 : cpu * 1e3 / wall.size()},
         {"recall_at_10_vs_inprocess_exhaustive", Summary(recall)["mean"]},
         {"identical_to_inprocess_exhaustive", agree},
         {"of", recall.size()},
-        {"note", "identical on every query <=> the shard honours ShardSearchRequest.exhaustive"}};
+        {"note", "the shard honours ShardSearchRequest.exhaustive when its CPU per query is the flat "
+                 "index's and the rankings are identical"}};
   }
   // C concurrent clients, each with its own channel, all queries each (round robin start).
   {
@@ -799,7 +856,7 @@ int Main() {
       {"how", "models 0..R-1: real descriptors (furniture-dev + CGAL meshes, each also re-extracted after "
               "T random similarity / 1% noise + similarity / 20% face deletion + similarity transforms); "
               "model i >= R: real parent (uniform), light fields shuffled, each light field's views "
-              "permuted by a random dodecahedron rotation, every coefficient +-U[-noise,noise]"}};
+              "permuted by a random dodecahedron rotation, every coefficient +U[-a,a], a log-uniform in [noise/2, 2 noise] per model"}};
   std::fprintf(stderr, "catalogue: %zu models, %zu real (%zu meshes)\n", n, std::min(n, real->size()), families);
   {
     const auto t0 = Clock::now();
@@ -816,9 +873,10 @@ int Main() {
   const std::vector<std::string> kinds = SplitList(absl::GetFlag(FLAGS_index));
 
   // Ground truth: the exhaustive ranking (in-process FlatIndex, all threads).
-  std::vector<Ranking> truth;
+  std::vector<Ranking> truth, novel_truth;
   bool have_truth = false;
   if (absl::GetFlag(FLAGS_inprocess)) {
+    const auto families = FamilyIds(cat, queries);
     json inproc = json::object();
     std::vector<std::string> order = kinds;
     // Flat first: it is the reference.
@@ -826,9 +884,10 @@ int Main() {
       return a == "flat" && b != "flat";
     });
     for (const std::string& kind : order) {
-      InProcessResult r = RunInProcess(cat, kind, queries, single, all_threads);
+      InProcessResult r = RunInProcess(cat, kind, queries, single, all_threads, families);
       if (kind == "flat") {
         truth = r.rankings;
+        novel_truth = r.novel;
         have_truth = true;
       } else if (have_truth) {
         std::vector<double> recall;
@@ -841,6 +900,12 @@ int Main() {
         r.j["recall_at_10_vs_flat"] = rs["mean"];
         r.j["recall_at_10_min"] = *std::min_element(recall.begin(), recall.end());
         r.j["identical_rankings"] = identical;
+        std::vector<double> novel;
+        for (size_t i = 0; i < queries.size(); ++i) novel.push_back(Recall(r.novel[i], novel_truth[i], 10));
+        r.j["recall_at_10_family_excluded"] = Summary(novel)["mean"];
+        r.j["recall_at_10_family_excluded_min"] = *std::min_element(novel.begin(), novel.end());
+        std::fprintf(stderr, "  %s recall@10 with the query's family excluded %.4f\n", kind.c_str(),
+                     Summary(novel)["mean"].get<double>());
         std::fprintf(stderr, "  %s recall@10 %.4f\n", kind.c_str(), rs["mean"].get<double>());
       }
       inproc[kind] = r.j;
