@@ -7,17 +7,9 @@
 // pairs, so the per-model cost is one distance and at most one heap operation, and the
 // workers' lists are merged with MergeTopK.
 //
-// Why this layout carries the cascade of sec. 3.2: a later CascadeIndex (another
-// ShardIndex) keeps the same ids_/slots_ bookkeeping and move-last-into-the-hole
-// removal, and adds one contiguous plane per cascade stage: stage s holds, slot-major,
-// only the coefficients that stage reads (e.g. 2 light fields x 5 images of 4-bit
-// Zernike moments in stage 1, growing to the full 8-bit records of the last stage).
-// Its scan walks plane 1 for every slot, keeps the slots whose partial distance is below
-// the stage threshold (the paper's mean-based cut rejects about half), then walks plane
-// s+1 only at the surviving slots, and finishes with ModelDistance on the few left,
-// feeding the same bounded heap. Because each plane is contiguous and slot-aligned, a
-// stage is a front-to-back read, and Add/Remove touch each plane at one slot; the
-// thread split, heap and merge below are reused unchanged.
+// The cascade of sec. 3.2 (cascade_index.h, the shard's default index) keeps the same
+// ids_/slots_ bookkeeping, move-last-into-the-hole removal, contiguous descriptor array,
+// thread split, bounded heaps and MergeTopK, and adds a 448-byte stage-1 plane per model.
 #include "common/index/flat_index.h"
 
 #include "common/index/id_table.h"

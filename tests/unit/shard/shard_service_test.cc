@@ -229,6 +229,53 @@ TEST_F(ShardServiceTest, SearchRanksLikeModelDistanceAndNamesHits) {
   EXPECT_EQ(resp.hits(0).id(), want[1].second);
 }
 
+// Over the wire: extra_lfd makes a model's distance the minimum over all the query
+// descriptors, exhaustive=true gives the same exact answer, and malformed extras are
+// InvalidArgument naming the bad one.
+TEST_F(ShardServiceTest, ExtraOrientationsAndExhaustiveOverTheWire) {
+  std::mt19937 rng(31);
+  std::vector<std::string> ds;
+  for (int i = 0; i < 40; ++i) {
+    ds.push_back(RandomDescriptor(&rng));
+    ASSERT_TRUE(Put(MakePut("m" + std::to_string(i), ds.back())).ok());
+  }
+  const std::string q0 = RandomDescriptor(&rng);
+  auto req = ModelQuery(q0, 40);
+  v1::LightFieldDescriptor* extra = req.add_extra_lfd();
+  extra->set_data(ds[17]);
+  extra->set_version(lfd::kDescriptorVersion);
+  v1::ShardSearchResponse resp;
+  ASSERT_TRUE(Search(req, &resp).ok());
+  ASSERT_EQ(resp.hits_size(), 40);
+  EXPECT_EQ(resp.hits(0).id(), "m17");
+  EXPECT_EQ(resp.hits(0).distance(), 0u);
+  for (const auto& hit : resp.hits()) {
+    const std::string& m = ds[std::stoi(hit.id().substr(1))];
+    const auto* mb = reinterpret_cast<const uint8_t*>(m.data());
+    EXPECT_EQ(hit.distance(),
+              std::min(lfd::ModelDistance(reinterpret_cast<const uint8_t*>(q0.data()), mb),
+                       lfd::ModelDistance(reinterpret_cast<const uint8_t*>(ds[17].data()), mb)));
+  }
+  for (int i = 1; i < resp.hits_size(); ++i) {
+    EXPECT_LE(resp.hits(i - 1).distance(), resp.hits(i).distance());
+  }
+  req.set_exhaustive(true);
+  v1::ShardSearchResponse full;
+  ASSERT_TRUE(Search(req, &full).ok());
+  ASSERT_EQ(full.hits_size(), resp.hits_size());
+  for (int i = 0; i < full.hits_size(); ++i) {
+    EXPECT_EQ(full.hits(i).id(), resp.hits(i).id());
+    EXPECT_EQ(full.hits(i).distance(), resp.hits(i).distance());
+  }
+  extra->set_version(lfd::kDescriptorVersion + 1);
+  grpc::Status bad = Search(req, &full);
+  EXPECT_EQ(bad.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_NE(bad.error_message().find("extra_lfd 0"), std::string::npos) << bad.error_message();
+  extra->set_version(lfd::kDescriptorVersion);
+  for (int i = 0; i < kMaxExtraLfd; ++i) *req.add_extra_lfd() = *extra;
+  EXPECT_EQ(Search(req, &full).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+}
+
 TEST_F(ShardServiceTest, SketchSearchFindsTheModelItsDrawingsCameFrom) {
   std::mt19937 rng(5);
   std::vector<std::string> descriptors;
