@@ -21,15 +21,16 @@
 // Solvers:
 //  - kDense: the paper's method; one symmetric (2N + 4) system, Eigen LU. O(N^3): fine to a
 //    few thousand constraints (refused above max_dense_constraints).
-//  - kPartitionOfUnity: scales to millions of constraints (Ohtake et al. 2003, multi-level
-//    partition of unity, style): an octree over the frame is split until every cell's
-//    support ball (radius = pu_overlap * half the cell diagonal, grown until it holds
-//    pu_min_points) holds at most pu_max_points constraints; each leaf solves its own small
-//    dense RBF of the same basis + linear polynomial, and f is their blend with compactly
-//    supported Wendland weights (1 - r/R)^4 (4 r/R + 1), normalized (Shepard). Smooth (C2
-//    weights) and defined everywhere in the octree box (the frame cube enlarged 1.5x);
-//    beyond it the
-//    nearest leaf's fit alone is used.
+//  - kPartitionOfUnity: scales to millions of constraints (after Ohtake et al. 2003,
+//    multi-level partition of unity implicits). Two levels: (1) the dense fit above on a
+//    voxel-decimated subset of pu_coarse_vertices vertices gives f0 everywhere (interior
+//    and far field); (2) an octree over the frame is split until no cell holds more than
+//    pu_max_points constraints; every leaf fits, in its support ball (pu_overlap x the cell's
+//    circumradius, grown until it holds pu_min_points constraints), a small dense RBF of the
+//    same basis + linear polynomial to the residuals h - f0; these are blended with
+//    compactly supported Wendland weights w = (1 - r/R)^4 (4 r/R + 1), normalized by their
+//    sum S (an exact partition of unity where S >= 0.02; below, a smooth floor fades the
+//    correction to 0 where the balls end). f = f0 + blend: C2, defined everywhere.
 //  - kAuto: dense when the constraint count is <= dense_threshold, else partition of unity.
 //
 // Thread safety: a fitted RbfImplicit is immutable; all const methods may be called from
@@ -68,7 +69,7 @@ struct RbfOptions {
   // Dinh et al. regularization: lambda added to the diagonal of W for the surface
   // constraints (lambda) and the normal constraints (lambda_normal; < 0 = same as lambda).
   // 0 interpolates exactly (the system is then near-singular for dense meshes).
-  double lambda = 1e-3;
+  double lambda = 1e-4;
   double lambda_normal = -1;
   // k: the normal constraint sits at v - k n, in frame units (paper: 0.01 in 2x2x2).
   double normal_offset = 0.01;
@@ -80,10 +81,11 @@ struct RbfOptions {
   // this many vertices (voxel-grid decimation, deterministic) becomes the centres.
   size_t max_vertices = 0;
 
-  // Partition-of-unity solver parameters.
-  int pu_max_points = 64;    // split a cell whose support ball holds more constraints
-  int pu_min_points = 24;    // grow a ball until it holds at least this many
-  double pu_overlap = 1.25;  // support radius / half cell diagonal
+  // Partition-of-unity solver parameters (see the header comment).
+  size_t pu_coarse_vertices = 1000;  // vertices of the coarse global (dense) level
+  int pu_max_points = 16;    // split an octree cell holding more constraints than this
+  int pu_min_points = 30;    // grow a leaf's support ball until it holds this many
+  double pu_overlap = 1.5;   // support radius / cell circumradius
   int pu_max_depth = 12;
 
   // Threads for fitting and batched evaluation; 0 = std::thread::hardware_concurrency().
@@ -104,6 +106,7 @@ struct RbfFitStats {
   size_t normal_constraints = 0;         // vertices with a usable normal
   size_t constraints = 0;                // total = vertices_used + normal_constraints
   size_t blocks = 0;                     // partition of unity: leaves with a local fit
+  size_t coarse_constraints = 0;         // partition of unity: constraints of the coarse level
   double mean_block_size = 0;            // partition of unity: mean constraints per leaf
   double control_radius = 0;             // c actually used (frame units; dense / PU max)
   double max_abs_surface_value = 0;      // max |f| over the surface constraints

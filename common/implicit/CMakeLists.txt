@@ -1,0 +1,15 @@
+# lightbone_implicit: RBF implicit surfaces (dense and partition-of-unity solvers), grid
+# sampling, cross-section images and marching tetrahedra. Eigen + OpenCV (PNG only).
+set(LIGHTBONE_IMPLICIT_SRCS rbf.cc)
+foreach(src marching_cubes.cc sampling.cc)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${src})
+    list(APPEND LIGHTBONE_IMPLICIT_SRCS ${src})
+  endif()
+endforeach()
+add_library(lightbone_implicit ${LIGHTBONE_IMPLICIT_SRCS})
+target_include_directories(lightbone_implicit PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(lightbone_implicit
+  PUBLIC lightbone_mesh Eigen3::Eigen absl::status absl::statusor Threads::Threads
+  PRIVATE absl::strings opencv_imgcodecs opencv_imgproc opencv_core)
+# The kernel sums are the hot loops: let sqrt vectorize.
+target_compile_options(lightbone_implicit PRIVATE -O3 -fno-math-errno)

@@ -1,0 +1,846 @@
+// File: rbf.cc
+//
+// RBF implicit surfaces: constraint set-up (frame, normals, deduplication, subsampling),
+// the paper's dense solve and the partition-of-unity solver (see rbf.h).
+#include "common/implicit/rbf.h"
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <ctime>
+#include <limits>
+#include <thread>
+#include <unordered_map>
+
+#include <Eigen/Dense>
+
+#include "absl/strings/ascii.h"
+#include "absl/strings/str_cat.h"
+#include "common/implicit/parallel.h"
+
+namespace lightbone::implicit {
+namespace {
+
+using Eigen::Vector3d;
+
+// ---------------------------------------------------------------------------------------
+// Basis functions of s = r^2 (frame units). Phi returns w; DPhi returns dw/ds * 2, so that
+// grad_x w(|x - c|) = DPhi * (x - c).
+struct Kernel {
+  RbfBasis basis;
+  double c2;      // c^2 (IMQ), 1/c^2 (Gaussian)
+  double Phi(double s) const {
+    switch (basis) {
+      case RbfBasis::kInverseMultiquadric:
+        return 1.0 / std::sqrt(s + c2);
+      case RbfBasis::kGaussian:
+        return std::exp(-s * c2);
+      case RbfBasis::kThinPlate:
+        return s > 0 ? 0.5 * s * std::log(s) : 0.0;
+    }
+    return 0;
+  }
+};
+
+Kernel MakeKernel(RbfBasis basis, double c) {
+  Kernel k{basis, 0};
+  if (basis == RbfBasis::kInverseMultiquadric) k.c2 = c * c;
+  if (basis == RbfBasis::kGaussian) k.c2 = 1.0 / (c * c);
+  return k;
+}
+
+// Sum of d_j w(|x - c_j|) and its gradient over one set of centres (SoA, frame units).
+// Written per basis so that the inner loops vectorize.
+double SumKernels(const Kernel& k, const double* cx, const double* cy, const double* cz,
+                  const double* d, size_t n, const Vector3d& x, Vector3d* grad) {
+  double f = 0, gx = 0, gy = 0, gz = 0;
+  const double px = x.x(), py = x.y(), pz = x.z();
+  switch (k.basis) {
+    case RbfBasis::kInverseMultiquadric: {
+      const double c2 = k.c2;
+      if (grad == nullptr) {
+        for (size_t j = 0; j < n; ++j) {
+          const double dx = px - cx[j], dy = py - cy[j], dz = pz - cz[j];
+          f += d[j] / std::sqrt(dx * dx + dy * dy + dz * dz + c2);
+        }
+      } else {
+        for (size_t j = 0; j < n; ++j) {
+          const double dx = px - cx[j], dy = py - cy[j], dz = pz - cz[j];
+          const double inv = 1.0 / std::sqrt(dx * dx + dy * dy + dz * dz + c2);
+          const double w = d[j] * inv;
+          const double g = -w * inv * inv;
+          f += w;
+          gx += g * dx;
+          gy += g * dy;
+          gz += g * dz;
+        }
+      }
+      break;
+    }
+    case RbfBasis::kGaussian: {
+      const double a = k.c2;
+      for (size_t j = 0; j < n; ++j) {
+        const double dx = px - cx[j], dy = py - cy[j], dz = pz - cz[j];
+        const double w = d[j] * std::exp(-a * (dx * dx + dy * dy + dz * dz));
+        const double g = -2 * a * w;
+        f += w;
+        gx += g * dx;
+        gy += g * dy;
+        gz += g * dz;
+      }
+      break;
+    }
+    case RbfBasis::kThinPlate: {
+      for (size_t j = 0; j < n; ++j) {
+        const double dx = px - cx[j], dy = py - cy[j], dz = pz - cz[j];
+        const double s = dx * dx + dy * dy + dz * dz;
+        if (s <= 0) continue;
+        const double ls = std::log(s);
+        f += d[j] * 0.5 * s * ls;
+        const double g = d[j] * (ls + 1);
+        gx += g * dx;
+        gy += g * dy;
+        gz += g * dz;
+      }
+      break;
+    }
+  }
+  if (grad != nullptr) *grad = Vector3d(gx, gy, gz);
+  return f;
+}
+
+// One RBF fit: centres, weights and the linear polynomial p0 + p . (x - origin) * pscale.
+struct LocalFit {
+  size_t offset = 0, count = 0;  // into Impl's centre arrays
+  Kernel kernel{RbfBasis::kInverseMultiquadric, 0};
+  Vector3d origin = Vector3d::Zero();
+  double pscale = 1;
+  std::array<double, 4> poly{0, 0, 0, 0};
+  // Partition of unity: the support ball.
+  Vector3d ball_centre = Vector3d::Zero();
+  double radius = 0;
+};
+
+struct Constraint {
+  Vector3d p;
+  double h;
+  double lambda;
+};
+
+// Octree node of the partition-of-unity solver.
+struct Node {
+  Eigen::Vector3f box_min = Eigen::Vector3f::Zero(), box_max = Eigen::Vector3f::Zero();  // bounds of the support balls below this node
+  Vector3d centre = Vector3d::Zero();
+  double half = 0;
+  int first_child = -1;  // child_count consecutive children, or -1
+  int child_count = 0;
+  int leaf = -1;         // index into fits (leaves only)
+};
+
+double CpuSeconds() { return static_cast<double>(std::clock()) / CLOCKS_PER_SEC; }
+
+}  // namespace
+
+struct RbfImplicit::Impl {
+  RbfOptions options;
+  RbfFrame frame;
+  RbfFitStats stats;
+  bool pu = false;
+  std::vector<double> cx, cy, cz, d;  // all centres and weights (frame units)
+  std::vector<LocalFit> fits;         // dense: one; PU: one per leaf (residual fits)
+  LocalFit coarse;                    // PU: the global fit on a vertex subset
+  std::vector<Node> nodes;            // PU octree (nodes[0] = root)
+
+  double EvalFit(const LocalFit& fit, const Vector3d& x, Vector3d* grad) const {
+    Vector3d g;
+    double f = SumKernels(fit.kernel, cx.data() + fit.offset, cy.data() + fit.offset,
+                          cz.data() + fit.offset, d.data() + fit.offset, fit.count, x,
+                          grad ? &g : nullptr);
+    const Vector3d q = (x - fit.origin) * fit.pscale;
+    f += fit.poly[0] + fit.poly[1] * q.x() + fit.poly[2] * q.y() + fit.poly[3] * q.z();
+    if (grad) *grad = g + Vector3d(fit.poly[1], fit.poly[2], fit.poly[3]) * fit.pscale;
+    return f;
+  }
+
+  // f and frame gradient at a frame point.
+  double EvalFrame(const Vector3d& x, Vector3d* grad) const {
+    if (fits.empty()) {
+      if (grad) grad->setZero();
+      return 0;
+    }
+    if (!pu) return EvalFit(fits[0], x, grad);
+    // PU: coarse global fit + blended local residual fits. The blend divides by g(S), S the
+    // weight sum: g(S) = S where S >= tau (an exact partition of unity), and a smooth (C2)
+    // positive floor below, so that the correction fades to 0 where the support balls end.
+    Vector3d g0;
+    double f = EvalFit(coarse, x, grad ? &g0 : nullptr);
+    double sw = 0, swr = 0;
+    Vector3d sgw = Vector3d::Zero(), sgwr = Vector3d::Zero(), swgr = Vector3d::Zero();
+    const Eigen::Vector3f xf = x.cast<float>();
+    int stack[512];
+    int top = 0;
+    stack[top++] = 0;
+    while (top > 0) {
+      const Node& node = nodes[stack[--top]];
+      if ((xf.array() < node.box_min.array()).any() || (xf.array() > node.box_max.array()).any())
+        continue;
+      if (node.first_child >= 0) {
+        for (int c = 0; c < node.child_count && top < 512; ++c) stack[top++] = node.first_child + c;
+        continue;
+      }
+      if (node.leaf < 0) continue;
+      const LocalFit& fit = fits[node.leaf];
+      const Vector3d r = x - fit.ball_centre;
+      const double dist2 = r.squaredNorm();
+      const double R2 = fit.radius * fit.radius;
+      if (dist2 >= R2) continue;
+      const double t = std::sqrt(dist2) / fit.radius;
+      const double om = 1 - t;
+      const double om3 = om * om * om;
+      const double w = om3 * om * (4 * t + 1);
+      Vector3d gr;
+      const double res = EvalFit(fit, x, grad ? &gr : nullptr);
+      sw += w;
+      swr += w * res;
+      if (grad) {
+        const Vector3d gw = (-20.0 * om3 / R2) * r;
+        sgw += gw;
+        sgwr += gw * res;
+        swgr += w * gr;
+      }
+    }
+    if (sw > 0) {
+      constexpr double kTau = 0.02;
+      double gs = sw, dgs = 1;
+      if (sw < kTau) {
+        const double dd = kTau - sw;
+        gs = sw + dd * dd * dd / (kTau * kTau);
+        dgs = 1 - 3 * dd * dd / (kTau * kTau);
+      }
+      f += swr / gs;
+      if (grad) g0 += ((sgwr + swgr) * gs - swr * dgs * sgw) / (gs * gs);
+    }
+    if (grad) *grad = g0;
+    return f;
+  }
+};
+
+namespace {
+
+// Solves the (n + 4) RBF system for `cons` with `kernel`; the polynomial is in
+// (x - origin) * pscale. Writes weights into d[offset ..].
+absl::Status SolveDense(const std::vector<Constraint>& cons, const Kernel& kernel,
+                        const Vector3d& origin, double pscale, int threads, bool lu,
+                        RbfImplicit::Impl* impl, LocalFit* fit, bool with_poly = true) {
+  const size_t n = cons.size();
+  const size_t m = with_poly ? n + 4 : n;
+  Eigen::MatrixXd A(m, m);
+  Eigen::VectorXd b(m);
+  ParallelFor(n, threads, 64, [&](size_t begin, size_t end) {
+    for (size_t i = begin; i < end; ++i) {
+      for (size_t j = 0; j < n; ++j) {
+        A(j, i) = kernel.Phi((cons[i].p - cons[j].p).squaredNorm());
+      }
+      A(i, i) += cons[i].lambda;
+      b(i) = cons[i].h;
+      if (!with_poly) continue;
+      const Vector3d q = (cons[i].p - origin) * pscale;
+      A(n, i) = 1;
+      A(n + 1, i) = q.x();
+      A(n + 2, i) = q.y();
+      A(n + 3, i) = q.z();
+      A(i, n) = 1;
+      A(i, n + 1) = q.x();
+      A(i, n + 2) = q.y();
+      A(i, n + 3) = q.z();
+    }
+  });
+  if (with_poly) {
+    A.bottomRightCorner<4, 4>().setZero();
+    b.tail<4>().setZero();
+  }
+  Eigen::VectorXd x;
+  if (!with_poly && lu) {
+    // Positive definite kernels (IMQ, Gaussian) + lambda: Cholesky, LU if that fails.
+    Eigen::LLT<Eigen::MatrixXd> llt(A);
+    if (llt.info() == Eigen::Success) x = llt.solve(b);
+    else x = A.partialPivLu().solve(b);
+  } else if (lu) {
+    x = A.partialPivLu().solve(b);
+  } else {
+    x = A.fullPivHouseholderQr().solve(b);
+  }
+  if (!x.allFinite()) return absl::InternalError("RBF system is singular");
+  fit->offset = impl->cx.size();
+  fit->count = n;
+  fit->kernel = kernel;
+  fit->origin = origin;
+  fit->pscale = pscale;
+  for (size_t i = 0; i < n; ++i) {
+    impl->cx.push_back(cons[i].p.x());
+    impl->cy.push_back(cons[i].p.y());
+    impl->cz.push_back(cons[i].p.z());
+    impl->d.push_back(x(i));
+  }
+  for (int k = 0; k < 4; ++k) fit->poly[k] = with_poly ? x(n + k) : 0.0;
+  return absl::OkStatus();
+}
+
+// Uniform grid over the constraint points for ball queries.
+class PointGrid {
+ public:
+  PointGrid(const std::vector<Constraint>& cons, double lo, double hi, int res)
+      : cons_(cons), lo_(lo), res_(res), cell_((hi - lo) / res) {
+    std::vector<size_t> cell_of(cons.size());
+    start_.assign(static_cast<size_t>(res) * res * res + 1, 0);
+    for (size_t i = 0; i < cons.size(); ++i) {
+      cell_of[i] = Index(Cell(cons[i].p.x()), Cell(cons[i].p.y()), Cell(cons[i].p.z()));
+      ++start_[cell_of[i] + 1];
+    }
+    for (size_t c = 1; c < start_.size(); ++c) start_[c] += start_[c - 1];
+    items_.resize(cons.size());
+    std::vector<size_t> fill(start_.begin(), start_.end() - 1);
+    for (size_t i = 0; i < cons.size(); ++i) items_[fill[cell_of[i]]++] = static_cast<uint32_t>(i);
+  }
+  // Indices of points within distance r of c (appended to out; cleared first).
+  void Query(const Vector3d& c, double r, std::vector<uint32_t>* out) const {
+    out->clear();
+    const double r2 = r * r;
+    int lo[3], hi[3];
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = Cell(c[a] - r);
+      hi[a] = Cell(c[a] + r);
+    }
+    for (int z = lo[2]; z <= hi[2]; ++z)
+      for (int y = lo[1]; y <= hi[1]; ++y)
+        for (int x = lo[0]; x <= hi[0]; ++x) {
+          const size_t id = Index(x, y, z);
+          for (size_t k = start_[id]; k < start_[id + 1]; ++k) {
+            const uint32_t i = items_[k];
+            if ((cons_[i].p - c).squaredNorm() <= r2) out->push_back(i);
+          }
+        }
+  }
+
+ private:
+  int Cell(double v) const {
+    const int i = static_cast<int>(std::floor((v - lo_) / cell_));
+    return std::clamp(i, 0, res_ - 1);
+  }
+  size_t Index(int x, int y, int z) const {
+    return (static_cast<size_t>(z) * res_ + y) * res_ + x;
+  }
+  const std::vector<Constraint>& cons_;
+  double lo_;
+  int res_;
+  double cell_;
+  std::vector<size_t> start_;
+  std::vector<uint32_t> items_;
+};
+
+absl::Status ValidateOptions(const RbfOptions& o) {
+  auto finite_nonneg = [](double v) { return std::isfinite(v) && v >= 0; };
+  if (!finite_nonneg(o.control_radius) || o.control_radius > 100)
+    return absl::InvalidArgumentError(
+        absl::StrCat("control_radius must be in [0, 100] (0 = auto), got ", o.control_radius));
+  if (!finite_nonneg(o.lambda) || o.lambda > 1e6)
+    return absl::InvalidArgumentError(absl::StrCat("lambda must be in [0, 1e6], got ", o.lambda));
+  if (!std::isfinite(o.lambda_normal) || o.lambda_normal > 1e6)
+    return absl::InvalidArgumentError(
+        absl::StrCat("lambda_normal must be finite and <= 1e6, got ", o.lambda_normal));
+  if (!std::isfinite(o.normal_offset) || o.normal_offset <= 0 || o.normal_offset > 0.5)
+    return absl::InvalidArgumentError(
+        absl::StrCat("normal_offset must be in (0, 0.5], got ", o.normal_offset));
+  if (o.pu_max_points < 4 || o.pu_max_points > 2000)
+    return absl::InvalidArgumentError(
+        absl::StrCat("pu_max_points must be in [4, 2000], got ", o.pu_max_points));
+  if (o.pu_min_points < 4 || o.pu_min_points > 2000)
+    return absl::InvalidArgumentError(
+        absl::StrCat("pu_min_points must be in [4, 2000], got ", o.pu_min_points));
+  if (o.pu_coarse_vertices < 4 || o.pu_coarse_vertices > 20000)
+    return absl::InvalidArgumentError(absl::StrCat(
+        "pu_coarse_vertices must be in [4, 20000], got ", o.pu_coarse_vertices));
+  if (!std::isfinite(o.pu_overlap) || o.pu_overlap < 0.6 || o.pu_overlap > 4)
+    return absl::InvalidArgumentError(
+        absl::StrCat("pu_overlap must be in [0.6, 4], got ", o.pu_overlap));
+  if (o.pu_max_depth < 1 || o.pu_max_depth > 16)
+    return absl::InvalidArgumentError(
+        absl::StrCat("pu_max_depth must be in [1, 16], got ", o.pu_max_depth));
+  if (o.threads < 0 || o.threads > 1024)
+    return absl::InvalidArgumentError(absl::StrCat("threads must be in [0, 1024], got ", o.threads));
+  if (o.max_dense_constraints > 100000)
+    return absl::InvalidArgumentError("max_dense_constraints must be <= 100000");
+  return absl::OkStatus();
+}
+
+struct Centre {
+  Vector3d p;
+  Vector3d n;  // area-weighted, not normalized
+};
+
+// Voxel-grid decimation of `out` to at most max_vertices centres.
+void DecimateCentres(size_t max_vertices, std::vector<Centre>* out) {
+    // Voxel-grid decimation: the smallest voxel (bisection on its size) that leaves at most
+    // max_vertices occupied voxels; per voxel the vertex nearest its centre (deterministic).
+    auto decimate = [&](double cell, std::vector<size_t>* keep) {
+      std::unordered_map<uint64_t, size_t> pick;
+      pick.reserve(out->size());
+      for (size_t i = 0; i < out->size(); ++i) {
+        const Eigen::Array3d q = (((*out)[i].p.array() + 2.0) / cell).floor();
+        const Vector3d c = ((q + 0.5) * cell - 2.0).matrix();
+        const uint64_t k = (static_cast<uint64_t>(q.x()) << 42) ^
+                           (static_cast<uint64_t>(q.y()) << 21) ^ static_cast<uint64_t>(q.z());
+        auto it = pick.find(k);
+        if (it == pick.end()) {
+          pick.emplace(k, i);
+        } else if (((*out)[i].p - c).squaredNorm() < ((*out)[it->second].p - c).squaredNorm()) {
+          it->second = i;
+        }
+      }
+      if (keep != nullptr) {
+        keep->clear();
+        for (const auto& [k, i] : pick) keep->push_back(i);
+        std::sort(keep->begin(), keep->end());
+      }
+      return pick.size();
+    };
+    double lo_cell = 1e-6, hi_cell = 4.0;  // hi: one voxel holds everything
+    for (int iter = 0; iter < 40; ++iter) {
+      const double mid = std::sqrt(lo_cell * hi_cell);
+      if (decimate(mid, nullptr) <= max_vertices) hi_cell = mid; else lo_cell = mid;
+    }
+    std::vector<size_t> keep;
+    decimate(hi_cell, &keep);
+    std::vector<Centre> sub;
+    sub.reserve(keep.size());
+    for (size_t i : keep) sub.push_back((*out)[i]);
+    out->swap(sub);
+}
+
+// Referenced, deduplicated vertices in frame coordinates with outward normals.
+absl::Status PrepareCentres(const mesh::TriangleMesh& mesh, const RbfOptions& o,
+                            RbfFrame* frame, std::vector<Centre>* out) {
+  const mesh::Bounds b = mesh::ComputeBounds(mesh);
+  Vector3d lo(b.min[0], b.min[1], b.min[2]), hi(b.max[0], b.max[1], b.max[2]);
+  const double half = 0.5 * (hi - lo).maxCoeff();
+  if (!(half > 0) || !std::isfinite(half))
+    return absl::InvalidArgumentError("mesh has no extent (all vertices coincide)");
+  frame->centre = 0.5 * (lo + hi);
+  frame->scale = 1.0 / half;
+
+  const size_t nv = mesh.vertices.size();
+  std::vector<Vector3d> normal(nv, Vector3d::Zero());
+  std::vector<char> used(nv, 0);
+  double volume = 0;
+  auto V = [&](uint32_t i) {
+    return frame->ToFrame(Vector3d(mesh.vertices[i][0], mesh.vertices[i][1], mesh.vertices[i][2]));
+  };
+  for (const auto& f : mesh.faces) {
+    const Vector3d a = V(f[0]), bb = V(f[1]), c = V(f[2]);
+    const Vector3d cr = (bb - a).cross(c - a);
+    volume += a.dot(bb.cross(c));
+    for (uint32_t i : f) {
+      normal[i] += cr;
+      used[i] = 1;
+    }
+  }
+  const double sign = volume < 0 ? -1.0 : 1.0;
+  // Merge coincident vertices (seams, duplicated OFF vertices).
+  std::unordered_map<uint64_t, std::vector<size_t>> buckets;
+  auto key = [](const mesh::Vec3& v) {
+    uint64_t h = 1469598103934665603ull;
+    for (float x : v) {
+      uint32_t bits;
+      const float y = x == 0.0f ? 0.0f : x;  // -0 == 0
+      std::memcpy(&bits, &y, 4);
+      h = (h ^ bits) * 1099511628211ull;
+    }
+    return h;
+  };
+  out->clear();
+  for (size_t i = 0; i < nv; ++i) {
+    if (!used[i]) continue;
+    auto& bucket = buckets[key(mesh.vertices[i])];
+    bool merged = false;
+    for (size_t k : bucket) {
+      if ((*out)[k].p == V(static_cast<uint32_t>(i))) {
+        (*out)[k].n += sign * normal[i];
+        merged = true;
+        break;
+      }
+    }
+    if (merged) continue;
+    bucket.push_back(out->size());
+    out->push_back({V(static_cast<uint32_t>(i)), sign * normal[i]});
+  }
+  if (o.max_vertices > 0 && out->size() > o.max_vertices) DecimateCentres(o.max_vertices, out);
+  if (out->size() < 4)
+    return absl::InvalidArgumentError(
+        absl::StrCat("mesh has ", out->size(), " distinct vertices; an RBF fit needs at least 4"));
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+const char* RbfBasisName(RbfBasis basis) {
+  switch (basis) {
+    case RbfBasis::kThinPlate:
+      return "tps";
+    case RbfBasis::kGaussian:
+      return "gaussian";
+    case RbfBasis::kInverseMultiquadric:
+      return "imq";
+  }
+  return "?";
+}
+
+const char* RbfSolverName(RbfSolver solver) {
+  switch (solver) {
+    case RbfSolver::kAuto:
+      return "auto";
+    case RbfSolver::kDense:
+      return "dense";
+    case RbfSolver::kPartitionOfUnity:
+      return "pu";
+  }
+  return "?";
+}
+
+absl::StatusOr<RbfBasis> ParseRbfBasis(const std::string& name) {
+  const std::string n = absl::AsciiStrToLower(name);
+  if (n == "tps" || n == "thinplate" || n == "thin_plate") return RbfBasis::kThinPlate;
+  if (n == "gaussian") return RbfBasis::kGaussian;
+  if (n == "imq" || n == "inverse_multiquadric") return RbfBasis::kInverseMultiquadric;
+  return absl::InvalidArgumentError(
+      absl::StrCat("unknown RBF basis '", name, "' (expected tps, gaussian or imq)"));
+}
+
+absl::StatusOr<RbfSolver> ParseRbfSolver(const std::string& name) {
+  const std::string n = absl::AsciiStrToLower(name);
+  if (n == "auto") return RbfSolver::kAuto;
+  if (n == "dense") return RbfSolver::kDense;
+  if (n == "pu" || n == "scalable" || n == "partition_of_unity") return RbfSolver::kPartitionOfUnity;
+  return absl::InvalidArgumentError(
+      absl::StrCat("unknown RBF solver '", name, "' (expected auto, dense or pu)"));
+}
+
+RbfImplicit::RbfImplicit() : impl_(std::make_shared<Impl>()) {}
+
+double RbfImplicit::Value(const Eigen::Vector3d& p) const {
+  return impl_->EvalFrame(impl_->frame.ToFrame(p), nullptr);
+}
+
+Eigen::Vector3d RbfImplicit::Gradient(const Eigen::Vector3d& p) const {
+  Vector3d g;
+  impl_->EvalFrame(impl_->frame.ToFrame(p), &g);
+  return g * impl_->frame.scale;
+}
+
+double RbfImplicit::ValueAndGradient(const Eigen::Vector3d& p, Eigen::Vector3d* gradient) const {
+  const double f = impl_->EvalFrame(impl_->frame.ToFrame(p), gradient);
+  if (gradient) *gradient *= impl_->frame.scale;
+  return f;
+}
+
+void RbfImplicit::Evaluate(const std::vector<Eigen::Vector3d>& points, std::vector<double>* values,
+                           std::vector<Eigen::Vector3d>* gradients, int threads) const {
+  if (values) values->resize(points.size());
+  if (gradients) gradients->resize(points.size());
+  if (threads <= 0) threads = impl_->options.threads;
+  const Impl& impl = *impl_;
+  ParallelFor(points.size(), threads, 256, [&](size_t begin, size_t end) {
+    for (size_t i = begin; i < end; ++i) {
+      Vector3d g;
+      const double f = impl.EvalFrame(impl.frame.ToFrame(points[i]), gradients ? &g : nullptr);
+      if (values) (*values)[i] = f;
+      if (gradients) (*gradients)[i] = g * impl.frame.scale;
+    }
+  });
+}
+
+const RbfFrame& RbfImplicit::frame() const { return impl_->frame; }
+const RbfFitStats& RbfImplicit::stats() const { return impl_->stats; }
+const RbfOptions& RbfImplicit::options() const { return impl_->options; }
+
+absl::StatusOr<RbfImplicit> FitRbf(const mesh::TriangleMesh& mesh, const RbfOptions& options,
+                                   const ProgressFn& progress) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const double cpu0 = CpuSeconds();
+  if (absl::Status s = mesh::Validate(mesh); !s.ok()) return s;
+  if (absl::Status s = ValidateOptions(options); !s.ok()) return s;
+  if (absl::Status s = ReportProgress(progress, 0.0, "rbf: constraints"); !s.ok()) return s;
+
+  auto impl = std::make_shared<RbfImplicit::Impl>();
+  impl->options = options;
+  std::vector<Centre> centres;
+  if (absl::Status s = PrepareCentres(mesh, options, &impl->frame, &centres); !s.ok()) return s;
+
+  const double lambda_s = options.lambda;
+  const double lambda_n = options.lambda_normal < 0 ? options.lambda : options.lambda_normal;
+  std::vector<Constraint> cons;
+  cons.reserve(2 * centres.size());
+  size_t normals = 0;
+  for (const Centre& c : centres) cons.push_back({c.p, 0.0, lambda_s});
+  for (const Centre& c : centres) {
+    const double len = c.n.norm();
+    if (!(len > 1e-300) || !std::isfinite(len)) continue;
+    cons.push_back({c.p - options.normal_offset * (c.n / len), 1.0, lambda_n});
+    ++normals;
+  }
+  if (normals == 0) return absl::InvalidArgumentError("mesh has no vertex with a usable normal");
+  const size_t surface_count = centres.size();
+
+  RbfSolver solver = options.solver;
+  if (solver == RbfSolver::kAuto)
+    solver = cons.size() <= options.dense_threshold ? RbfSolver::kDense
+                                                    : RbfSolver::kPartitionOfUnity;
+  const double c_user = options.control_radius > 0 ? options.control_radius : 0.1;
+  RbfFitStats& st = impl->stats;
+  st.solver = solver;
+  st.vertices_used = centres.size();
+  st.normal_constraints = normals;
+  st.constraints = cons.size();
+  const int threads = options.threads;
+
+  if (solver == RbfSolver::kDense) {
+    if (cons.size() > options.max_dense_constraints)
+      return absl::ResourceExhaustedError(absl::StrCat(
+          "dense RBF solve limited to ", options.max_dense_constraints, " constraints, mesh gives ",
+          cons.size(), "; use the partition-of-unity solver or max_vertices"));
+    if (absl::Status s = ReportProgress(progress, 0.05, "rbf: dense solve"); !s.ok()) return s;
+    LocalFit fit;
+    const Kernel kernel = MakeKernel(options.basis, c_user);
+    if (absl::Status s = SolveDense(cons, kernel, Vector3d::Zero(), 1.0, threads, true, impl.get(), &fit);
+        !s.ok())
+      return s;
+    impl->fits.push_back(fit);
+    st.blocks = 1;
+    st.mean_block_size = static_cast<double>(cons.size());
+    st.control_radius = c_user;
+  } else {
+    impl->pu = true;
+    if (absl::Status s = ReportProgress(progress, 0.02, "rbf: coarse fit"); !s.ok()) return s;
+    // 1. The coarse level: the paper's dense fit on a voxel-decimated subset of the vertices
+    //    gives the field everywhere (interior, far field).
+    std::vector<Centre> coarse_centres = centres;
+    if (coarse_centres.size() > options.pu_coarse_vertices)
+      DecimateCentres(options.pu_coarse_vertices, &coarse_centres);
+    std::vector<Constraint> coarse_cons;
+    for (const Centre& c : coarse_centres) coarse_cons.push_back({c.p, 0.0, lambda_s});
+    for (const Centre& c : coarse_centres) {
+      const double len = c.n.norm();
+      if (!(len > 1e-300) || !std::isfinite(len)) continue;
+      coarse_cons.push_back({c.p - options.normal_offset * (c.n / len), 1.0, lambda_n});
+    }
+    if (absl::Status s = SolveDense(coarse_cons, MakeKernel(options.basis, c_user), Vector3d::Zero(),
+                                    1.0, threads, true, impl.get(), &impl->coarse);
+        !s.ok())
+      return s;
+    st.coarse_constraints = coarse_cons.size();
+    if (absl::Status s = ReportProgress(progress, 0.1, "rbf: octree"); !s.ok()) return s;
+    // 2. Residuals of the coarse level at every constraint.
+    {
+      std::vector<double> r(cons.size());
+      const RbfImplicit::Impl& im = *impl;
+      ParallelFor(cons.size(), threads, 256, [&](size_t begin, size_t end) {
+        for (size_t i = begin; i < end; ++i) r[i] = im.EvalFit(im.coarse, cons[i].p, nullptr);
+      });
+      for (size_t i = 0; i < cons.size(); ++i) cons[i].h -= r[i];
+    }
+    // 3. Octree: split cells holding more than pu_max_points constraints; empty children
+    //    are not created. Every leaf's support ball (pu_overlap x its circumradius, grown to
+    //    pu_min_points) gets a local fit of the residuals.
+    const int grid_res = std::clamp(static_cast<int>(std::cbrt(cons.size() / 4.0)), 4, 160);
+    PointGrid grid(cons, -1.0 - 2 * options.normal_offset, 1.0 + 2 * options.normal_offset, grid_res);
+    struct Pending {
+      int node;
+      int depth;
+      std::vector<uint32_t> idx;
+    };
+    std::vector<Pending> stack;
+    {
+      Pending root{0, 0, {}};
+      root.idx.resize(cons.size());
+      for (size_t i = 0; i < cons.size(); ++i) root.idx[i] = static_cast<uint32_t>(i);
+      stack.push_back(std::move(root));
+    }
+    impl->nodes.push_back(Node{});
+    impl->nodes[0].half = 1.5;
+    std::vector<std::vector<uint32_t>> leaf_points;
+    std::vector<double> leaf_radius;
+    std::vector<int> leaf_node;
+    std::vector<uint32_t> buf;
+    while (!stack.empty()) {
+      Pending pnd = std::move(stack.back());
+      stack.pop_back();
+      const Vector3d centre = impl->nodes[pnd.node].centre;
+      const double half = impl->nodes[pnd.node].half;
+      if (static_cast<int>(pnd.idx.size()) > options.pu_max_points && pnd.depth < options.pu_max_depth) {
+        std::array<std::vector<uint32_t>, 8> parts;
+        for (uint32_t i : pnd.idx) {
+          const Vector3d& p = cons[i].p;
+          const int oct = (p.x() > centre.x() ? 1 : 0) | (p.y() > centre.y() ? 2 : 0) |
+                          (p.z() > centre.z() ? 4 : 0);
+          parts[oct].push_back(i);
+        }
+        const int first = static_cast<int>(impl->nodes.size());
+        int count = 0;
+        for (int c = 0; c < 8; ++c) {
+          if (parts[c].empty()) continue;
+          Node child;
+          child.half = half / 2;
+          child.centre = centre + Vector3d((c & 1) ? half / 2 : -half / 2,
+                                           (c & 2) ? half / 2 : -half / 2,
+                                           (c & 4) ? half / 2 : -half / 2);
+          impl->nodes.push_back(child);
+          stack.push_back({first + count, pnd.depth + 1, std::move(parts[c])});
+          ++count;
+        }
+        impl->nodes[pnd.node].first_child = first;
+        impl->nodes[pnd.node].child_count = count;
+        continue;
+      }
+      // The ball hugs the cell's data: centred at its constraints' centroid, radius
+      // pu_overlap x their spread (at least a tenth of the cell), grown to pu_min_points.
+      Vector3d ctr = Vector3d::Zero();
+      for (uint32_t i : pnd.idx) ctr += cons[i].p;
+      ctr /= static_cast<double>(pnd.idx.size());
+      double spread = 0.1 * half;
+      for (uint32_t i : pnd.idx) spread = std::max(spread, (cons[i].p - ctr).norm());
+      impl->nodes[pnd.node].centre = ctr;
+      double radius = options.pu_overlap * spread;
+      grid.Query(ctr, radius, &buf);
+      for (int grow = 0; static_cast<int>(buf.size()) < options.pu_min_points &&
+                         buf.size() < cons.size() && grow < 60;
+           ++grow) {
+        radius *= 1.2;
+        grid.Query(ctr, radius, &buf);
+      }
+      impl->nodes[pnd.node].leaf = static_cast<int>(leaf_points.size());
+      leaf_points.push_back(buf);
+      leaf_radius.push_back(radius);
+      leaf_node.push_back(pnd.node);
+    }
+    if (absl::Status s = ReportProgress(progress, 0.15, "rbf: local fits"); !s.ok()) return s;
+
+    const size_t leaves = leaf_points.size();
+    // Residual fits of the decaying bases carry no polynomial (it would extrapolate the
+    // residual's slope deep into the ball); thin plate splines need theirs.
+    const bool local_poly = options.basis == RbfBasis::kThinPlate;
+    std::vector<RbfImplicit::Impl> parts(leaves);  // per-leaf centre storage, merged below
+    std::vector<LocalFit> fits(leaves);
+    std::atomic<size_t> done{0};
+    std::atomic<bool> cancel{false};
+    std::atomic<bool> failed{false};
+    const int t = ResolveThreads(threads);
+    std::atomic<bool> finished{false};
+    std::thread runner([&] {
+      ParallelFor(leaves, t, 16, [&](size_t begin, size_t end) {
+        std::vector<Constraint> local;
+        for (size_t l = begin; l < end; ++l) {
+          if (cancel.load() || failed.load()) return;
+          local.clear();
+          for (uint32_t i : leaf_points[l]) local.push_back(cons[i]);
+          const Vector3d bc = impl->nodes[leaf_node[l]].centre;
+          const double R = leaf_radius[l];
+          const double c = options.control_radius > 0 ? options.control_radius
+                                                       : std::min(c_user, 0.5 * R);
+          Kernel kernel = MakeKernel(options.basis, c);
+          absl::Status s = SolveDense(local, kernel, bc, 1.0 / R, 1, true, &parts[l], &fits[l], local_poly);
+          if (!s.ok()) {
+            // Retry with a stronger regularization and a rank-revealing solver.
+            for (auto& k : local) k.lambda += 1e-4;
+            parts[l].cx.clear();
+            parts[l].cy.clear();
+            parts[l].cz.clear();
+            parts[l].d.clear();
+            s = SolveDense(local, kernel, bc, 1.0 / R, 1, false, &parts[l], &fits[l], local_poly);
+          }
+          if (!s.ok()) {
+            failed.store(true);
+            return;
+          }
+          fits[l].ball_centre = bc;
+          fits[l].radius = R;
+          done.fetch_add(1);
+        }
+      });
+      finished.store(true);
+    });
+    while (!finished.load()) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      if (progress && !cancel.load() &&
+          !progress(0.15 + 0.75 * done.load() / std::max<size_t>(leaves, 1), "rbf: local fits"))
+        cancel.store(true);
+    }
+    runner.join();
+    if (cancel.load()) return absl::CancelledError("cancelled during rbf: local fits");
+    if (failed.load()) return absl::InternalError("partition of unity: a local RBF system is singular");
+    // Merge the per-leaf centres.
+    size_t total = 0;
+    for (const auto& p : parts) total += p.cx.size();
+    impl->cx.reserve(impl->cx.size() + total);
+    impl->cy.reserve(impl->cy.size() + total);
+    impl->cz.reserve(impl->cz.size() + total);
+    impl->d.reserve(impl->d.size() + total);
+    for (size_t l = 0; l < leaves; ++l) {
+      fits[l].offset = impl->cx.size();
+      impl->cx.insert(impl->cx.end(), parts[l].cx.begin(), parts[l].cx.end());
+      impl->cy.insert(impl->cy.end(), parts[l].cy.begin(), parts[l].cy.end());
+      impl->cz.insert(impl->cz.end(), parts[l].cz.begin(), parts[l].cz.end());
+      impl->d.insert(impl->d.end(), parts[l].d.begin(), parts[l].d.end());
+    }
+    impl->fits = std::move(fits);
+    // Bounds of the support balls per subtree (children have larger indices than parents).
+    for (int n = static_cast<int>(impl->nodes.size()) - 1; n >= 0; --n) {
+      Node& node = impl->nodes[n];
+      if (node.first_child < 0) {
+        const LocalFit& f = impl->fits[node.leaf];
+        node.box_min = (f.ball_centre.array() - f.radius).cast<float>();
+        node.box_max = (f.ball_centre.array() + f.radius).cast<float>();
+      } else {
+        node.box_min = Eigen::Vector3f::Constant(1e30f);
+        node.box_max = Eigen::Vector3f::Constant(-1e30f);
+        for (int c = 0; c < node.child_count; ++c) {
+          node.box_min = node.box_min.cwiseMin(impl->nodes[node.first_child + c].box_min);
+          node.box_max = node.box_max.cwiseMax(impl->nodes[node.first_child + c].box_max);
+        }
+      }
+    }
+    // Restore the constraint targets for the residual statistics below.
+    for (size_t i = 0; i < cons.size(); ++i) cons[i].h = i < surface_count ? 0.0 : 1.0;
+    st.blocks = leaves;
+    st.mean_block_size = static_cast<double>(total) / std::max<size_t>(leaves, 1);
+    st.control_radius = c_user;
+  }
+
+  if (absl::Status s = ReportProgress(progress, 0.92, "rbf: residuals"); !s.ok()) return s;
+  // Residuals at the constraints.
+  RbfImplicit result;
+  result.impl_ = impl;
+  std::vector<Vector3d> pts(cons.size());
+  for (size_t i = 0; i < cons.size(); ++i) pts[i] = impl->frame.ToWorld(cons[i].p);
+  std::vector<double> vals;
+  result.Evaluate(pts, &vals, nullptr, threads);
+  double mx = 0, ss = 0, sn = 0;
+  for (size_t i = 0; i < surface_count; ++i) {
+    mx = std::max(mx, std::abs(vals[i]));
+    ss += vals[i] * vals[i];
+  }
+  for (size_t i = surface_count; i < cons.size(); ++i) sn += vals[i];
+  // `impl` is still uniquely shared with `result`; finish the stats in place.
+  RbfFitStats& stats = impl->stats;
+  stats.max_abs_surface_value = mx;
+  stats.rms_surface_value = std::sqrt(ss / std::max<size_t>(surface_count, 1));
+  stats.mean_normal_value = sn / std::max<size_t>(normals, 1);
+  stats.fit_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  stats.fit_cpu_seconds = CpuSeconds() - cpu0;
+  if (absl::Status s = ReportProgress(progress, 1.0, "rbf: done"); !s.ok()) return s;
+  return result;
+}
+
+}  // namespace lightbone::implicit

@@ -1,0 +1,198 @@
+// lightbone-bench-implicit: RBF fit time, accuracy and evaluation throughput per mesh and
+// solver (dense = the paper's LU solve; pu = partition of unity).
+//
+//   lightbone-bench-implicit [--solver dense,pu] [--basis imq] [--lambda 1e-3] [--c 0]
+//       [--subdivide K] [--threads T] [--grid 128] [--probes 300] [--png DIR] MESH...
+//
+// --png DIR writes the x, y and z mid cross-sections of every fit (sampling.h).
+//
+// MESH is a path or a name in data/cgal/meshes. --subdivide K splits every triangle into
+// four K times (midpoint; 26k-vertex armadillo -> 104k vertices with K = 1) to reach 100k+
+// vertices. Per fit it prints: constraints, blocks, wall and CPU seconds, |f| at the
+// vertices (max, RMS), the sign accuracy on probes 0.5-3% of the frame away from the
+// surface (truth by winding number), the distance of the zero level set (marching
+// tetrahedra on a --grid^3 grid) to the mesh as % of the diagonal (mean, 95th pct, max,
+// over up to 3000 of its vertices), and evaluation throughput (f+grad, points/s, wall).
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <ctime>
+#include <map>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "absl/strings/str_split.h"
+#include "common/implicit/marching_cubes.h"
+#include "common/implicit/rbf.h"
+#include "common/implicit/sampling.h"
+#include "common/mesh/mesh_io.h"
+#include "tests/unit/implicit/geometry_util.h"
+
+using namespace lightbone;
+using namespace lightbone::implicit;
+using Eigen::Vector3d;
+
+namespace {
+
+double Now() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+double Cpu() { return static_cast<double>(std::clock()) / CLOCKS_PER_SEC; }
+
+mesh::TriangleMesh Subdivide(const mesh::TriangleMesh& m) {
+  mesh::TriangleMesh out;
+  out.vertices = m.vertices;
+  std::map<std::pair<uint32_t, uint32_t>, uint32_t> mid;
+  auto midpoint = [&](uint32_t a, uint32_t b) {
+    auto key = std::minmax(a, b);
+    auto it = mid.find(key);
+    if (it != mid.end()) return it->second;
+    mesh::Vec3 p;
+    for (int k = 0; k < 3; ++k) p[k] = 0.5f * (m.vertices[a][k] + m.vertices[b][k]);
+    const uint32_t id = static_cast<uint32_t>(out.vertices.size());
+    out.vertices.push_back(p);
+    mid.emplace(key, id);
+    return id;
+  };
+  for (const auto& f : m.faces) {
+    const uint32_t ab = midpoint(f[0], f[1]), bc = midpoint(f[1], f[2]), ca = midpoint(f[2], f[0]);
+    out.faces.push_back({f[0], ab, ca});
+    out.faces.push_back({f[1], bc, ab});
+    out.faces.push_back({f[2], ca, bc});
+    out.faces.push_back({ab, bc, ca});
+  }
+  return out;
+}
+
+double Percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v[static_cast<size_t>(q * (v.size() - 1))];
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<std::string> solvers = {"dense", "pu"};
+  RbfOptions base;
+  int subdivide = 0, grid_res = 128, probes_n = 300;
+  std::vector<std::string> meshes;
+  std::string png_dir;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto next = [&]() -> std::string { return i + 1 < argc ? argv[++i] : ""; };
+    if (a == "--solver") solvers = absl::StrSplit(next(), ',');
+    else if (a == "--basis") base.basis = *ParseRbfBasis(next());
+    else if (a == "--lambda") base.lambda = std::stod(next());
+    else if (a == "--c") base.control_radius = std::stod(next());
+    else if (a == "--subdivide") subdivide = std::stoi(next());
+    else if (a == "--threads") base.threads = std::stoi(next());
+    else if (a == "--grid") grid_res = std::stoi(next());
+    else if (a == "--probes") probes_n = std::stoi(next());
+    else if (a == "--png") png_dir = next();
+    else if (a == "--max-vertices") base.max_vertices = std::stoul(next());
+    else if (a == "--coarse") base.pu_coarse_vertices = std::stoul(next());
+    else if (a == "--max-dense") base.max_dense_constraints = std::stoul(next());
+    else meshes.push_back(a);
+  }
+  std::printf("mesh\tvertices\tsolver\tconstraints\tblocks\tfit_wall_s\tfit_cpu_s\tmax|f|\trms|f|\t"
+              "sign_ok\tzero_set_mean%%\tzero_set_p95%%\tzero_set_max%%\teval_pts_per_s\n");
+  for (const std::string& name : meshes) {
+    std::string path = name;
+    if (name.find('/') == std::string::npos)
+      path = std::string(LIGHTBONE_SOURCE_DIR) + "/data/cgal/meshes/" + name;
+    auto loaded = mesh::LoadMeshFile(path);
+    if (!loaded.ok()) {
+      std::fprintf(stderr, "%s: %s\n", name.c_str(), loaded.status().ToString().c_str());
+      continue;
+    }
+    mesh::TriangleMesh m = *loaded;
+    for (int k = 0; k < subdivide; ++k) m = Subdivide(m);
+    const double diag = testing_util::Diagonal(m);
+    // Probes for the sign test (fixed seed).
+    const mesh::Bounds b = mesh::ComputeBounds(m);
+    const double half = 0.5 * std::max({b.max[0] - b.min[0], b.max[1] - b.min[1], b.max[2] - b.min[2]});
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> u(0, 1);
+    std::vector<std::pair<Vector3d, bool>> probes;
+    // Probes: vertices pushed 0.5-3% of the half extent along +-(area-weighted normal),
+    // kept when they are really that far from the surface; truth by winding number.
+    std::vector<Vector3d> vn(m.vertices.size(), Vector3d::Zero());
+    for (const auto& f : m.faces) {
+      const Vector3d n = (testing_util::V(m, f[1]) - testing_util::V(m, f[0]))
+                             .cross(testing_util::V(m, f[2]) - testing_util::V(m, f[0]));
+      for (uint32_t v : f) vn[v] += n;
+    }
+    std::uniform_int_distribution<size_t> pick(0, m.vertices.size() - 1);
+    for (int t = 0; static_cast<int>(probes.size()) < probes_n && t < probes_n * 20; ++t) {
+      const size_t v = pick(rng);
+      if (vn[v].norm() == 0) continue;
+      const double off = (0.005 + 0.025 * u(rng)) * half * (u(rng) < 0.5 ? -1 : 1);
+      const Vector3d p = testing_util::V(m, static_cast<uint32_t>(v)) + off * vn[v].normalized();
+      if (testing_util::DistanceToMesh(m, p) < 0.005 * half) continue;
+      probes.push_back({p, testing_util::WindingNumber(m, p) > 0.5});
+    }
+    for (const std::string& solver_name : solvers) {
+      RbfOptions o = base;
+      o.solver = *ParseRbfSolver(solver_name);
+      auto fit = FitRbf(m, o);
+      if (!fit.ok()) {
+        std::printf("%s\t%zu\t%s\t-\t-\t-\t-\t%s\n", name.c_str(), m.vertices.size(),
+                    solver_name.c_str(), fit.status().ToString().c_str());
+        continue;
+      }
+      const RbfFitStats& st = fit->stats();
+      int ok = 0;
+      for (const auto& [p, inside] : probes) ok += (fit->Value(p) > 0) == inside;
+      // Zero level set vs the mesh.
+      GridOptions g;
+      g.resolution = grid_res;
+      auto grid = SampleImplicit(*fit, g);
+      std::vector<double> dist;
+      if (grid.ok()) {
+        auto iso = ExtractIsosurface(*grid, 0.0);
+        if (iso.ok() && !iso->vertices.empty()) {
+          const size_t stride = std::max<size_t>(1, iso->vertices.size() / 3000);
+          for (size_t i = 0; i < iso->vertices.size(); i += stride)
+            dist.push_back(100 * testing_util::DistanceToMesh(m, testing_util::V(*iso, static_cast<uint32_t>(i))) / diag);
+        }
+      }
+      double mean = 0;
+      for (double d : dist) mean += d;
+      mean /= std::max<size_t>(dist.size(), 1);
+      // Throughput: 100k points in the box, f and gradient, all threads.
+      std::vector<Vector3d> pts(100000);
+      for (auto& p : pts)
+        for (int a = 0; a < 3; ++a) p[a] = b.min[a] + u(rng) * (b.max[a] - b.min[a]);
+      std::vector<double> f;
+      std::vector<Vector3d> gr;
+      const double t0 = Now();
+      fit->Evaluate(pts, &f, &gr);
+      const double eval = Now() - t0;
+      std::printf("%s\t%zu\t%s\t%zu\t%zu\t%.2f\t%.2f\t%.4f\t%.4f\t%d/%zu\t%.3f\t%.3f\t%.3f\t%.0f\n",
+                  name.c_str(), m.vertices.size(), RbfSolverName(st.solver), st.constraints,
+                  st.blocks, st.fit_seconds, st.fit_cpu_seconds, st.max_abs_surface_value,
+                  st.rms_surface_value, ok, probes.size(), mean, Percentile(dist, 0.95),
+                  Percentile(dist, 1.0), pts.size() / eval);
+      std::fflush(stdout);
+      if (!png_dir.empty()) {
+        for (int axis = 0; axis < 3; ++axis) {
+          CrossSectionOptions cs;
+          cs.axis = axis;
+          cs.size = 384;
+          auto png = RenderCrossSectionPng(*fit, cs);
+          if (!png.ok()) continue;
+          const std::string base = name.substr(name.find_last_of('/') + 1);
+          FILE* out = std::fopen((png_dir + "/" + base + "." + solver_name + ".axis" +
+                                  std::to_string(axis) + ".png").c_str(), "wb");
+          if (out) {
+            std::fwrite(png->data(), 1, png->size(), out);
+            std::fclose(out);
+          }
+        }
+      }
+    }
+  }
+  return 0;
+}

@@ -1,0 +1,6 @@
+lightbone_add_test(NAME implicit_rbf_test SRCS rbf_test.cc
+  DEPS lightbone_implicit lightbone_mesh lightbone_test_util)
+lightbone_add_test(NAME implicit_marching_cubes_test SRCS marching_cubes_test.cc
+  DEPS lightbone_implicit lightbone_mesh lightbone_test_util)
+lightbone_add_test(NAME implicit_sampling_test SRCS sampling_test.cc
+  DEPS lightbone_implicit lightbone_mesh lightbone_test_util opencv_imgcodecs)

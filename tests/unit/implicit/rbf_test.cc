@@ -1,0 +1,295 @@
+#include "common/implicit/rbf.h"
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "common/mesh/mesh_io.h"
+#include "gtest/gtest.h"
+#include "tests/unit/implicit/geometry_util.h"
+#include "tests/util/test_data.h"
+
+namespace lightbone::implicit {
+namespace {
+
+using Eigen::Vector3d;
+using testing_util::DistanceToMesh;
+using testing_util::V;
+using testing_util::WindingNumber;
+
+mesh::TriangleMesh Load(const std::string& name) {
+  auto m = mesh::LoadMeshFile(lightbone::testing::CgalMesh(name));
+  EXPECT_TRUE(m.ok()) << m.status() << " " << lightbone::testing::MissingDataHint(lightbone::testing::CgalMesh(name));
+  return m.ok() ? *m : mesh::TriangleMesh{};
+}
+
+// Random points of the mesh's bounding box at least `min_dist` (world) from the surface,
+// with their inside/outside truth from the winding number.
+struct Probe {
+  Vector3d p;
+  bool inside;
+};
+std::vector<Probe> BoxProbes(const mesh::TriangleMesh& m, int count, double min_dist, double max_dist,
+                             unsigned seed) {
+  const mesh::Bounds b = mesh::ComputeBounds(m);
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::vector<Probe> out;
+  for (int tries = 0; static_cast<int>(out.size()) < count && tries < count * 200; ++tries) {
+    Vector3d p;
+    for (int a = 0; a < 3; ++a) p[a] = b.min[a] + u(rng) * (b.max[a] - b.min[a]);
+    const double d = DistanceToMesh(m, p);
+    if (d < min_dist || d > max_dist) continue;
+    out.push_back({p, WindingNumber(m, p) > 0.5});
+  }
+  return out;
+}
+
+double FrameUnit(const RbfImplicit& f) { return 1.0 / f.frame().scale; }
+
+TEST(RbfTest, DensePigInterpolatesAndSignsInsidePositive) {
+  const mesh::TriangleMesh pig = Load("pig.off");
+  RbfOptions o;
+  o.solver = RbfSolver::kDense;
+  auto fit = FitRbf(pig, o);
+  ASSERT_TRUE(fit.ok()) << fit.status();
+  EXPECT_EQ(fit->stats().solver, RbfSolver::kDense);
+  EXPECT_EQ(fit->stats().constraints, fit->stats().vertices_used + fit->stats().normal_constraints);
+  // h = 0 at the vertices, h = 1 at the normal constraints, up to the regularization
+  // (lambda = 1e-4 against w(0) = 1/c = 10 leaves residuals below a tenth of h).
+  EXPECT_LT(fit->stats().max_abs_surface_value, 0.1);
+  EXPECT_NEAR(fit->stats().mean_normal_value, 1.0, 0.05);
+  for (size_t i = 0; i < pig.vertices.size(); i += 7) {
+    EXPECT_LT(std::abs(fit->Value(V(pig, static_cast<uint32_t>(i)))), 0.1) << "vertex " << i;
+  }
+  // Near the surface (between 0.5% and 3% of the frame from it) the sign follows the
+  // winding-number truth: f > 0 inside, f < 0 outside.
+  const double unit = FrameUnit(*fit);
+  const auto probes = BoxProbes(pig, 300, 0.005 * unit, 0.03 * unit, 1);
+  ASSERT_GT(probes.size(), 200u);
+  int agree = 0;
+  for (const Probe& q : probes) agree += (fit->Value(q.p) > 0) == q.inside;
+  // The coarse pig (468 vertices) has long triangles the RBF surface bulges across; a few
+  // probes close to those fall on the wrong side.
+  EXPECT_GE(agree, static_cast<int>(0.93 * probes.size())) << agree << "/" << probes.size();
+}
+
+TEST(RbfTest, EveryBasisSeparatesInsideFromOutsideOnHand) {
+  const mesh::TriangleMesh hand = Load("hand.off");
+  for (RbfBasis basis : {RbfBasis::kThinPlate, RbfBasis::kGaussian, RbfBasis::kInverseMultiquadric}) {
+    RbfOptions o;
+    o.basis = basis;
+    o.solver = RbfSolver::kDense;
+    auto fit = FitRbf(hand, o);
+    ASSERT_TRUE(fit.ok()) << RbfBasisName(basis) << ": " << fit.status();
+    EXPECT_LT(fit->stats().rms_surface_value, 0.05) << RbfBasisName(basis);
+    const double unit = FrameUnit(*fit);
+    const auto probes = BoxProbes(hand, 150, 0.01 * unit, 0.03 * unit, 2);
+    int agree = 0;
+    for (const Probe& q : probes) agree += (fit->Value(q.p) > 0) == q.inside;
+    // Gaussian, the most local basis, leaves the most probes between fingers on the wrong
+    // side; >= 90% for every basis.
+    EXPECT_GE(agree, static_cast<int>(0.90 * probes.size()))
+        << RbfBasisName(basis) << " " << agree << "/" << probes.size();
+  }
+}
+
+// Central differences of Value against Gradient, for both solvers and every basis.
+void CheckGradient(const RbfImplicit& f, const mesh::TriangleMesh& m, const char* what) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-0.9, 0.9);
+  const double h = 1e-5 / f.frame().scale;
+  int checked = 0;
+  for (int i = 0; i < 60; ++i) {
+    // Points near vertices (where the field varies most) and in the box.
+    Vector3d p = (i % 2 == 0) ? V(m, static_cast<uint32_t>((i * 37) % m.vertices.size())) +
+                                    Vector3d(u(rng), u(rng), u(rng)) * 0.03 / f.frame().scale
+                              : f.frame().ToWorld(Vector3d(u(rng), u(rng), u(rng)));
+    const Vector3d g = f.Gradient(p);
+    Vector3d fd;
+    for (int a = 0; a < 3; ++a) {
+      Vector3d e = Vector3d::Zero();
+      e[a] = h;
+      fd[a] = (f.Value(p + e) - f.Value(p - e)) / (2 * h);
+    }
+    EXPECT_LT((g - fd).norm(), 1e-4 * std::max(1.0, g.norm())) << what << " at " << p.transpose();
+    Vector3d g2;
+    EXPECT_NEAR(f.ValueAndGradient(p, &g2), f.Value(p), 1e-9 * std::max(1.0, std::abs(f.Value(p))));
+    EXPECT_LT((g2 - g).norm(), 1e-9 * std::max(1.0, g.norm()));
+    ++checked;
+  }
+  EXPECT_EQ(checked, 60);
+}
+
+TEST(RbfTest, GradientMatchesFiniteDifferences) {
+  const mesh::TriangleMesh hand = Load("pig.off");
+  for (RbfSolver solver : {RbfSolver::kDense, RbfSolver::kPartitionOfUnity}) {
+    for (RbfBasis basis : {RbfBasis::kThinPlate, RbfBasis::kGaussian, RbfBasis::kInverseMultiquadric}) {
+      RbfOptions o;
+      o.basis = basis;
+      o.solver = solver;
+      auto fit = FitRbf(hand, o);
+      ASSERT_TRUE(fit.ok()) << fit.status();
+      CheckGradient(*fit, hand,
+                    (std::string(RbfSolverName(solver)) + "/" + RbfBasisName(basis)).c_str());
+    }
+  }
+}
+
+TEST(RbfTest, PartitionOfUnityAgreesWithDenseNearTheSurface) {
+  const mesh::TriangleMesh hand = Load("hand.off");
+  RbfOptions dense_o;
+  dense_o.solver = RbfSolver::kDense;
+  RbfOptions pu_o;
+  pu_o.solver = RbfSolver::kPartitionOfUnity;
+  auto dense = FitRbf(hand, dense_o);
+  auto pu = FitRbf(hand, pu_o);
+  ASSERT_TRUE(dense.ok() && pu.ok());
+  EXPECT_EQ(pu->stats().solver, RbfSolver::kPartitionOfUnity);
+  EXPECT_GT(pu->stats().blocks, 8u);
+  EXPECT_LT(pu->stats().max_abs_surface_value, 0.05);
+  EXPECT_NEAR(pu->stats().mean_normal_value, 1.0, 0.05);
+  // Both zero sets lie on the mesh: at points 1-3% of the frame from the surface the two
+  // fits have the same sign, and the sign of the winding-number truth.
+  const double unit = FrameUnit(*dense);
+  const auto probes = BoxProbes(hand, 200, 0.01 * unit, 0.03 * unit, 4);
+  int agree = 0, truth_pu = 0;
+  for (const Probe& q : probes) {
+    const double a = dense->Value(q.p), b = pu->Value(q.p);
+    agree += (a > 0) == (b > 0);
+    truth_pu += (b > 0) == q.inside;
+  }
+  EXPECT_GE(agree, static_cast<int>(0.95 * probes.size())) << agree << "/" << probes.size();
+  EXPECT_GE(truth_pu, static_cast<int>(0.93 * probes.size())) << truth_pu << "/" << probes.size();
+}
+
+TEST(RbfTest, PartitionOfUnityBlendIsContinuousAcrossLeaves) {
+  const mesh::TriangleMesh bull = Load("bull.off");
+  RbfOptions o;
+  o.solver = RbfSolver::kPartitionOfUnity;
+  auto fit = FitRbf(bull, o);
+  ASSERT_TRUE(fit.ok()) << fit.status();
+  EXPECT_GT(fit->stats().blocks, 100u);
+  // Along a line through the whole box, consecutive samples 1e-4 of the frame apart differ
+  // by no more than the gradient allows (no jump at a support-ball boundary).
+  const Vector3d a = fit->frame().ToWorld(Vector3d(-1.2, -0.3, 0.1));
+  const Vector3d b = fit->frame().ToWorld(Vector3d(1.2, 0.25, -0.05));
+  const int n = 20000;
+  std::vector<Vector3d> pts(n + 1);
+  for (int i = 0; i <= n; ++i) pts[i] = a + (b - a) * (static_cast<double>(i) / n);
+  std::vector<double> f;
+  std::vector<Vector3d> g;
+  fit->Evaluate(pts, &f, &g);
+  const Vector3d step = (b - a) / n;
+  for (int i = 0; i < n; ++i) {
+    const double predicted = 0.5 * (g[i] + g[i + 1]).dot(step);
+    ASSERT_NEAR(f[i + 1] - f[i], predicted, 1e-3 + 0.05 * std::abs(predicted)) << "sample " << i;
+  }
+}
+
+TEST(RbfTest, BatchedEvaluationEqualsSingleCalls) {
+  const mesh::TriangleMesh pig = Load("pig.off");
+  RbfOptions o;
+  o.threads = 2;
+  auto fit = FitRbf(pig, o);
+  ASSERT_TRUE(fit.ok());
+  std::vector<Vector3d> pts;
+  for (size_t i = 0; i < pig.vertices.size(); ++i) pts.push_back(V(pig, static_cast<uint32_t>(i)) * 0.97);
+  std::vector<double> f;
+  std::vector<Vector3d> g;
+  fit->Evaluate(pts, &f, &g, 2);
+  ASSERT_EQ(f.size(), pts.size());
+  for (size_t i = 0; i < pts.size(); i += 11) {
+    // The value-only and value+gradient kernel loops round differently (last digits).
+    EXPECT_NEAR(f[i], fit->Value(pts[i]), 1e-9 * std::max(1.0, std::abs(f[i])));
+    EXPECT_EQ(g[i], fit->Gradient(pts[i]));
+  }
+  std::vector<double> only_f;
+  fit->Evaluate(pts, &only_f, nullptr, 2);
+  ASSERT_EQ(only_f.size(), f.size());
+  for (size_t i = 0; i < f.size(); ++i) EXPECT_NEAR(only_f[i], fit->Value(pts[i]), 1e-12);
+}
+
+TEST(RbfTest, WindingDoesNotChangeTheSign) {
+  mesh::TriangleMesh pig = Load("pig.off");
+  mesh::TriangleMesh flipped = pig;
+  for (auto& face : flipped.faces) std::swap(face[1], face[2]);
+  auto a = FitRbf(pig, {});
+  auto b = FitRbf(flipped, {});
+  ASSERT_TRUE(a.ok() && b.ok());
+  const Vector3d centre = a->frame().centre;
+  for (size_t i = 0; i < pig.vertices.size(); i += 13) {
+    // A point 2% of the way from the vertex towards the box centre.
+    const Vector3d p = V(pig, static_cast<uint32_t>(i)) * 0.98 + centre * 0.02;
+    EXPECT_NEAR(a->Value(p), b->Value(p), 1e-9);
+  }
+}
+
+TEST(RbfTest, SubsamplingKeepsAtMostMaxVertices) {
+  const mesh::TriangleMesh bull = Load("bull.off");
+  RbfOptions o;
+  o.max_vertices = 800;
+  o.solver = RbfSolver::kDense;
+  auto fit = FitRbf(bull, o);
+  ASSERT_TRUE(fit.ok()) << fit.status();
+  EXPECT_LE(fit->stats().vertices_used, 800u);
+  EXPECT_GT(fit->stats().vertices_used, 400u);
+}
+
+TEST(RbfTest, BadInput) {
+  mesh::TriangleMesh empty;
+  EXPECT_EQ(FitRbf(empty, {}).status().code(), absl::StatusCode::kInvalidArgument);
+  const mesh::TriangleMesh pig = Load("pig.off");
+  mesh::TriangleMesh nan = pig;
+  nan.vertices[5][1] = std::nanf("");
+  EXPECT_EQ(FitRbf(nan, {}).status().code(), absl::StatusCode::kInvalidArgument);
+  mesh::TriangleMesh bad_index = pig;
+  bad_index.faces[3][2] = 100000;
+  EXPECT_EQ(FitRbf(bad_index, {}).status().code(), absl::StatusCode::kInvalidArgument);
+  mesh::TriangleMesh point;
+  point.vertices = {{1, 1, 1}, {1, 1, 1}, {1, 1, 1}};
+  point.faces = {{0, 1, 2}};
+  auto s = FitRbf(point, {});
+  EXPECT_EQ(s.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(s.status().message().find("extent"), std::string::npos) << s.status();
+  for (auto mutate : std::vector<std::function<void(RbfOptions*)>>{
+           [](RbfOptions* o) { o->lambda = -1; },
+           [](RbfOptions* o) { o->control_radius = std::nan(""); },
+           [](RbfOptions* o) { o->normal_offset = 0; },
+           [](RbfOptions* o) { o->pu_max_points = 1; },
+           [](RbfOptions* o) { o->threads = -3; }}) {
+    RbfOptions o;
+    mutate(&o);
+    EXPECT_EQ(FitRbf(pig, o).status().code(), absl::StatusCode::kInvalidArgument);
+  }
+  RbfOptions dense;
+  dense.solver = RbfSolver::kDense;
+  dense.max_dense_constraints = 500;
+  EXPECT_EQ(FitRbf(pig, dense).status().code(), absl::StatusCode::kResourceExhausted);
+  EXPECT_EQ(ParseRbfBasis("cubic").status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(*ParseRbfBasis("TPS"), RbfBasis::kThinPlate);
+  EXPECT_EQ(*ParseRbfSolver("scalable"), RbfSolver::kPartitionOfUnity);
+}
+
+TEST(RbfTest, CancellationStopsTheFit) {
+  const mesh::TriangleMesh bull = Load("bull.off");
+  int calls = 0;
+  auto cancel_later = [&](double, std::string_view) { return ++calls < 3; };
+  RbfOptions o;
+  o.solver = RbfSolver::kPartitionOfUnity;
+  EXPECT_EQ(FitRbf(bull, o, cancel_later).status().code(), absl::StatusCode::kCancelled);
+  double last = -1;
+  bool monotone = true;
+  auto record = [&](double f, std::string_view) {
+    monotone = monotone && f >= last;
+    last = f;
+    return true;
+  };
+  ASSERT_TRUE(FitRbf(bull, o, record).ok());
+  EXPECT_TRUE(monotone);
+  EXPECT_DOUBLE_EQ(last, 1.0);
+}
+
+}  // namespace
+}  // namespace lightbone::implicit
