@@ -197,7 +197,7 @@ absl::StatusOr<SurfaceDistance> MeasureSurfaceDistance(const mesh::TriangleMesh&
   };
   const std::vector<Triangle> ta = triangles(a), tb = triangles(b);
   auto one_way = [&](const std::vector<Triangle>& from, const std::vector<Triangle>& to,
-                     double* max_d) {
+                     double* max_d, double* q) {
     Tree tree(to.begin(), to.end());
     tree.accelerate_distance_queries();
     std::vector<double> cum(from.size());
@@ -209,6 +209,7 @@ absl::StatusOr<SurfaceDistance> MeasureSurfaceDistance(const mesh::TriangleMesh&
     std::mt19937 rng(7);
     std::uniform_real_distribution<double> u(0, 1);
     double sum = 0;
+    std::vector<double> ds(samples);
     for (int s = 0; s < samples; ++s) {
       const double x = u(rng) * total;
       const size_t i = std::min(size_t(std::lower_bound(cum.begin(), cum.end(), x) - cum.begin()),
@@ -222,14 +223,26 @@ absl::StatusOr<SurfaceDistance> MeasureSurfaceDistance(const mesh::TriangleMesh&
       const Point p = t[0] + r1 * (t[1] - t[0]) + r2 * (t[2] - t[0]);
       const double d = std::sqrt(tree.squared_distance(p));
       sum += d;
+      ds[s] = d;
       *max_d = std::max(*max_d, d);
     }
+    std::sort(ds.begin(), ds.end());
+    q[0] = ds[samples / 2];
+    q[1] = ds[size_t(0.9 * (samples - 1))];
+    q[2] = ds[size_t(0.99 * (samples - 1))];
     return sum / samples;
   };
   SurfaceDistance r;
   double max_d = 0;
-  r.a_to_b_mean = one_way(ta, tb, &max_d);
-  r.b_to_a_mean = one_way(tb, ta, &max_d);
+  double qa[3], qb[3];
+  r.a_to_b_mean = one_way(ta, tb, &max_d, qa);
+  r.b_to_a_mean = one_way(tb, ta, &max_d, qb);
+  r.a_to_b_p50 = qa[0];
+  r.a_to_b_p90 = qa[1];
+  r.a_to_b_p99 = qa[2];
+  r.b_to_a_p50 = qb[0];
+  r.b_to_a_p90 = qb[1];
+  r.b_to_a_p99 = qb[2];
   r.chamfer = 0.5 * (r.a_to_b_mean + r.b_to_a_mean);
   r.hausdorff = max_d;
   return r;

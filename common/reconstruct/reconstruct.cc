@@ -211,7 +211,7 @@ absl::StatusOr<ReconstructResult> Reconstruct(const std::vector<Scan>& scans,
       result.low_confidence = true;
     }
   }
-  const double fvoxel = opt.feature_voxel > 0 ? opt.feature_voxel : 2.5 * spacing;
+  const double fvoxel = opt.feature_voxel > 0 ? opt.feature_voxel : 3.5 * spacing;
   const double icp_voxel = 1.2 * spacing;
   for (int i = 0; i < n; ++i) {
     Work& w = work[i];
@@ -458,7 +458,7 @@ absl::StatusOr<ReconstructResult> Reconstruct(const std::vector<Scan>& scans,
       hi = hi.cwiseMax(q);
     }
   }
-  const double voxel = opt.voxel_size > 0 ? opt.voxel_size : 0.7 * spacing;
+  const double voxel = opt.voxel_size > 0 ? opt.voxel_size : spacing;
   result.voxel_size = voxel;
   if (opt.method == Method::kTsdf) {
     std::vector<DepthImage> virtual_images;
@@ -480,7 +480,7 @@ absl::StatusOr<ReconstructResult> Reconstruct(const std::vector<Scan>& scans,
     }
     TsdfOptions topt;
     topt.voxel = voxel;
-    topt.truncation = opt.truncation > 0 ? opt.truncation : 4 * voxel;
+    topt.truncation = opt.truncation > 0 ? opt.truncation : 2 * voxel;
     topt.carve = opt.fill_holes;
     LB_ASSIGN_OR_RETURN(VoxelGrid grid, IntegrateTsdf(views, lo, hi, topt));
     timer.Lap("tsdf");

@@ -100,9 +100,9 @@ struct ReconstructOptions {
   // TSDF voxel edge (and the Poisson output's target spacing); 0 = chosen from the data
   // (the median point spacing of the scans).
   double voxel_size = 0;
-  // Voxel of the downsampled clouds for features; 0 = 2.5 x the median point spacing.
+  // Voxel of the downsampled clouds for features; 0 = 3.5 x the median point spacing.
   double feature_voxel = 0;
-  // TSDF truncation distance; 0 = 4 voxels.
+  // TSDF truncation distance; 0 = 2 voxels.
   double truncation = 0;
   // Close holes: the TSDF treats unobserved space behind surfaces as inside (space
   // carving) so the isosurface closes over holes; remaining mesh holes are filled.
@@ -177,6 +177,8 @@ struct SurfaceDistance {
   double chamfer = 0;
   double a_to_b_mean = 0, b_to_a_mean = 0;
   double hausdorff = 0;
+  double a_to_b_p50 = 0, a_to_b_p90 = 0, a_to_b_p99 = 0;  // quantiles of a's samples
+  double b_to_a_p50 = 0, b_to_a_p90 = 0, b_to_a_p99 = 0;
 };
 absl::StatusOr<SurfaceDistance> MeasureSurfaceDistance(const mesh::TriangleMesh& a,
                                                        const mesh::TriangleMesh& b,

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <numeric>
+#include <limits>
 #include <random>
 
 #include <Eigen/Dense>
@@ -239,18 +240,36 @@ CoarseResult CoarseAlign(const Cloud& source, const std::vector<Eigen::Matrix<fl
   CoarseResult result;
   const int ns = int(source.size()), nt = int(target.size());
   if (ns < 3 || nt < 3) return result;
-  // Feature distances by one matrix product: |a|^2 + |b|^2 - 2 a.b.
+  // Feature distances by matrix products over blocks of source rows:
+  // |a|^2 + |b|^2 - 2 a.b; row and column minima in one contiguous pass.
   Eigen::MatrixXf a(33, ns), b(33, nt);
   for (int i = 0; i < ns; ++i) a.col(i) = fs[i];
   for (int j = 0; j < nt; ++j) b.col(j) = ft[j];
   const Eigen::VectorXf an = a.colwise().squaredNorm().transpose();
-  const Eigen::RowVectorXf bn = b.colwise().squaredNorm();
-  Eigen::MatrixXf d = -2.f * (a.transpose() * b);
-  d.colwise() += an;
-  d.rowwise() += bn;
-  std::vector<int> best_t(ns), best_s(nt);
-  for (int i = 0; i < ns; ++i) d.row(i).minCoeff(&best_t[i]);
-  for (int j = 0; j < nt; ++j) d.col(j).minCoeff(&best_s[j]);
+  const Eigen::VectorXf bn = b.colwise().squaredNorm().transpose();
+  std::vector<int> best_t(ns, 0), best_s(nt, 0);
+  std::vector<float> row_min(ns, std::numeric_limits<float>::max());
+  std::vector<float> col_min(nt, std::numeric_limits<float>::max());
+  constexpr int kBlock = 256;
+  Eigen::MatrixXf d;
+  for (int i0 = 0; i0 < ns; i0 += kBlock) {
+    const int bs = std::min(kBlock, ns - i0);
+    d.noalias() = a.middleCols(i0, bs).transpose() * b;  // bs x nt, column-major
+    for (int j = 0; j < nt; ++j) {
+      const float* col = d.data() + size_t(j) * bs;
+      for (int r = 0; r < bs; ++r) {
+        const float dist = an[i0 + r] + bn[j] - 2.f * col[r];
+        if (dist < row_min[i0 + r]) {
+          row_min[i0 + r] = dist;
+          best_t[i0 + r] = j;
+        }
+        if (dist < col_min[j]) {
+          col_min[j] = dist;
+          best_s[j] = i0 + r;
+        }
+      }
+    }
+  }
   std::vector<std::pair<int, int>> matches;
   for (int i = 0; i < ns; ++i) {
     if (best_s[best_t[i]] == i) matches.emplace_back(i, best_t[i]);

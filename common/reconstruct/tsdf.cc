@@ -18,7 +18,7 @@ namespace {
 // neighbourhood restricted to depths within `max_dz` of the centre, toward the camera).
 struct PixelGeometry {
   std::vector<Eigen::Vector3f> points, normals;
-  std::vector<uint8_t> near_valid;  // no return but within 2 px of a return
+  std::vector<uint8_t> near_valid;  // no return but next to a return (8-neighbourhood)
 };
 
 PixelGeometry ComputePixelGeometry(const DepthImage& im, float max_dz) {
@@ -43,8 +43,11 @@ PixelGeometry ComputePixelGeometry(const DepthImage& im, float max_dz) {
       const float z = im.depth[id];
       if (z <= 0) {
         bool near = false;
-        for (int dv = -2; dv <= 2 && !near; ++dv) {
-          for (int du = -2; du <= 2 && !near; ++du) {
+        // A no-return pixel next to a return is unknown (grazing drop-outs at the
+        // silhouette, which must not carve the object); farther ones see empty space.
+        constexpr int kR = 1;
+        for (int dv = -kR; dv <= kR && !near; ++dv) {
+          for (int du = -kR; du <= kR && !near; ++du) {
             const int uu = u + du, vv = v + dv;
             if (uu >= 0 && vv >= 0 && uu < w && vv < h && im.depth[size_t(vv) * w + uu] > 0) {
               near = true;

@@ -6,7 +6,7 @@
 // ground-truth pose), Chamfer / Hausdorff distance to gt.ply (point-to-surface, 200k area
 // samples per side, relative to gt's bounding-box diagonal), and the closed / manifold /
 // self-intersection checks, for TSDF and Poisson.
-// Usage: lightbone-bench-reconstruct [--dir DIR] [--method tsdf|poisson|both] [--voxel V]
+// Usage: lightbone-bench-reconstruct [--dir DIR] [--method tsdf|poisson|both] [--voxel V] [--trunc T]
 //        [--samples N] [--out PREFIX] [--json]
 #include <sys/resource.h>
 #include <time.h>
@@ -47,7 +47,7 @@ int main(int argc, char** argv) {
   std::string dir = std::string(LIGHTBONE_SOURCE_DIR) + "/../shared/data/scans/armadillo";
   if (const char* s = std::getenv("LIGHTBONE_SHARED")) dir = std::string(s) + "/data/scans/armadillo";
   std::string method = "both", out;
-  double voxel = 0;
+  double voxel = 0, trunc = 0;
   int samples = 200000;
   bool json = false;
   for (int i = 1; i < argc; ++i) {
@@ -62,6 +62,7 @@ int main(int argc, char** argv) {
     if (a == "--dir") dir = next();
     else if (a == "--method") method = next();
     else if (a == "--voxel") voxel = std::stod(next());
+    else if (a == "--trunc") trunc = std::stod(next());
     else if (a == "--samples") samples = std::stoi(next());
     else if (a == "--out") out = next();
     else if (a == "--json") json = true;
@@ -113,6 +114,7 @@ int main(int argc, char** argv) {
     reconstruct::ReconstructOptions opt;
     opt.method = m == "tsdf" ? reconstruct::Method::kTsdf : reconstruct::Method::kPoisson;
     opt.voxel_size = voxel;
+    opt.truncation = trunc;
     const double c0 = ProcessCpuS(), w0 = WallS();
     auto r = reconstruct::Reconstruct(*scans, opt);
     const double cpu = ProcessCpuS() - c0 + load_cpu, wall = WallS() - w0 + load_wall;
@@ -174,6 +176,10 @@ int main(int argc, char** argv) {
         mr["recon_to_gt_pct"] = 100 * d->a_to_b_mean / diag;
         mr["gt_to_recon_pct"] = 100 * d->b_to_a_mean / diag;
         mr["hausdorff_pct"] = 100 * d->hausdorff / diag;
+        mr["recon_to_gt_p50_p90_p99_pct"] = {100 * d->a_to_b_p50 / diag, 100 * d->a_to_b_p90 / diag,
+                                             100 * d->a_to_b_p99 / diag};
+        mr["gt_to_recon_p50_p90_p99_pct"] = {100 * d->b_to_a_p50 / diag, 100 * d->b_to_a_p90 / diag,
+                                             100 * d->b_to_a_p99 / diag};
       }
       if (!out.empty()) (void)mesh::SavePly(aligned, out + "_" + m + ".ply");
     }
@@ -211,6 +217,10 @@ int main(int argc, char** argv) {
         std::printf("  chamfer %.4f %% of diag (recon->gt %.4f, gt->recon %.4f), hausdorff %.3f %%\n",
                     mr["chamfer_pct"].get<double>(), mr["recon_to_gt_pct"].get<double>(),
                     mr["gt_to_recon_pct"].get<double>(), mr["hausdorff_pct"].get<double>());
+      if (mr.contains("recon_to_gt_p50_p90_p99_pct"))
+        std::printf("  quantiles p50/p90/p99 (%% of diag): recon->gt %s, gt->recon %s\n",
+                    mr["recon_to_gt_p50_p90_p99_pct"].dump().c_str(),
+                    mr["gt_to_recon_p50_p90_p99_pct"].dump().c_str());
       for (const auto& w : mr["warnings"]) std::printf("  warning: %s\n", w.get<std::string>().c_str());
     }
   }
