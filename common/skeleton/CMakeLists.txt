@@ -1,10 +1,13 @@
 # lightbone_skeleton: skeleton types, exports (JSON, Maya ASCII, OBJ, PNG), quality measures
 # (Appendix B error, inside fraction, cycles vs genus) and the RBF skeleton of Ma et al.
-# The exports and measures build now; the RBF skeleton joins once lightbone_implicit exists.
-add_library(lightbone_skeleton INTERFACE)
-target_include_directories(lightbone_skeleton INTERFACE ${PROJECT_SOURCE_DIR})
-target_link_libraries(lightbone_skeleton INTERFACE lightbone_mesh Eigen3::Eigen
-  absl::status absl::statusor)
+# CGAL (AABB tree, Side_of_triangle_mesh) is confined to mesh_query.cc.
+add_library(lightbone_skeleton export.cc quality.cc mesh_query.cc rbf_skeleton.cc snake.cc)
+target_include_directories(lightbone_skeleton PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(lightbone_skeleton
+  PUBLIC lightbone_mesh lightbone_implicit Eigen3::Eigen absl::status absl::statusor
+  PRIVATE CGAL::CGAL nlohmann_json::nlohmann_json opencv_imgcodecs opencv_imgproc
+          absl::strings absl::str_format Threads::Threads)
+target_compile_options(lightbone_skeleton PRIVATE -O3 -fno-math-errno)
 
 # The Domain Connected Graph skeleton (helper "dcg").
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/dcg.cmake)

@@ -364,6 +364,10 @@ absl::StatusOr<Skeleton> ExtractDcgSkeleton(const mesh::TriangleMesh& mesh,
     return absl::InvalidArgumentError("no Voronoi pole lies inside the mesh: is it closed and "
                                       "consistently oriented (outward normals)?");
   }
+  // Priority (radius, domain distance, separation angle), lexicographic: the radius
+  // decides, the others break ties. (Comparing radii coarsely, so that the domain
+  // distance decides more often, made the result depend on rounding noise: the
+  // farthest-point sources of the scale function move with it.)
   std::sort(candidates.begin(), candidates.end(), [](const Ball& x, const Ball& y) {
     return std::tie(x.radius, x.domain_distance, x.separation) >
            std::tie(y.radius, y.domain_distance, y.separation);
@@ -744,31 +748,71 @@ absl::StatusOr<Skeleton> ExtractDcgSkeleton(const mesh::TriangleMesh& mesh,
       }
       line.swap(next);
     }
-    // Dense output and the final inside check.
+    // Dense output and the final inside check. Every output point is inside at distance
+    // d_i > 0 from the surface, and consecutive points are at most d_i + d_{i+1} apart,
+    // so each segment lies in the union of two inside balls: the whole polyline (and any
+    // resampling of it) is inside.
     std::vector<Vector3d> dense = Resample(line, 0.25 * spacing, 2000);
     const double r_end = std::max(1e-9 * diagonal,
                                   std::min(balls[node_ball[link.a]].radius,
                                            balls[node_ball[link.b]].radius));
-    for (size_t j = 1; j + 1 < dense.size(); ++j) {
-      if (oracle.Inside(dense[j])) continue;
-      ++stats->moved_inside;
+    const double margin = 1e-3 * r_end;
+    // Returns the point's distance after moving it inside if needed (0 if it failed).
+    auto make_inside = [&](Vector3d* p) {
       Vector3d closest;
       uint32_t face = 0;
-      oracle.Distance(dense[j], &closest, &face);
-      bool fixed = false;
-      for (double delta = 0.05 * r_end; delta <= r_end && !fixed; delta *= 2) {
+      double d = oracle.Distance(*p, &closest, &face);
+      if (d >= margin && oracle.Inside(*p)) return d;
+      ++stats->moved_inside;
+      for (double delta = 0.005 * r_end; delta <= 1.01 * r_end; delta *= 1.5) {
         const Vector3d q = closest - delta * face_normal[face];
-        if (oracle.Inside(q)) {
-          dense[j] = q;
-          fixed = true;
+        const double dq = oracle.Distance(q);
+        if (dq >= 0.5 * delta && oracle.Inside(q)) {
+          *p = q;
+          return dq;
         }
       }
-      if (!fixed) {
-        dense[j] = (dense[j] - dense.front()).norm() < (dense[j] - dense.back()).norm()
-                       ? dense.front()
-                       : dense.back();
+      return 0.0;
+    };
+    std::vector<double> dist(dense.size());
+    dist.front() = oracle.Distance(dense.front());
+    dist.back() = oracle.Distance(dense.back());
+    std::vector<char> ok(dense.size(), 1);
+    for (size_t j = 1; j + 1 < dense.size(); ++j) {
+      dist[j] = make_inside(&dense[j]);
+      ok[j] = dist[j] > 0;
+    }
+    std::vector<Vector3d> covered{dense.front()};
+    std::vector<double> covered_d{dist.front()};
+    for (size_t j = 1; j < dense.size(); ++j) {
+      if (!ok[j]) continue;  // could not be moved inside: dropped
+      // Bisect the segment from the last kept point until covered (bounded depth).
+      std::vector<std::tuple<Vector3d, double, int>> todo{{dense[j], dist[j], 0}};
+      while (!todo.empty()) {
+        auto [q, dq, depth] = todo.back();
+        const Vector3d p = covered.back();
+        const double dp = covered_d.back();
+        if ((q - p).norm() <= dp + dq || depth >= 10) {
+          if ((q - p).norm() > dp + dq) ++stats->uncovered_segments;
+          covered.push_back(q);
+          covered_d.push_back(dq);
+          todo.pop_back();
+          continue;
+        }
+        Vector3d m = 0.5 * (p + q);
+        const double dm = make_inside(&m);
+        if (dm <= 0) {
+          ++stats->uncovered_segments;
+          covered.push_back(q);  // give up on this piece (bounded work)
+          covered_d.push_back(dq);
+          todo.pop_back();
+          continue;
+        }
+        todo.emplace_back(m, dm, depth + 1);
+        std::get<2>(todo[todo.size() - 2]) = depth + 1;
       }
     }
+    dense.swap(covered);
     SkeletonEdge edge;
     edge.a = out_index[link.a];
     edge.b = out_index[link.b];

@@ -119,6 +119,7 @@ struct DcgStats {
   int genus = 0;
   int cycles = 0;
   int moved_inside = 0;        // polyline samples moved back inside in the final check
+  int uncovered_segments = 0;  // output segments not proven inside (0 expected)
 };
 
 // InvalidArgument: invalid mesh (mesh::Validate), degenerate (no extent / no interior)

@@ -19,11 +19,13 @@ namespace lightbone::skeleton {
 //  "edges": [{"a": 0, "b": 3, "polyline": [[x, y, z], ...]}, ...]}
 std::string SkeletonToJson(const Skeleton& skeleton);
 
-// Maya ASCII 2008-style scene: one `createNode joint -n "lb_<type>_<id>"` per node with
-// `-p` naming its parent in a breadth-first spanning tree of the skeleton graph (one root
-// per connected component: the joint of highest degree, else node 0 of the component);
-// `.t` is the translation relative to the parent (absolute for a root); `.radi` the
-// node's radius. Edges the spanning tree leaves out (cycles) are listed as comments.
+// Maya ASCII 2008-style scene: one `createNode joint -n "<type>_<id>"` per node (type
+// end | joint | connection) with `-p` naming its parent in a breadth-first spanning tree
+// of the skeleton graph (one root per connected component: its node of highest degree);
+// between a parent and a child, up to 6 joints "seg_<edge>_<k>" follow the edge's
+// polyline so the bones keep its shape. `.t` is the translation relative to the parent
+// (absolute for a root), `.radi` the node's radius. Edges the spanning tree leaves out
+// (cycles) are listed as comments "// cycle edge <a> <b>".
 std::string SkeletonToMayaAscii(const Skeleton& skeleton);
 
 // Wavefront OBJ: every node as a vertex ("v x y z", node i is vertex i+1), then each
@@ -31,12 +33,13 @@ std::string SkeletonToMayaAscii(const Skeleton& skeleton);
 // its polyline (endpoints are the node vertices). A comment line names the node types.
 std::string SkeletonToObj(const Skeleton& skeleton);
 
-// PNG (size x size) of the mesh drawn semi-transparent (depth-shaded grey, alpha ~0.3)
-// with the skeleton's polylines over it in red and the nodes as discs (end: blue,
-// joint: green, connection: small orange), from two views side by side (front and side,
-// an orthographic projection along the mesh's two least-extended principal axes so
-// limbs spread out). InvalidArgument for size outside [64, 4096], an invalid mesh or a
-// skeleton with out-of-range or non-finite data.
+// PNG, (2 size) x size pixels: two orthographic views side by side, each looking along
+// one of the mesh's two least-extended principal axes (so limbs spread out), of the mesh
+// drawn semi-transparent (flat-shaded grey triangles, painter's order, blended 35 % over
+// white) with the skeleton over it: polylines in red, end points as blue discs, joints
+// green, connection points small orange dots (the report's Fig. 8 style). A caption
+// gives the method and the node counts. InvalidArgument for size outside [64, 2048], an
+// invalid mesh or an invalid skeleton (ValidateSkeleton).
 absl::StatusOr<std::string> RenderSkeletonPng(const mesh::TriangleMesh& mesh,
                                               const Skeleton& skeleton, int size);
 

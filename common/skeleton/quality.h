@@ -14,7 +14,8 @@
 //      >= 1 everywhere; its reported 2.9 %..8.5 % only make sense as the relative excess
 //      over r(k), so Lightbone subtracts 1. Samples whose r(k) is below 1e-9 x diagonal
 //      (a skeleton point on the surface) are skipped and counted in `appendix_b_skipped`.
-//   5. appendix_b_rms = sqrt(sum e(v)^2 / n), with the median and 95th percentile of e(v).
+//   5. appendix_b_rms = sqrt(sum e(v)^2 / n) over the n samples not skipped, with the
+//      median and 95th percentile of e(v).
 //   The RMS is dominated by the few k whose r(k) tends to 0 (a skeleton sample near the
 //   surface), and grows with the sampling density; the median is the robust figure.
 //
@@ -30,6 +31,7 @@
 #define LIGHTBONE_COMMON_SKELETON_QUALITY_H_
 
 #include <cstdint>
+#include <vector>
 
 #include "absl/status/statusor.h"
 #include "common/mesh/mesh.h"
@@ -86,11 +88,12 @@ int SkeletonCycles(const Skeleton& skeleton, int* components = nullptr);
 
 // Symmetric mean distance between two skeletons: both are resampled (nodes and polylines
 // at `spacing` x `diagonal`), and the result is the average of (mean over a's samples of
-// the distance to b's nearest sample) and the same from b to a, divided by `diagonal`.
+// the distance to b's nearest sample) and the same from b to a, divided by `diagonal`
+// (the mesh's bounding-box diagonal; <= 0 = the diagonal of a's own bounding box).
 // `max_distance`, when not null, receives the symmetric Hausdorff distance / diagonal.
 // Used for invariance checks: map one skeleton back by the known similarity first.
 // Returns +infinity when either skeleton has no nodes or diagonal <= 0.
-double SkeletonDistance(const Skeleton& a, const Skeleton& b, double diagonal,
+double SkeletonDistance(const Skeleton& a, const Skeleton& b, double diagonal = 0,
                         double spacing = 0.002, double* max_distance = nullptr);
 
 // The points every measure here samples a skeleton by: every node position and every

@@ -1,0 +1,336 @@
+// File: quality.cc
+#include "common/skeleton/quality.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <numeric>
+#include <random>
+#include <unordered_map>
+
+#include <Eigen/Geometry>
+
+#include "absl/strings/str_cat.h"
+#include "common/skeleton/export.h"
+#include "common/skeleton/mesh_query.h"
+#include "common/skeleton/point_grid.h"
+
+namespace lightbone::skeleton {
+namespace {
+
+struct UnionFind {
+  explicit UnionFind(size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
+  int Find(int x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  }
+  bool Union(int a, int b) {
+    a = Find(a);
+    b = Find(b);
+    if (a == b) return false;
+    parent[a] = b;
+    return true;
+  }
+  std::vector<int> parent;
+};
+
+double Uniform01(std::mt19937_64& rng) { return (rng() >> 11) * (1.0 / 9007199254740992.0); }
+
+Eigen::Vector3d V(const mesh::Vec3& v) { return Eigen::Vector3d(v[0], v[1], v[2]); }
+
+double Diagonal(const mesh::TriangleMesh& m) {
+  const mesh::Bounds b = mesh::ComputeBounds(m);
+  return (V(b.max) - V(b.min)).norm();
+}
+
+// Area-uniform samples of the surface.
+std::vector<Eigen::Vector3d> SampleSurface(const mesh::TriangleMesh& m, int n, uint64_t seed) {
+  std::vector<double> cdf(m.faces.size());
+  double total = 0;
+  for (size_t f = 0; f < m.faces.size(); ++f) {
+    const Eigen::Vector3d a = V(m.vertices[m.faces[f][0]]);
+    const Eigen::Vector3d b = V(m.vertices[m.faces[f][1]]);
+    const Eigen::Vector3d c = V(m.vertices[m.faces[f][2]]);
+    total += 0.5 * (b - a).cross(c - a).norm();
+    cdf[f] = total;
+  }
+  std::vector<Eigen::Vector3d> out;
+  if (total <= 0) return out;
+  std::mt19937_64 rng(seed);
+  out.reserve(n);
+  for (int i = 0; i < n; ++i) {
+    const double t = Uniform01(rng) * total;
+    size_t f = std::lower_bound(cdf.begin(), cdf.end(), t) - cdf.begin();
+    f = std::min(f, cdf.size() - 1);
+    double u = Uniform01(rng), v = Uniform01(rng);
+    if (u + v > 1) {
+      u = 1 - u;
+      v = 1 - v;
+    }
+    const Eigen::Vector3d a = V(m.vertices[m.faces[f][0]]);
+    const Eigen::Vector3d b = V(m.vertices[m.faces[f][1]]);
+    const Eigen::Vector3d c = V(m.vertices[m.faces[f][2]]);
+    out.push_back(a + u * (b - a) + v * (c - a));
+  }
+  return out;
+}
+
+double Quantile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  const size_t k = std::min(v.size() - 1, static_cast<size_t>(q * (v.size() - 1) + 0.5));
+  std::nth_element(v.begin(), v.begin() + k, v.end());
+  return v[k];
+}
+
+Eigen::AlignedBox3d SkeletonBox(const Skeleton& s) {
+  Eigen::AlignedBox3d box;
+  for (const SkeletonNode& n : s.nodes) box.extend(n.position);
+  for (const SkeletonEdge& e : s.edges)
+    for (const Eigen::Vector3d& p : e.polyline) box.extend(p);
+  return box;
+}
+
+}  // namespace
+
+std::vector<Eigen::Vector3d> SampleSkeleton(const Skeleton& s, double step) {
+  constexpr size_t kMax = 5'000'000;
+  std::vector<Eigen::Vector3d> out;
+  for (const SkeletonNode& n : s.nodes) out.push_back(n.position);
+  if (!(step > 0)) return out;
+  for (const SkeletonEdge& e : s.edges) {
+    for (size_t i = 0; i + 1 < e.polyline.size() && out.size() < kMax; ++i) {
+      const Eigen::Vector3d& a = e.polyline[i];
+      const Eigen::Vector3d& b = e.polyline[i + 1];
+      const double len = (b - a).norm();
+      const int pieces = std::min<double>(kMax, std::max(1.0, std::ceil(len / step)));
+      // a (j = 0) is included; b is the next segment's a or the node itself.
+      for (int j = (i == 0 ? 1 : 0); j < pieces && out.size() < kMax; ++j) {
+        out.push_back(a + (b - a) * (static_cast<double>(j) / pieces));
+      }
+    }
+  }
+  return out;
+}
+
+int SkeletonCycles(const Skeleton& s, int* components) {
+  UnionFind uf(s.nodes.size());
+  int comps = static_cast<int>(s.nodes.size());
+  int valid_edges = 0;
+  for (const SkeletonEdge& e : s.edges) {
+    if (e.a < 0 || e.b < 0 || e.a >= static_cast<int>(s.nodes.size()) ||
+        e.b >= static_cast<int>(s.nodes.size())) {
+      continue;
+    }
+    ++valid_edges;
+    if (uf.Union(e.a, e.b)) --comps;
+  }
+  if (components != nullptr) *components = comps;
+  return valid_edges - static_cast<int>(s.nodes.size()) + comps;
+}
+
+absl::StatusOr<int> MeshGenus(const mesh::TriangleMesh& m, int* components, int* boundary_loops) {
+  absl::Status valid = mesh::Validate(m);
+  if (!valid.ok()) return valid;
+  // Vertices referenced by faces, merged by exact position (CGAL .off files are indexed,
+  // but exported meshes often repeat corners).
+  std::unordered_map<uint64_t, std::vector<std::pair<mesh::Vec3, int>>> by_pos;
+  std::vector<int> id(m.vertices.size(), -1);
+  int nv = 0;
+  for (const mesh::Face& f : m.faces)
+    for (uint32_t vi : f) {
+      if (id[vi] >= 0) continue;
+      const mesh::Vec3& p = m.vertices[vi];
+      uint64_t h = 1469598103934665603ull;
+      for (float c : p) {
+        uint32_t bits;
+        std::memcpy(&bits, &c, 4);
+        h = (h ^ bits) * 1099511628211ull;
+      }
+      auto& bucket = by_pos[h];
+      int found = -1;
+      for (auto& [q, k] : bucket)
+        if (q == p) found = k;
+      if (found < 0) {
+        found = nv++;
+        bucket.push_back({p, found});
+      }
+      id[vi] = found;
+    }
+  // Edges with their face counts.
+  std::unordered_map<uint64_t, int> edge_count;
+  edge_count.reserve(m.faces.size() * 2);
+  int nf = 0;
+  UnionFind uf(nv);
+  for (const mesh::Face& f : m.faces) {
+    const int a = id[f[0]], b = id[f[1]], c = id[f[2]];
+    if (a == b || b == c || a == c) continue;  // degenerate
+    ++nf;
+    const int t[3] = {a, b, c};
+    for (int k = 0; k < 3; ++k) {
+      const int u = std::min(t[k], t[(k + 1) % 3]);
+      const int w = std::max(t[k], t[(k + 1) % 3]);
+      ++edge_count[(static_cast<uint64_t>(u) << 32) | static_cast<uint32_t>(w)];
+      uf.Union(u, w);
+    }
+  }
+  // Per component: V, E, F, boundary loops (components of the boundary-edge graph).
+  std::vector<int> root_index(nv, -1);
+  int nc = 0;
+  std::vector<long> cv, ce, cf;
+  std::vector<char> used(nv, 0);
+  for (const mesh::Face& f : m.faces)
+    for (uint32_t vi : f) used[id[vi]] = 1;
+  for (int v = 0; v < nv; ++v) {
+    if (!used[v]) continue;
+    const int r = uf.Find(v);
+    if (root_index[r] < 0) {
+      root_index[r] = nc++;
+      cv.push_back(0);
+      ce.push_back(0);
+      cf.push_back(0);
+    }
+    ++cv[root_index[r]];
+  }
+  for (const mesh::Face& f : m.faces) {
+    const int a = id[f[0]], b = id[f[1]], c = id[f[2]];
+    if (a == b || b == c || a == c) continue;
+    ++cf[root_index[uf.Find(a)]];
+  }
+  UnionFind boundary(nv);
+  std::vector<char> on_boundary(nv, 0);
+  for (const auto& [key, count] : edge_count) {
+    const int u = static_cast<int>(key >> 32), w = static_cast<int>(key & 0xffffffffu);
+    ++ce[root_index[uf.Find(u)]];
+    if (count == 1) {
+      boundary.Union(u, w);
+      on_boundary[u] = on_boundary[w] = 1;
+    }
+  }
+  std::vector<long> cb(nc, 0);
+  for (int v = 0; v < nv; ++v) {
+    if (on_boundary[v] && boundary.Find(v) == v) ++cb[root_index[uf.Find(v)]];
+  }
+  int genus = 0, loops = 0;
+  for (int c = 0; c < nc; ++c) {
+    const long chi = cv[c] - ce[c] + cf[c];
+    genus += static_cast<int>(std::max<long>(0, (2 - chi - cb[c]) / 2));
+    loops += static_cast<int>(cb[c]);
+  }
+  (void)nf;
+  if (components != nullptr) *components = nc;
+  if (boundary_loops != nullptr) *boundary_loops = loops;
+  return genus;
+}
+
+double SkeletonDistance(const Skeleton& a, const Skeleton& b, double diagonal, double spacing,
+                        double* max_distance) {
+  const double inf = std::numeric_limits<double>::infinity();
+  if (max_distance != nullptr) *max_distance = inf;
+  if (a.nodes.empty() || b.nodes.empty()) return inf;
+  if (diagonal <= 0) diagonal = SkeletonBox(a).diagonal().norm();
+  if (!(diagonal > 0) || !std::isfinite(diagonal)) return inf;
+  if (!(spacing > 0)) spacing = 0.002;
+  const std::vector<Eigen::Vector3d> sa = SampleSkeleton(a, spacing * diagonal);
+  const std::vector<Eigen::Vector3d> sb = SampleSkeleton(b, spacing * diagonal);
+  auto one_way = [&](const std::vector<Eigen::Vector3d>& from,
+                     const std::vector<Eigen::Vector3d>& to, double* worst) {
+    PointGrid grid(&to, std::max(spacing * diagonal * 4, 1e-12));
+    double sum = 0;
+    *worst = 0;
+    for (const Eigen::Vector3d& p : from) {
+      double d = 0;
+      grid.Nearest(p, &d);
+      sum += d;
+      *worst = std::max(*worst, d);
+    }
+    return sum / from.size();
+  };
+  double wa = 0, wb = 0;
+  const double mean = 0.5 * (one_way(sa, sb, &wa) + one_way(sb, sa, &wb));
+  if (max_distance != nullptr) *max_distance = std::max(wa, wb) / diagonal;
+  return mean / diagonal;
+}
+
+absl::StatusOr<SkeletonQuality> EvaluateSkeleton(const mesh::TriangleMesh& m,
+                                                 const Skeleton& s,
+                                                 const QualityOptions& options) {
+  if (options.surface_samples < 1 || options.surface_samples > 10'000'000) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("surface_samples ", options.surface_samples, " not in [1, 10000000]"));
+  }
+  if (!(options.skeleton_spacing > 0 && options.skeleton_spacing <= 1)) {
+    return absl::InvalidArgumentError("skeleton_spacing must be in (0, 1]");
+  }
+  absl::Status valid = mesh::Validate(m);
+  if (!valid.ok()) return valid;
+  absl::Status sv = ValidateSkeleton(s);
+  if (!sv.ok()) return sv;
+  if (s.nodes.empty()) return absl::InvalidArgumentError("skeleton has no nodes");
+
+  SkeletonQuality q;
+  q.diagonal = Diagonal(m);
+  if (!(q.diagonal > 0)) return absl::InvalidArgumentError("mesh has no extent");
+  q.nodes = static_cast<int>(s.nodes.size());
+  q.edges = static_cast<int>(s.edges.size());
+  {
+    Skeleton typed = s;
+    AssignNodeTypes(&typed);
+    for (const SkeletonNode& n : typed.nodes) {
+      if (n.type == NodeType::kEnd) ++q.end_points;
+      if (n.type == NodeType::kJoint) ++q.joints;
+      if (n.type == NodeType::kConnection) ++q.connections;
+    }
+  }
+  q.cycles = SkeletonCycles(s, &q.skeleton_components);
+  absl::StatusOr<int> genus = MeshGenus(m, &q.mesh_components, &q.mesh_boundary_loops);
+  if (!genus.ok()) return genus.status();
+  q.genus = *genus;
+
+  absl::StatusOr<std::unique_ptr<MeshQuery>> query = MeshQuery::Create(m);
+  if (!query.ok()) return query.status();
+
+  const std::vector<Eigen::Vector3d> ks = SampleSkeleton(s, options.skeleton_spacing * q.diagonal);
+  q.skeleton_samples = static_cast<int>(ks.size());
+  int inside = 0;
+  for (const Eigen::Vector3d& k : ks) {
+    if ((*query)->Inside(k)) {
+      ++inside;
+    } else {
+      q.max_outside_distance = std::max(q.max_outside_distance, (*query)->Distance(k));
+    }
+  }
+  q.inside_fraction = ks.empty() ? 0 : static_cast<double>(inside) / ks.size();
+  q.max_outside_distance /= q.diagonal;
+
+  // Appendix B.
+  const std::vector<Eigen::Vector3d> vs = SampleSurface(m, options.surface_samples, options.seed);
+  PointGrid grid(&ks, std::max(options.skeleton_spacing * q.diagonal * 4, q.diagonal * 1e-4));
+  std::vector<int> owner(vs.size());
+  std::vector<double> rho(vs.size());
+  std::vector<double> r(ks.size(), std::numeric_limits<double>::infinity());
+  for (size_t i = 0; i < vs.size(); ++i) {
+    owner[i] = grid.Nearest(vs[i], &rho[i]);
+    r[owner[i]] = std::min(r[owner[i]], rho[i]);
+  }
+  std::vector<double> e;
+  e.reserve(vs.size());
+  double sum2 = 0;
+  for (size_t i = 0; i < vs.size(); ++i) {
+    const double rk = r[owner[i]];
+    if (rk < 1e-9 * q.diagonal) {
+      ++q.appendix_b_skipped;
+      continue;
+    }
+    const double ev = (rho[i] - rk) / rk;
+    e.push_back(ev);
+    sum2 += ev * ev;
+  }
+  q.appendix_b_samples = static_cast<int>(e.size());
+  q.appendix_b_rms = e.empty() ? 0 : std::sqrt(sum2 / e.size());
+  q.appendix_b_median = Quantile(e, 0.5);
+  q.appendix_b_p95 = Quantile(e, 0.95);
+  return q;
+}
+
+}  // namespace lightbone::skeleton

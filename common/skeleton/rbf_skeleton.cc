@@ -1,0 +1,857 @@
+// File: rbf_skeleton.cc
+#include "common/skeleton/rbf_skeleton.h"
+
+#include <time.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <functional>
+#include <limits>
+#include <map>
+#include <memory>
+#include <numeric>
+#include <queue>
+#include <set>
+#include <thread>
+#include <unordered_map>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "absl/strings/str_cat.h"
+#include "common/skeleton/mesh_query.h"
+#include "common/skeleton/point_grid.h"
+#include "common/skeleton/quality.h"
+#include "common/skeleton/snake.h"
+
+namespace lightbone::skeleton {
+namespace {
+
+double ThreadCpu() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+double ProcessCpu() {
+  timespec ts;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+double Wall() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+// Stage timer: wall and CPU (process CPU when worker threads run, else thread CPU).
+struct StageTimer {
+  explicit StageTimer(bool threaded) : threaded(threaded), wall(Wall()), cpu(Cpu()) {}
+  double Cpu() const { return threaded ? ProcessCpu() : ThreadCpu(); }
+  void Stop(double* w, double* c) const {
+    *w = Wall() - wall;
+    *c = Cpu() - cpu;
+  }
+  bool threaded;
+  double wall, cpu;
+};
+
+int ResolveThreads(int t) {
+  if (t > 0) return t;
+  const unsigned hw = std::thread::hardware_concurrency();
+  return hw == 0 ? 1 : static_cast<int>(hw);
+}
+
+void ParallelFor(size_t n, int threads, const std::function<void(size_t, size_t)>& fn) {
+  if (n == 0) return;
+  threads = std::min<int>(threads, static_cast<int>((n + 63) / 64));
+  if (threads <= 1) {
+    fn(0, n);
+    return;
+  }
+  std::atomic<size_t> next{0};
+  const size_t chunk = 64;
+  auto worker = [&] {
+    for (;;) {
+      const size_t b = next.fetch_add(chunk);
+      if (b >= n) return;
+      fn(b, std::min(n, b + chunk));
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int i = 1; i < threads; ++i) pool.emplace_back(worker);
+  worker();
+  for (std::thread& t : pool) t.join();
+}
+
+// The mesh with coincident vertices merged (exact positions) and degenerate faces dropped.
+struct Welded {
+  std::vector<Eigen::Vector3d> pos;
+  std::vector<std::array<int, 3>> faces;
+  std::vector<std::pair<int, int>> edges;                // unique, u < v
+  std::vector<std::vector<std::pair<int, double>>> adj;  // (neighbour, length)
+  double area = 0;
+};
+
+Welded Weld(const mesh::TriangleMesh& m) {
+  Welded w;
+  std::unordered_map<uint64_t, std::vector<int>> buckets;
+  std::vector<int> id(m.vertices.size(), -1);
+  for (const mesh::Face& f : m.faces)
+    for (uint32_t vi : f) {
+      if (id[vi] >= 0) continue;
+      const mesh::Vec3& p = m.vertices[vi];
+      uint64_t h = 1469598103934665603ull;
+      for (float c : p) {
+        uint32_t bits;
+        std::memcpy(&bits, &c, 4);
+        h = (h ^ bits) * 1099511628211ull;
+      }
+      int found = -1;
+      for (int k : buckets[h]) {
+        if (w.pos[k] == Eigen::Vector3d(p[0], p[1], p[2])) found = k;
+      }
+      if (found < 0) {
+        found = static_cast<int>(w.pos.size());
+        w.pos.emplace_back(p[0], p[1], p[2]);
+        buckets[h].push_back(found);
+      }
+      id[vi] = found;
+    }
+  std::vector<uint64_t> keys;
+  for (const mesh::Face& f : m.faces) {
+    const int a = id[f[0]], b = id[f[1]], c = id[f[2]];
+    if (a == b || b == c || a == c) continue;
+    w.faces.push_back({a, b, c});
+    w.area += 0.5 * (w.pos[b] - w.pos[a]).cross(w.pos[c] - w.pos[a]).norm();
+    const int t[3] = {a, b, c};
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t u = std::min(t[k], t[(k + 1) % 3]), v = std::max(t[k], t[(k + 1) % 3]);
+      keys.push_back((static_cast<uint64_t>(u) << 32) | v);
+    }
+  }
+  std::sort(keys.begin(), keys.end());
+  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+  w.adj.resize(w.pos.size());
+  for (uint64_t k : keys) {
+    const int u = static_cast<int>(k >> 32), v = static_cast<int>(k & 0xffffffffu);
+    w.edges.push_back({u, v});
+    const double len = (w.pos[u] - w.pos[v]).norm();
+    w.adj[u].push_back({v, len});
+    w.adj[v].push_back({u, len});
+  }
+  return w;
+}
+
+// At most `max_seeds` welded vertices, one per occupied voxel (all when few enough).
+std::vector<int> ChooseSeeds(const Welded& w, size_t max_seeds) {
+  std::vector<int> used;
+  std::vector<char> referenced(w.pos.size(), 0);
+  for (const auto& f : w.faces)
+    for (int v : f) referenced[v] = 1;
+  for (size_t i = 0; i < w.pos.size(); ++i)
+    if (referenced[i]) used.push_back(static_cast<int>(i));
+  if (used.size() <= max_seeds) return used;
+  double cell = std::sqrt(w.area / static_cast<double>(max_seeds));
+  for (int attempt = 0; attempt < 20; ++attempt) {
+    std::unordered_map<uint64_t, int> pick;
+    for (int v : used) {
+      const Eigen::Vector3d& p = w.pos[v];
+      const uint64_t m = (1u << 21) - 1;
+      const uint64_t key = ((static_cast<uint64_t>(std::floor(p.x() / cell)) & m) << 42) |
+                           ((static_cast<uint64_t>(std::floor(p.y() / cell)) & m) << 21) |
+                           (static_cast<uint64_t>(std::floor(p.z() / cell)) & m);
+      pick.emplace(key, v);
+    }
+    if (pick.size() <= max_seeds) {
+      std::vector<int> out;
+      for (const auto& [k, v] : pick) out.push_back(v);
+      std::sort(out.begin(), out.end());
+      return out;
+    }
+    cell *= 1.15;
+  }
+  std::vector<int> out;  // fallback: a regular stride
+  const double stride = static_cast<double>(used.size()) / max_seeds;
+  for (size_t i = 0; i < max_seeds; ++i) out.push_back(used[static_cast<size_t>(i * stride)]);
+  return out;
+}
+
+absl::Status ValidateOptions(const RbfSkeletonOptions& o) {
+  auto bad = [](const char* what) {
+    return absl::InvalidArgumentError(absl::StrCat("rbf skeleton option ", what, " out of range"));
+  };
+  if (o.max_seeds < 16 || o.max_seeds > 1'000'000) return bad("max_seeds [16, 1e6]");
+  if (o.max_ascent_steps < 1 || o.max_ascent_steps > 100000) return bad("max_ascent_steps");
+  if (!(o.ascent_step > 0 && o.ascent_step <= 0.5)) return bad("ascent_step (0, 0.5]");
+  if (!(o.ridge_angle_deg > 0 && o.ridge_angle_deg < 180)) return bad("ridge_angle_deg");
+  if (!(o.max_travel_ratio > 0 && o.max_travel_ratio < 1e6)) return bad("max_travel_ratio");
+  if (!(o.cluster_ratio >= 0 && o.cluster_ratio < 100)) return bad("cluster_ratio");
+  if (!(o.min_cluster_radius > 0 && o.min_cluster_radius <= 1)) return bad("min_cluster_radius");
+  if (!(o.paper_cluster_radius >= 0 && o.paper_cluster_radius <= 1)) return bad("paper_cluster_radius");
+  if (!(o.prune_ratio >= 0 && o.prune_ratio < 100)) return bad("prune_ratio");
+  if (o.contraction_steps < 0 || o.contraction_steps > 100) return bad("contraction_steps");
+  if (!(o.node_spacing > 0 && o.node_spacing <= 10)) return bad("node_spacing");
+  if (!(o.w1 >= 0 && o.w1 < 1e6) || !(o.w2 >= 0 && o.w2 < 1e6)) return bad("w1/w2");
+  if (o.snake_iterations < 0 || o.snake_iterations > 100000) return bad("snake_iterations");
+  if (!(o.snake_spacing > 0 && o.snake_spacing <= 1)) return bad("snake_spacing");
+  if (!(o.inside_spacing >= 1e-4 && o.inside_spacing <= 1)) return bad("inside_spacing [1e-4, 1]");
+  if (o.threads < 0 || o.threads > 1024) return bad("threads");
+  return absl::OkStatus();
+}
+
+// The cluster graph with its 2-cells, and its clean-up.
+struct ClusterGraph {
+  int n = 0;
+  std::map<std::pair<int, int>, int> links;  // (a < b) -> mesh edges crossing (strength)
+  std::set<std::array<int, 3>> triangles;
+};
+
+std::pair<int, int> Key(int a, int b) { return {std::min(a, b), std::max(a, b)}; }
+
+// Collapses every triangle through its weakest free edge while one exists; returns the
+// links removed.
+int CollapseTriangles(ClusterGraph* g) {
+  std::map<std::pair<int, int>, std::vector<int>> edge_tris;
+  std::vector<std::array<int, 3>> tris(g->triangles.begin(), g->triangles.end());
+  std::vector<char> alive(tris.size(), 1);
+  for (size_t t = 0; t < tris.size(); ++t) {
+    const auto& [a, b, c] = tris[t];
+    for (auto e : {Key(a, b), Key(b, c), Key(a, c)}) edge_tris[e].push_back(static_cast<int>(t));
+  }
+  auto live_count = [&](const std::pair<int, int>& e) {
+    int k = 0;
+    for (int t : edge_tris[e]) k += alive[t];
+    return k;
+  };
+  int removed = 0;
+  bool changed = true;
+  while (changed) {
+    changed = false;
+    for (size_t t = 0; t < tris.size(); ++t) {
+      if (!alive[t]) continue;
+      const auto& [a, b, c] = tris[t];
+      std::pair<int, int> best{-1, -1};
+      int best_strength = std::numeric_limits<int>::max();
+      for (auto e : {Key(a, b), Key(b, c), Key(a, c)}) {
+        auto it = g->links.find(e);
+        if (it == g->links.end()) continue;
+        if (live_count(e) != 1) continue;
+        if (it->second < best_strength) {
+          best_strength = it->second;
+          best = e;
+        }
+      }
+      if (best.first < 0) continue;
+      g->links.erase(best);
+      alive[t] = 0;
+      ++removed;
+      changed = true;
+    }
+  }
+  return removed;
+}
+
+// Cuts the weakest link of the shortest cycle until the graph has at most `genus` cycles.
+int CutExtraCycles(const std::vector<Eigen::Vector3d>& pos, int genus, ClusterGraph* g) {
+  int cut = 0;
+  for (int guard = 0; guard < 100000; ++guard) {
+    // cycles = E - V + C over the nodes that have links.
+    std::vector<std::vector<std::pair<int, double>>> adj(g->n);
+    for (const auto& [e, s] : g->links) {
+      const double len = (pos[e.first] - pos[e.second]).norm();
+      adj[e.first].push_back({e.second, len});
+      adj[e.second].push_back({e.first, len});
+    }
+    std::vector<int> comp(g->n, -1);
+    int comps = 0, verts = 0;
+    for (int i = 0; i < g->n; ++i) {
+      if (adj[i].empty() || comp[i] >= 0) continue;
+      ++comps;
+      std::vector<int> stack{i};
+      comp[i] = i;
+      while (!stack.empty()) {
+        const int u = stack.back();
+        stack.pop_back();
+        ++verts;
+        for (const auto& [v, l] : adj[u])
+          if (comp[v] < 0) {
+            comp[v] = i;
+            stack.push_back(v);
+          }
+      }
+    }
+    const int cycles = static_cast<int>(g->links.size()) - verts + comps;
+    if (cycles <= genus) return cut;
+    // Shortest cycle through each link: Dijkstra from one end to the other without it.
+    double best_len = std::numeric_limits<double>::infinity();
+    std::vector<std::pair<int, int>> best_cycle;
+    std::vector<double> dist(g->n);
+    std::vector<int> prev(g->n);
+    for (const auto& [e, s] : g->links) {
+      const int src = e.first, dst = e.second;
+      const double elen = (pos[src] - pos[dst]).norm();
+      std::fill(dist.begin(), dist.end(), std::numeric_limits<double>::infinity());
+      std::priority_queue<std::pair<double, int>, std::vector<std::pair<double, int>>,
+                          std::greater<>> pq;
+      dist[src] = 0;
+      prev[src] = -1;
+      pq.push({0, src});
+      while (!pq.empty()) {
+        auto [d, u] = pq.top();
+        pq.pop();
+        if (d > dist[u]) continue;
+        if (u == dst || d + elen >= best_len) break;
+        for (const auto& [v, l] : adj[u]) {
+          if ((u == src && v == dst) || (u == dst && v == src)) continue;
+          if (d + l < dist[v]) {
+            dist[v] = d + l;
+            prev[v] = u;
+            pq.push({dist[v], v});
+          }
+        }
+      }
+      if (dist[dst] + elen < best_len) {
+        best_len = dist[dst] + elen;
+        best_cycle.clear();
+        best_cycle.push_back(e);
+        for (int v = dst; prev[v] >= 0 && v != src; v = prev[v]) best_cycle.push_back(Key(v, prev[v]));
+      }
+    }
+    if (best_cycle.empty()) return cut;
+    std::pair<int, int> weakest = best_cycle[0];
+    for (const auto& e : best_cycle)
+      if (g->links[e] < g->links[weakest]) weakest = e;
+    g->links.erase(weakest);
+    ++cut;
+  }
+  return cut;
+}
+
+}  // namespace
+
+absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh& mesh,
+                                                        const implicit::RbfImplicit& f,
+                                                        const RbfSkeletonOptions& o,
+                                                        const ProgressFn& progress,
+                                                        RbfSkeletonStats* stats_out) {
+  absl::Status valid = mesh::Validate(mesh);
+  if (!valid.ok()) return valid;
+  absl::Status ov = ValidateOptions(o);
+  if (!ov.ok()) return ov;
+  RbfSkeletonStats local;
+  RbfSkeletonStats& st = stats_out != nullptr ? *stats_out : local;
+  const int threads = ResolveThreads(o.threads);
+  const bool threaded = threads > 1;
+  const double total_wall0 = Wall();
+  const double total_cpu0 = threaded ? ProcessCpu() : ThreadCpu();
+  st.rbf = f.stats();
+
+  // ---- Ascent.
+  StageTimer ascent_timer(threaded);
+  const Welded w = Weld(mesh);
+  st.welded_vertices = static_cast<int>(w.pos.size());
+  if (w.faces.empty()) return absl::InvalidArgumentError("mesh has no non-degenerate face");
+  Eigen::AlignedBox3d box;
+  for (const Eigen::Vector3d& p : w.pos) box.extend(p);
+  const double diag = box.diagonal().norm();
+  if (!(diag > 0)) return absl::InvalidArgumentError("mesh has no extent");
+  absl::StatusOr<std::unique_ptr<MeshQuery>> query_or = MeshQuery::Create(mesh);
+  if (!query_or.ok()) return query_or.status();
+  const MeshQuery& query = **query_or;
+
+  const std::vector<int> seeds = ChooseSeeds(w, o.max_seeds);
+  st.seeds = static_cast<int>(seeds.size());
+  const bool ridge = o.stop == RbfAscentStop::kRidge;
+  const double cos_ridge = std::cos(o.ridge_angle_deg * M_PI / 180);
+  const double step0 = o.ascent_step * diag;
+  const double hmin = 1e-4 * diag;
+  std::vector<Eigen::Vector3d> end(seeds.size());
+  std::vector<char> ok(seeds.size(), 0);
+  std::atomic<long> evals{0};
+  // Batches of seeds between progress reports (cancellation is checked between them).
+  const size_t batch = 512;
+  for (size_t b0 = 0; b0 < seeds.size(); b0 += batch) {
+    const size_t b1 = std::min(seeds.size(), b0 + batch);
+    ParallelFor(b1 - b0, threads, [&](size_t bb, size_t ee) {
+    const size_t b = b0 + bb, e = b0 + ee;
+    long my_evals = 0;
+    for (size_t i = b; i < e; ++i) {
+      Eigen::Vector3d p = w.pos[seeds[i]];
+      Eigen::Vector3d g;
+      double fp = f.ValueAndGradient(p, &g);
+      ++my_evals;
+      double gn = g.norm();
+      if (!(gn > 0) || !std::isfinite(fp)) continue;
+      const Eigen::Vector3d d0 = g / gn;
+      double h = step0;
+      for (int s = 0; s < o.max_ascent_steps; ++s) {
+        const Eigen::Vector3d q = p + h * (g / gn);
+        Eigen::Vector3d gq;
+        const double fq = f.ValueAndGradient(q, &gq);
+        ++my_evals;
+        if (!std::isfinite(fq)) break;
+        if (fq < fp) {
+          h *= 0.5;
+          if (h < hmin) break;
+          continue;
+        }
+        const double gqn = gq.norm();
+        if (ridge && (!(gqn > 0) || gq.dot(d0) < cos_ridge * gqn)) {
+          // Crossed the ridge between p and q: bisect the turn.
+          Eigen::Vector3d lo = p, hi = q;
+          for (int k = 0; k < 5; ++k) {
+            const Eigen::Vector3d mid = 0.5 * (lo + hi);
+            Eigen::Vector3d gm;
+            f.ValueAndGradient(mid, &gm);
+            ++my_evals;
+            if (gm.dot(d0) < cos_ridge * gm.norm()) hi = mid; else lo = mid;
+          }
+          p = 0.5 * (lo + hi);
+          break;
+        }
+        p = q;
+        fp = fq;
+        g = gq;
+        gn = gqn;
+        if (!(gn > 0)) break;
+        h = std::min(step0, h * 1.5);
+      }
+      end[i] = p;
+      ok[i] = 1;
+    }
+    evals += my_evals;
+    });
+    absl::Status s = ReportProgress(progress, 0.2 + 0.4 * b1 / seeds.size(), "rbf skeleton: ascent");
+    if (!s.ok()) return s;
+  }
+  st.ascent_evaluations = evals.load();
+  // Acceptance and radii of the end points.
+  std::vector<double> radius(seeds.size(), 0);
+  for (size_t i = 0; i < seeds.size(); ++i) {
+    if (!ok[i]) continue;
+    if (!query.Inside(end[i])) {
+      ok[i] = 0;
+      continue;
+    }
+    radius[i] = query.Distance(end[i]);
+    if (ridge) {
+      const double travel = (end[i] - w.pos[seeds[i]]).norm();
+      if (travel > o.max_travel_ratio * radius[i] + 0.5 * o.min_cluster_radius * diag) ok[i] = 0;
+    }
+  }
+  for (char c : ok) st.rejected_seeds += !c;
+  ascent_timer.Stop(&st.ascent_seconds, &st.ascent_cpu);
+
+  // ---- Clustering, links, clean-up.
+  StageTimer graph_timer(threaded);
+  std::vector<int> accepted;
+  for (size_t i = 0; i < seeds.size(); ++i)
+    if (ok[i]) accepted.push_back(static_cast<int>(i));
+  if (accepted.empty()) {
+    return absl::InvalidArgumentError(
+        "rbf skeleton: no surface point reached the inside of the implicit (is the mesh "
+        "closed and consistently oriented?)");
+  }
+  std::vector<Eigen::Vector3d> pts;
+  for (int i : accepted) pts.push_back(end[i]);
+  // Owner of every vertex: the nearest accepted seed along the mesh (multi-source
+  // Dijkstra); seeds are adjacent when their owned regions share a mesh edge.
+  std::vector<int> owner(w.pos.size(), -1);
+  {
+    std::vector<double> dist(w.pos.size(), std::numeric_limits<double>::infinity());
+    std::priority_queue<std::pair<double, int>, std::vector<std::pair<double, int>>,
+                        std::greater<>> pq;
+    for (size_t k = 0; k < accepted.size(); ++k) {
+      const int v = seeds[accepted[k]];
+      owner[v] = static_cast<int>(k);
+      dist[v] = 0;
+      pq.push({0, v});
+    }
+    while (!pq.empty()) {
+      auto [d, u] = pq.top();
+      pq.pop();
+      if (d > dist[u]) continue;
+      for (const auto& [v, l] : w.adj[u]) {
+        if (d + l < dist[v]) {
+          dist[v] = d + l;
+          owner[v] = owner[u];
+          pq.push({dist[v], v});
+        }
+      }
+    }
+  }
+  std::vector<std::vector<int>> seed_adj(accepted.size());
+  for (const auto& [u, v] : w.edges) {
+    const int a = owner[u], b = owner[v];
+    if (a < 0 || b < 0 || a == b) continue;
+    seed_adj[a].push_back(b);
+    seed_adj[b].push_back(a);
+  }
+  for (auto& l : seed_adj) {
+    std::sort(l.begin(), l.end());
+    l.erase(std::unique(l.begin(), l.end()), l.end());
+  }
+  // Contraction: a few mean-shift steps of every end point towards the mean of the end
+  // points within its distance to the surface pull a limb's scattered ridge points onto
+  // its axis (a step that would leave the mesh is not taken).
+  {
+    std::vector<double> sorted_r;
+    for (int i : accepted) sorted_r.push_back(radius[i]);
+    std::nth_element(sorted_r.begin(), sorted_r.begin() + sorted_r.size() / 2, sorted_r.end());
+    const double cell = std::max(sorted_r[sorted_r.size() / 2], 1e-6 * diag);
+    for (int iter = 0; iter < (ridge ? o.contraction_steps : 0); ++iter) {
+      PointGrid grid(&pts, cell);
+      std::vector<Eigen::Vector3d> next(pts.size());
+      for (size_t k = 0; k < pts.size(); ++k) {
+        Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+        int count = 0;
+        grid.ForEachWithin(pts[k], std::max(radius[accepted[k]], o.min_cluster_radius * diag),
+                           [&](int j) {
+                             sum += pts[j];
+                             ++count;
+                           });
+        next[k] = count > 0 ? Eigen::Vector3d(sum / count) : pts[k];
+      }
+      for (size_t k = 0; k < pts.size(); ++k) {
+        if ((next[k] - pts[k]).squaredNorm() > 0 && query.Inside(next[k])) pts[k] = next[k];
+      }
+    }
+    for (size_t k = 0; k < pts.size(); ++k) radius[accepted[k]] = query.Distance(pts[k]);
+  }
+  std::vector<double> rho(accepted.size());
+  for (size_t k = 0; k < accepted.size(); ++k) {
+    rho[k] = ridge ? std::max(o.cluster_ratio * radius[accepted[k]], o.min_cluster_radius * diag)
+                   : std::max(o.min_cluster_radius, o.paper_cluster_radius) * diag;
+  }
+  std::vector<double> sorted_rho = rho;
+  std::nth_element(sorted_rho.begin(), sorted_rho.begin() + sorted_rho.size() / 2, sorted_rho.end());
+  PointGrid grid(&pts, std::max(sorted_rho[sorted_rho.size() / 2], 1e-9 * diag));
+  std::vector<int> order(accepted.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int a, int b) { return radius[accepted[a]] > radius[accepted[b]]; });
+  std::vector<int> cluster_of(accepted.size(), -1);
+  std::vector<std::vector<int>> members;
+  for (int k : order) {
+    if (cluster_of[k] >= 0) continue;
+    const int c = static_cast<int>(members.size());
+    members.emplace_back();
+    grid.ForEachWithin(pts[k], rho[k], [&](int j) {
+      if (cluster_of[j] < 0) {
+        cluster_of[j] = c;
+        members[c].push_back(j);
+      }
+    });
+    if (cluster_of[k] < 0) {
+      cluster_of[k] = c;
+      members[c].push_back(k);
+    }
+  }
+  const int nc = static_cast<int>(members.size());
+  std::vector<Eigen::Vector3d> cpos(nc);
+  for (int c = 0; c < nc; ++c) {
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (int j : members[c]) mean += pts[j];
+    mean /= static_cast<double>(members[c].size());
+    int best = members[c][0];
+    for (int j : members[c])
+      if ((pts[j] - mean).squaredNorm() < (pts[best] - mean).squaredNorm()) best = j;
+    cpos[c] = pts[best];  // the medoid: an accepted (inside) end point
+  }
+  st.clusters = nc;
+
+  // Labels: every vertex takes the cluster of its owner seed.
+  std::vector<int> label(w.pos.size(), -1);
+  for (size_t v = 0; v < w.pos.size(); ++v) {
+    if (owner[v] >= 0) label[v] = cluster_of[owner[v]];
+  }
+  ClusterGraph g;
+  g.n = nc;
+  for (const auto& [u, v] : w.edges) {
+    if (label[u] < 0 || label[v] < 0 || label[u] == label[v]) continue;
+    ++g.links[Key(label[u], label[v])];
+  }
+  for (const auto& t : w.faces) {
+    std::array<int, 3> l = {label[t[0]], label[t[1]], label[t[2]]};
+    if (l[0] < 0 || l[1] < 0 || l[2] < 0) continue;
+    std::sort(l.begin(), l.end());
+    if (l[0] != l[1] && l[1] != l[2]) g.triangles.insert(l);
+  }
+  st.links = static_cast<int>(g.links.size());
+  st.triangles = static_cast<int>(g.triangles.size());
+  st.collapsed = CollapseTriangles(&g);
+  absl::StatusOr<int> genus = MeshGenus(mesh);
+  if (!genus.ok()) return genus.status();
+  st.genus = *genus;
+  st.cycles_cut = CutExtraCycles(cpos, st.genus, &g);
+
+  // Cluster radii (distance to the surface).
+  std::vector<double> crad(nc);
+  for (int c = 0; c < nc; ++c) crad[c] = query.Distance(cpos[c]);
+
+  // Adjacency and spur pruning.
+  std::vector<std::set<int>> adj(nc);
+  for (const auto& [e, s] : g.links) {
+    adj[e.first].insert(e.second);
+    adj[e.second].insert(e.first);
+  }
+  std::vector<char> alive(nc, 0);
+  for (int c = 0; c < nc; ++c) alive[c] = !adj[c].empty();
+  if (std::none_of(alive.begin(), alive.end(), [](char a) { return a; })) {
+    // One cluster only (a blob): a single node.
+    int best = 0;
+    for (int c = 1; c < nc; ++c)
+      if (members[c].size() > members[best].size()) best = c;
+    alive[best] = 1;
+  }
+  for (int round = 0; round < 16; ++round) {
+    bool changed = false;
+    for (int c = 0; c < nc; ++c) {
+      if (!alive[c] || adj[c].size() != 1) continue;
+      // Walk to the first node of degree != 2.
+      std::vector<int> chain{c};
+      double len = 0;
+      int prev = c, cur = *adj[c].begin();
+      len += (cpos[cur] - cpos[prev]).norm();
+      while (adj[cur].size() == 2) {
+        chain.push_back(cur);
+        const int nxt = *adj[cur].begin() == prev ? *adj[cur].rbegin() : *adj[cur].begin();
+        prev = cur;
+        cur = nxt;
+        len += (cpos[cur] - cpos[prev]).norm();
+        if (cur == c) break;
+      }
+      if (adj[cur].size() < 3) continue;  // an isolated path: keep
+      if (len > o.prune_ratio * std::max(crad[cur], crad[c])) continue;
+      for (size_t k = 0; k < chain.size(); ++k) {
+        const int a = chain[k];
+        const int b = k + 1 < chain.size() ? chain[k + 1] : cur;
+        adj[a].erase(b);
+        adj[b].erase(a);
+        alive[a] = 0;
+      }
+      ++st.pruned_spurs;
+      changed = true;
+    }
+    if (!changed) break;
+  }
+  graph_timer.Stop(&st.graph_seconds, &st.graph_cpu);
+  {
+    absl::Status s = ReportProgress(progress, 0.75, "rbf skeleton: graph");
+    if (!s.ok()) return s;
+  }
+
+  // ---- Chains into edges, snakes.
+  StageTimer snake_timer(threaded);
+  Skeleton sk;
+  sk.method = "rbf";
+  std::vector<int> node_of(nc, -1);
+  auto add_node = [&](int c) {
+    if (node_of[c] < 0) {
+      node_of[c] = static_cast<int>(sk.nodes.size());
+      SkeletonNode n;
+      n.position = cpos[c];
+      n.radius = crad[c];
+      sk.nodes.push_back(n);
+    }
+    return node_of[c];
+  };
+  std::vector<std::vector<int>> chains;  // cluster sequences between kept nodes
+  std::set<std::pair<int, int>> walked;
+  auto is_anchor = [&](int c) { return alive[c] && adj[c].size() != 2; };
+  auto walk = [&](int start, int first) {
+    std::vector<int> chain{start};
+    int prev = start, cur = first;
+    walked.insert(Key(prev, cur));
+    chain.push_back(cur);
+    while (!is_anchor(cur) && cur != start) {
+      const int nxt = *adj[cur].begin() == prev ? *adj[cur].rbegin() : *adj[cur].begin();
+      prev = cur;
+      cur = nxt;
+      walked.insert(Key(prev, cur));
+      chain.push_back(cur);
+    }
+    return chain;
+  };
+  for (int c = 0; c < nc; ++c) {
+    if (!is_anchor(c)) continue;
+    add_node(c);
+    for (int nb : adj[c])
+      if (!walked.count(Key(c, nb))) chains.push_back(walk(c, nb));
+  }
+  for (int c = 0; c < nc; ++c) {  // pure cycles (every node of degree 2)
+    if (!alive[c] || adj[c].size() != 2) continue;
+    const int nb = *adj[c].begin();
+    if (walked.count(Key(c, nb))) continue;
+    chains.push_back(walk(c, nb));
+  }
+  // Split chains so kept connection nodes are at most node_spacing apart (>= 3 per loop).
+  std::vector<std::vector<int>> pieces;
+  for (const std::vector<int>& chain : chains) {
+    double total = 0;
+    for (size_t k = 0; k + 1 < chain.size(); ++k) total += (cpos[chain[k + 1]] - cpos[chain[k]]).norm();
+    double spacing = o.node_spacing * diag;
+    if (chain.front() == chain.back()) spacing = std::min(spacing, total / 3);
+    std::vector<int> piece{chain[0]};
+    double acc = 0;
+    for (size_t k = 1; k < chain.size(); ++k) {
+      acc += (cpos[chain[k]] - cpos[chain[k - 1]]).norm();
+      piece.push_back(chain[k]);
+      if (k + 1 < chain.size() && acc >= spacing) {
+        pieces.push_back(piece);
+        piece = {chain[k]};
+        acc = 0;
+      }
+    }
+    pieces.push_back(piece);
+  }
+  // Gradient scale for the snakes: median |grad f| over the cluster centres.
+  const ScalarField field = [&f](const Eigen::Vector3d& p, Eigen::Vector3d* grad) {
+    if (grad == nullptr) return f.Value(p);
+    return f.ValueAndGradient(p, grad);
+  };
+  SnakeOptions so;
+  so.w1 = o.w1;
+  so.w2 = o.w2;
+  so.iterations = o.snake_iterations;
+  std::vector<SkeletonEdge> edges(pieces.size());
+  for (size_t k = 0; k < pieces.size(); ++k) {
+    edges[k].a = add_node(pieces[k].front());
+    edges[k].b = add_node(pieces[k].back());
+  }
+  std::atomic<int> pushed{0}, snake_points{0};
+  ParallelFor(pieces.size(), threads, [&](size_t b, size_t e) {
+    for (size_t k = b; k < e; ++k) {
+      const std::vector<int>& piece = pieces[k];
+      // Resample the chain through the cluster centres at snake_spacing.
+      std::vector<Eigen::Vector3d> chain;
+      for (int c : piece) chain.push_back(cpos[c]);
+      double total = 0;
+      for (size_t i = 0; i + 1 < chain.size(); ++i) total += (chain[i + 1] - chain[i]).norm();
+      const int segs = std::clamp(static_cast<int>(std::ceil(total / (o.snake_spacing * diag))), 1, 200);
+      std::vector<Eigen::Vector3d> poly;
+      poly.push_back(chain.front());
+      size_t seg = 0;
+      double seg_start = 0;
+      for (int s = 1; s < segs; ++s) {
+        const double at = total * s / segs;
+        while (seg + 1 < chain.size() - 1 &&
+               seg_start + (chain[seg + 1] - chain[seg]).norm() < at) {
+          seg_start += (chain[seg + 1] - chain[seg]).norm();
+          ++seg;
+        }
+        const double l = (chain[seg + 1] - chain[seg]).norm();
+        const double t = l > 0 ? std::clamp((at - seg_start) / l, 0.0, 1.0) : 0;
+        poly.push_back(chain[seg] + t * (chain[seg + 1] - chain[seg]));
+      }
+      poly.push_back(chain.back());
+      if (poly.size() > 2) {
+        std::vector<double> gn;
+        for (size_t i = 1; i + 1 < poly.size(); ++i) gn.push_back(f.Gradient(poly[i]).norm());
+        std::nth_element(gn.begin(), gn.begin() + gn.size() / 2, gn.end());
+        const double scale = std::max(gn[gn.size() / 2], 1e-12);
+        const std::vector<Eigen::Vector3d> before = poly;
+        SnakeOptions local = so;
+        local.max_offset = 0.5 * std::min(crad[piece.front()], crad[piece.back()]);
+        RefineSnake(field, scale, local, &poly);
+        // A candidate the snake moved outside goes back to its start.
+        for (size_t i = 1; i + 1 < poly.size(); ++i) {
+          if (!query.Inside(poly[i]) && query.Inside(before[i])) poly[i] = before[i];
+        }
+      }
+      // Every point of the polyline inside the mesh: resample at inside_spacing and push
+      // outside points back in along the surface normal (closest point minus the outward
+      // direction times a quarter of the smaller end radius, halved until inside).
+      {
+        const double step = o.inside_spacing * diag;
+        std::vector<Eigen::Vector3d> dense{poly.front()};
+        for (size_t i = 0; i + 1 < poly.size(); ++i) {
+          const double len = (poly[i + 1] - poly[i]).norm();
+          const int n = std::clamp(static_cast<int>(std::ceil(len / step)), 1, 1000);
+          for (int j = 1; j <= n; ++j) dense.push_back(poly[i] + (poly[i + 1] - poly[i]) * (double(j) / n));
+        }
+        const double depth = 0.25 * std::min(crad[piece.front()], crad[piece.back()]);
+        bool any = false;
+        std::vector<char> moved(dense.size(), 0);
+        for (size_t i = 1; i + 1 < dense.size(); ++i) {
+          if (query.Inside(dense[i])) continue;
+          const Eigen::Vector3d c = query.ClosestPoint(dense[i]);
+          Eigen::Vector3d out = dense[i] - c;
+          if (!(out.norm() > 0)) continue;
+          out.normalize();
+          for (double d = depth; d > 1e-6 * diag; d *= 0.5) {
+            const Eigen::Vector3d q = c - out * d;
+            if (query.Inside(q)) {
+              dense[i] = q;
+              break;
+            }
+          }
+          moved[i] = 1;
+          any = true;
+          ++pushed;
+        }
+        if (any) {
+          // Keep the original candidates and every moved point with its neighbours.
+          std::vector<Eigen::Vector3d> kept{dense.front()};
+          for (size_t i = 1; i + 1 < dense.size(); ++i) {
+            if (moved[i] || moved[i - 1] || moved[i + 1] ||
+                (dense[i] - kept.back()).norm() >= o.snake_spacing * diag) {
+              kept.push_back(dense[i]);
+            }
+          }
+          kept.push_back(dense.back());
+          poly = std::move(kept);
+        }
+      }
+      snake_points += static_cast<int>(poly.size());
+      edges[k].polyline = std::move(poly);
+    }
+  });
+  st.pushed_inside = pushed.load();
+  st.snake_points = snake_points.load();
+  sk.edges = std::move(edges);
+  if (sk.nodes.empty()) {  // a single cluster
+    for (int c = 0; c < nc; ++c)
+      if (alive[c]) add_node(c);
+  }
+  AssignNodeTypes(&sk);
+  snake_timer.Stop(&st.snake_seconds, &st.snake_cpu);
+  st.total_seconds = Wall() - total_wall0;
+  st.total_cpu = (threaded ? ProcessCpu() : ThreadCpu()) - total_cpu0;
+  absl::Status s = ReportProgress(progress, 1.0, "rbf skeleton: done");
+  if (!s.ok()) return s;
+  return sk;
+}
+
+absl::StatusOr<Skeleton> ExtractRbfSkeleton(const mesh::TriangleMesh& mesh,
+                                            const RbfSkeletonOptions& options,
+                                            const ProgressFn& progress,
+                                            RbfSkeletonStats* stats_out) {
+  absl::Status valid = mesh::Validate(mesh);
+  if (!valid.ok()) return valid;
+  absl::Status ov = ValidateOptions(options);
+  if (!ov.ok()) return ov;
+  absl::Status p0 = ReportProgress(progress, 0.0, "rbf skeleton: fit");
+  if (!p0.ok()) return p0;
+  const double wall0 = Wall();
+  const double cpu0 = ThreadCpu();
+  const double pcpu0 = ProcessCpu();
+  absl::StatusOr<implicit::RbfImplicit> f = implicit::FitRbf(mesh, options.rbf);
+  if (!f.ok()) return f.status();
+  RbfSkeletonStats local;
+  RbfSkeletonStats& st = stats_out != nullptr ? *stats_out : local;
+  const double fit_wall = Wall() - wall0;
+  const double fit_cpu = ResolveThreads(options.rbf.threads) > 1 ? ProcessCpu() - pcpu0 : ThreadCpu() - cpu0;
+  absl::Status p1 = ReportProgress(progress, 0.2, "rbf skeleton: fit");
+  if (!p1.ok()) return p1;
+  absl::StatusOr<Skeleton> sk = ExtractRbfSkeletonWithImplicit(mesh, *f, options, progress, &st);
+  st.fit_seconds = fit_wall;
+  st.fit_cpu = fit_cpu;
+  st.total_seconds += fit_wall;
+  st.total_cpu += fit_cpu;
+  return sk;
+}
+
+}  // namespace lightbone::skeleton

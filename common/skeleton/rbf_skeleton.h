@@ -1,0 +1,133 @@
+// File: rbf_skeleton.h
+//
+// The RBF skeleton of Ma, Wu & Ouhyoung, "Skeleton Extraction of 3D Objects with Radial
+// Basis Functions" (sec. 5; the report's sec. 4.2):
+//   1. Fit an RBF implicit f to the mesh (common/implicit/rbf.h; f = 0 on the surface,
+//      growing inwards).
+//   2. Gradient ascent of surface points (the welded mesh vertices, or a voxel-grid
+//      resampling of at most `max_seeds` of them: the paper's "dense sampling" remark),
+//      v <- v + step * grad f / |grad f|, halving the step whenever f would decrease.
+//   3. Cluster the end points of the ascent.
+//   4. Links inherited from mesh edges: two vertices joined by a mesh edge whose points
+//      land in different clusters link those clusters. Vertices that were not ascended
+//      (or whose ascent was rejected, see below) take the cluster of the nearest ascended
+//      vertex along the mesh (multi-source Dijkstra).
+//   5. Snake refinement of every link on planes perpendicular to it (snake.h, Appendix A).
+//
+// Where the ascent stops (`stop`):
+//  - kLocalMaximum (the paper): until f stops increasing (step below 1e-4 diagonal).
+//    Known weakness (the paper's sec. 6): thin limbs usually hold no local maximum of f of
+//    their own, so fingers, tails and ears drain into the body and get no branch.
+//  - kRidge (Lightbone's default): until the ascent direction has turned by more than
+//    `ridge_angle_deg` from its starting direction (the point has crossed the ridge of f,
+//    the medial axis of its limb; the crossing is then bisected). A rejected ascent (it
+//    ran along a limb instead: travelled more than `max_travel_ratio` times its final
+//    distance to the surface, or ended outside) inherits its cluster from its
+//    neighbours. Clusters then sample the whole medial curve, so every limb gets a branch.
+//
+// Topology clean-up (both modes): links inherited from mesh edges form a triangle
+// wherever three clusters meet at a mesh face; those triangles are 2-cells of the
+// cluster complex and are collapsed through their weakest free edge (an elementary
+// collapse keeps the homotopy type), and any remaining cycle beyond the mesh genus is cut
+// at the weakest edge of the shortest cycle. Spurs shorter than `prune_ratio` times the
+// larger radius of their two ends are removed. Chains of degree-2 clusters are merged into edges
+// whose nodes are kept at most `node_spacing` apart. A snake candidate that left the mesh
+// returns to its start; then each polyline is checked every `inside_spacing` and points
+// outside are pushed back inside along the surface normal (counted in the stats).
+//
+// Node types follow the degrees (end 1, joint >= 3, connection 2); node radius = distance
+// to the surface.
+#ifndef LIGHTBONE_COMMON_SKELETON_RBF_SKELETON_H_
+#define LIGHTBONE_COMMON_SKELETON_RBF_SKELETON_H_
+
+#include <cstddef>
+
+#include "absl/status/statusor.h"
+#include "common/implicit/rbf.h"
+#include "common/mesh/mesh.h"
+#include "common/mesh/progress.h"
+#include "common/skeleton/skeleton.h"
+
+namespace lightbone::skeleton {
+
+enum class RbfAscentStop { kLocalMaximum, kRidge };
+
+// The implicit the skeleton uses by default: the paper's IMQ basis, c = 0.1, dense, on
+// at most 1,000 centres (2,000 constraints, the size of the paper's Table 1).
+inline implicit::RbfOptions DefaultSkeletonRbfOptions() {
+  implicit::RbfOptions o;
+  o.basis = implicit::RbfBasis::kInverseMultiquadric;
+  o.solver = implicit::RbfSolver::kDense;
+  o.max_vertices = 1000;
+  o.threads = 1;
+  return o;
+}
+
+struct RbfSkeletonOptions {
+  implicit::RbfOptions rbf = DefaultSkeletonRbfOptions();
+  RbfAscentStop stop = RbfAscentStop::kRidge;
+  size_t max_seeds = 3000;        // surface points ascended, in [16, 1,000,000]
+  int max_ascent_steps = 300;     // per point
+  double ascent_step = 0.01;      // initial step, x diagonal
+  double ridge_angle_deg = 60;    // kRidge
+  double max_travel_ratio = 2.0;  // kRidge: reject ascents travelling farther
+  // Clustering: points within cluster_ratio x (the centre's distance to the surface),
+  // at least min_cluster_radius x diagonal, join one cluster. kLocalMaximum uses
+  // max(min_cluster_radius, paper_cluster_radius) x diagonal.
+  double cluster_ratio = 1.0;
+  // kRidge: mean-shift steps contracting the ridge points onto their limb's axis (each
+  // moves to the mean of the ridge points within its distance to the surface).
+  int contraction_steps = 6;
+  double min_cluster_radius = 0.02;
+  double paper_cluster_radius = 0.04;
+  double prune_ratio = 1.5;       // spur removal (x max(joint radius, end radius))
+  double node_spacing = 0.08;     // x diagonal, between kept connection nodes
+  // Snake (Appendix A): w1 external (implicit gradient), w2 internal (Hooke springs).
+  double w1 = 1.0;
+  double w2 = 0.5;
+  int snake_iterations = 40;
+  double snake_spacing = 0.01;    // rest spacing of snake candidates, x diagonal
+  double inside_spacing = 0.002;  // polylines checked inside the mesh at this step, x diag
+  int threads = 1;                // ascent and snakes; 0 = hardware concurrency
+};
+
+struct RbfSkeletonStats {
+  implicit::RbfFitStats rbf;
+  int welded_vertices = 0;
+  int seeds = 0;               // points ascended
+  int rejected_seeds = 0;      // kRidge: ascents rejected (inherit from neighbours)
+  long ascent_evaluations = 0; // f + gradient evaluations
+  int clusters = 0;
+  int links = 0;               // cluster links inherited from mesh edges
+  int triangles = 0;           // 2-cells (faces meeting three clusters)
+  int collapsed = 0;           // links removed by collapses
+  int cycles_cut = 0;          // links cut beyond the genus
+  int pruned_spurs = 0;
+  int snake_points = 0;
+  int pushed_inside = 0;       // polyline points moved back inside after the snakes
+  int genus = 0;
+  // Per stage: wall and thread-CPU seconds.
+  double fit_seconds = 0, fit_cpu = 0;
+  double ascent_seconds = 0, ascent_cpu = 0;
+  double graph_seconds = 0, graph_cpu = 0;  // clustering, links, clean-up
+  double snake_seconds = 0, snake_cpu = 0;  // snakes, inside check, radii
+  double total_seconds = 0, total_cpu = 0;
+};
+
+// InvalidArgument: invalid mesh, options out of range; errors of FitRbf; Cancelled when
+// `progress` returns false. The skeleton's method is "rbf".
+absl::StatusOr<Skeleton> ExtractRbfSkeleton(const mesh::TriangleMesh& mesh,
+                                            const RbfSkeletonOptions& options,
+                                            const ProgressFn& progress = {},
+                                            RbfSkeletonStats* stats = nullptr);
+
+// The same with an implicit already fitted to `mesh` (options.rbf is then unused).
+absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh& mesh,
+                                                        const implicit::RbfImplicit& f,
+                                                        const RbfSkeletonOptions& options,
+                                                        const ProgressFn& progress = {},
+                                                        RbfSkeletonStats* stats = nullptr);
+
+}  // namespace lightbone::skeleton
+
+#endif  // LIGHTBONE_COMMON_SKELETON_RBF_SKELETON_H_
