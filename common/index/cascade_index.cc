@@ -515,6 +515,13 @@ std::vector<size_t> Cut(const std::vector<uint32_t>& dist, size_t keep) {
   return kept;
 }
 
+// CPU per candidate of stages 1-3 of the default stages relative to the exact match
+// (lightbone-bench-cascade, stage_cpu_ms / candidates: about 0.15, 2.6 and 5.5 us
+// against 8.2 us on this 2-core AVX2 machine).
+constexpr double kStageCost[kCascadeRejectStages] = {0.02, 0.32, 0.67};
+// The sketch stage against the exact sketch distance.
+constexpr double kSketchStageCost = 0.15;
+
 size_t KeepCount(size_t floor_factor, double fraction, size_t k, size_t n) {
   const double by_fraction = std::ceil(fraction * static_cast<double>(n));
   return std::max({k, floor_factor * k, static_cast<size_t>(by_fraction)});
@@ -820,6 +827,23 @@ std::vector<SearchHit> CascadeIndex::SearchModels(const std::vector<const uint8_
   std::vector<uint32_t> cand = Candidates(ids_, slots_, options);
   if (cand.empty()) return {};
   const size_t k = std::min(options.k, cand.size());
+  // When the floors keep most of the shard (a small shard, or a k near its size), the
+  // stages cost more than they save: match everything exactly instead (same answer).
+  std::array<size_t, kCascadeRejectStages> keep{};
+  {
+    double cost = 0;
+    size_t left = cand.size();
+    for (int s = 0; s < kCascadeRejectStages; ++s) {
+      const size_t floor = std::max(options_.min_survivors_factor, options_.stage_floor_factor[s]);
+      keep[s] = options_.keep_fraction[s] >= 1.0 ? left : KeepCount(floor, options_.keep_fraction[s], k, n);
+      if (keep[s] < left) {
+        cost += static_cast<double>(left) * kStageCost[s];
+        left = keep[s];
+      }
+    }
+    cost += static_cast<double>(left);
+    if (cost >= static_cast<double>(cand.size())) return Exhaustive(queries, options, stats);
+  }
   if (stats != nullptr) stats->candidates = cand.size();
 
   const bool avx2 = options_.allow_simd && AllowAvx2();
@@ -846,9 +870,7 @@ std::vector<SearchHit> CascadeIndex::SearchModels(const std::vector<const uint8_
   };
   std::vector<uint32_t> dist;
   for (int s = 0; s < kCascadeRejectStages; ++s) {
-    const size_t floor = std::max(options_.min_survivors_factor, options_.stage_floor_factor[s]);
-    const size_t keep = KeepCount(floor, options_.keep_fraction[s], k, n);
-    if (options_.keep_fraction[s] >= 1.0 || keep >= cand.size()) {
+    if (keep[s] >= cand.size()) {
       if (stats != nullptr) stats->kept[s] = cand.size();
       lap(s);
       continue;
@@ -868,7 +890,7 @@ std::vector<SearchHit> CascadeIndex::SearchModels(const std::vector<const uint8_
                     dist[i] = d;
                   }
                 });
-    const std::vector<size_t> kept = Cut(dist, keep);
+    const std::vector<size_t> kept = Cut(dist, keep[s]);
     std::vector<uint32_t> next(kept.size());
     for (size_t i = 0; i < kept.size(); ++i) next[i] = cand[kept[i]];
     cand.swap(next);
@@ -908,7 +930,9 @@ std::vector<SearchHit> CascadeIndex::SearchSketch(const uint8_t* sketch, int cou
   const size_t min_per_thread = 4096 / static_cast<size_t>(count) + 1;
   auto clock = std::chrono::steady_clock::now();
   const size_t keep = KeepCount(options_.sketch_floor_factor, options_.sketch_keep_fraction, k, n);
-  if (!options.exhaustive && keep < cand.size()) {
+  const bool pays = static_cast<double>(keep) + kSketchStageCost * static_cast<double>(cand.size()) <
+                    static_cast<double>(cand.size());
+  if (!options.exhaustive && pays) {
     const PreparedSketch sk = PrepareSketch(sketch, count, MakeStages(options_)[0].coefs);
     std::vector<uint32_t> dist(cand.size());
     ParallelFor(cand.size(), ThreadCount(options.threads, cand.size(), 4 * min_per_thread),

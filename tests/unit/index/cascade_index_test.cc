@@ -513,7 +513,7 @@ TEST_F(CascadeRealTest, ExhaustiveOptionMatchesEveryModelFully) {
   const Corpus& c = RealCorpus();
   for (size_t qi = 0; qi < c.ids.size(); qi += 5) {
     SearchOptions options;
-    options.k = 30;  // more than the cut stages would keep for exact matching
+    options.k = 12;  // the scaled-down stages cut at this k (stage 3 keeps 24)
     options.exclude_ids = {c.ids[qi]};
     CascadeStats cut;
     small.SearchModel(c.descriptors[qi].data(), options, &cut);
@@ -640,6 +640,7 @@ TEST(CascadeIndexTest, SmallIndexIsExactAndHonoursK) {
   EXPECT_EQ(hits[0].id, "m4");
   EXPECT_EQ(hits[0].distance, 0u);
   for (int s = 0; s < kCascadeRejectStages; ++s) EXPECT_EQ(stats.kept[s], 12u);
+  EXPECT_TRUE(stats.exhaustive);  // the stages would cost more than they save
   for (size_t i = 1; i < hits.size(); ++i) EXPECT_FALSE(HitBefore(hits[i], hits[i - 1]));
   for (const auto& h : hits) {
     EXPECT_EQ(h.distance, lfd::ModelDistance(ds[4].data(), ds[std::stoi(h.id.substr(1))].data()));
