@@ -37,3 +37,4 @@ lightbone_add_integration(integration.deploy_check deploy_check.sh PROCESSORS 1 
 lightbone_add_integration(integration.eval eval_test.sh TIMEOUT 1200 LABELS eval)
 # ~1.5 minutes on 2 cores: half of the labelled furniture, three perturbed evals.
 lightbone_add_integration(integration.robustness robustness_test.sh TIMEOUT 600 LABELS eval)
+lightbone_add_integration(integration.reconstruct reconstruct_test.sh TIMEOUT 900)

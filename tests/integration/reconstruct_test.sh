@@ -41,8 +41,12 @@ check "compact: under 16 bytes per vertex" jqe '.bytes_per_vertex < 16' <<<"$out
 check_eq "file size = reported bytes" "$(jq -r .bytes <<<"$out")" "$(stat -c %s "$WORK/bull.lbpm")"
 out="$(cli --json progressive decode "$WORK/bull.lbpm" --out "$WORK/bull_full.off")"
 check "full decode is a closed manifold of 6200 vertices" jqe '.vertices == 6200 and .faces == 12396 and .closed' <<<"$out"
-# Same vertex coordinates as the input (OFF text, %.9g = exact floats), as multisets.
-canon() { awk 'NR==1 && $1=="OFF" {next} !n && NF>=2 {n=$1; next} n && c<n {printf "%.9g %.9g %.9g\n", $1, $2, $3; c++}' "$1" | sort; }
+# Same vertex coordinates as the input, as multisets: each OFF coordinate rounded to the
+# float32 the loader makes of it (perl pack "f"), printed exactly.
+canon() {
+  perl -ne 'BEGIN { $h = 0 } next if /^\s*(#|$)/; my @w = split; if ($h == 0) { $h = 1; next if $w[0] eq "OFF"; }
+            if ($h == 1) { $n = $w[0]; $h = 2; next } if ($n > 0) { printf "%.9g %.9g %.9g\n", map { unpack("f", pack("f", $_)) } @w[0..2]; $n-- }' "$1" | sort
+}
 check "round trip: identical vertex coordinates" cmp -s <(canon "$M/bull.off") <(canon "$WORK/bull_full.off")
 out="$(cli --json progressive decode "$WORK/bull.lbpm" --vertices 500 --out "$WORK/bull_500.ply")"
 check "prefix of 500 vertices is a closed manifold" jqe '.vertices == 500 and .closed' <<<"$out"
@@ -78,7 +82,7 @@ check "merged mesh is a closed manifold" jqe '.topology.closed and .topology.man
 check "timings reported" jqe '(.timings_ms | length) > 0' <"$WORK/rec.json"
 out="$(cli --json simplify "$WORK/rec.ply" --faces 20000 --out "$WORK/rec20k.ply")"
 check "the reconstruction simplifies to a closed manifold" jqe '.topology.closed and .faces <= 20000' <<<"$out"
-cli --json ingest "$WORK/rec20k.ply" --id scans/armadillo >"$WORK/ingest.json" 2>&1
+cli --json ingest "$WORK/rec20k.ply" --id scans/armadillo >"$WORK/ingest.json" 2>"$WORK/ingest.err"
 check "the reconstructed mesh is ingested" jq -e -s 'map(select(.id == "scans/armadillo" and (.status // "OK") == "OK")) | length == 1' "$WORK/ingest.json"
 hits="$(cli --json search "$WORK/rec20k.ply" -k 3)"
 check_eq "searching with it finds it first" "scans/armadillo" "$(hit_id "$hits" 0)"
