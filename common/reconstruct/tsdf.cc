@@ -117,7 +117,7 @@ absl::StatusOr<VoxelGrid> IntegrateTsdf(const std::vector<TsdfView>& views,
   }
   const size_t nvox = size_t(total);
   std::vector<float> wsum(nvox, 0.f), dsum(nvox, 0.f);
-  std::vector<uint8_t> empty(nvox, 0);
+  std::vector<uint8_t> empty(nvox, 0), occluded(nvox, 0);
   const float trunc = float(opt.truncation);
   const int nx = grid.dims[0], ny = grid.dims[1], nz = grid.dims[2];
   for (const TsdfView& view : views) {
@@ -155,7 +155,10 @@ absl::StatusOr<VoxelGrid> IntegrateTsdf(const std::vector<TsdfView>& views,
             empty[id] = 1;
             continue;
           }
-          if (diff < -trunc) continue;  // occluded
+          if (diff < -trunc) {  // behind a surface
+            occluded[id] = 1;
+            continue;
+          }
           // Signed distance to the local tangent planes of the 2x2 pixels around the
           // projection, bilinearly weighted (only pixels on the same surface).
           const int u0 = std::clamp(int(std::floor(uf)), 0, w - 2);
@@ -189,7 +192,7 @@ absl::StatusOr<VoxelGrid> IntegrateTsdf(const std::vector<TsdfView>& views,
   const float unknown = opt.carve ? -trunc : std::numeric_limits<float>::quiet_NaN();
   for (size_t i = 0; i < nvox; ++i) {
     if (wsum[i] > 0) grid.values[i] = dsum[i] / wsum[i];
-    else grid.values[i] = empty[i] ? trunc : unknown;
+    else grid.values[i] = empty[i] || !occluded[i] ? trunc : unknown;
   }
   // Outer layer outside: the level set is closed inside the box.
   for (int kz = 0; kz < nz; ++kz) {

@@ -34,8 +34,10 @@ struct TsdfView {
 struct TsdfOptions {
   double voxel = 0.002;
   double truncation = 0.008;
-  // Space carving: voxels no view saw in front of a surface are inside, those seen empty
-  // outside, so the zero set closes over unobserved parts. Off: such voxels are unknown.
+  // Space carving: voxels outside every band are outside when some view saw them empty or
+  // none saw them behind a surface, and inside when hidden behind a surface in every view
+  // that covers them, so the zero set closes over unobserved parts. Off: those hidden
+  // voxels are unknown (NaN) and the surface stays open there.
   bool carve = true;
 };
 
