@@ -730,9 +730,11 @@ absl::StatusOr<Skeleton> ExtractDcgSkeleton(const mesh::TriangleMesh& mesh,
     // surface, and the straight segment is the better start for the snake.
     const double r_min = std::min(oracle.Distance(node_pos[link.a]), oracle.Distance(node_pos[link.b]));
     const bool via_mid = oracle.Inside(link.mid) && oracle.Distance(link.mid) >= 0.5 * r_min;
+    // Sample spacing: the global one, finer on thin links (at most the smaller radius).
+    const double link_spacing = std::max(1e-3 * diagonal, std::min(spacing, r_min));
     std::vector<Vector3d> line =
-        via_mid ? Resample({node_pos[link.a], link.mid, node_pos[link.b]}, 2 * spacing, 64)
-                : Resample({node_pos[link.a], node_pos[link.b]}, 2 * spacing, 64);
+        via_mid ? Resample({node_pos[link.a], link.mid, node_pos[link.b]}, 2 * link_spacing, 64)
+                : Resample({node_pos[link.a], node_pos[link.b]}, 2 * link_spacing, 64);
     for (int it = 0; it < options.snake_iterations && line.size() > 2; ++it) {
       std::vector<Vector3d> next = line;
       for (size_t j = 1; j + 1 < line.size(); ++j) {
@@ -752,66 +754,96 @@ absl::StatusOr<Skeleton> ExtractDcgSkeleton(const mesh::TriangleMesh& mesh,
     // d_i > 0 from the surface, and consecutive points are at most d_i + d_{i+1} apart,
     // so each segment lies in the union of two inside balls: the whole polyline (and any
     // resampling of it) is inside.
-    std::vector<Vector3d> dense = Resample(line, 0.25 * spacing, 2000);
+    std::vector<Vector3d> dense = Resample(line, 0.25 * link_spacing, 2000);
     const double r_end = std::max(1e-9 * diagonal,
                                   std::min(balls[node_ball[link.a]].radius,
                                            balls[node_ball[link.b]].radius));
     const double margin = 1e-3 * r_end;
     // Returns the point's distance after moving it inside if needed (0 if it failed).
+    const Vector3d node_a = node_pos[link.a], node_b = node_pos[link.b];
     auto make_inside = [&](Vector3d* p) {
       Vector3d closest;
       uint32_t face = 0;
       double d = oracle.Distance(*p, &closest, &face);
       if (d >= margin && oracle.Inside(*p)) return d;
       ++stats->moved_inside;
-      for (double delta = 0.005 * r_end; delta <= 1.01 * r_end; delta *= 1.5) {
-        const Vector3d q = closest - delta * face_normal[face];
-        const double dq = oracle.Distance(q);
-        if (dq >= 0.5 * delta && oracle.Inside(q)) {
-          *p = q;
-          return dq;
+      // Inwards along the closest face's normal, else towards either end node (both
+      // inside), in growing steps.
+      const Vector3d dirs_in[3] = {-face_normal[face], (node_a - closest).normalized(),
+                                   (node_b - closest).normalized()};
+      const double reach[3] = {r_end, (node_a - closest).norm(), (node_b - closest).norm()};
+      for (int k = 0; k < 3; ++k) {
+        if (!dirs_in[k].allFinite()) continue;
+        for (double delta = 0.005 * r_end; delta <= reach[k]; delta *= 1.5) {
+          const Vector3d q = closest + delta * dirs_in[k];
+          const double dq = oracle.Distance(q);
+          if (dq >= (k == 0 ? 0.5 * delta : margin) && oracle.Inside(q)) {
+            *p = q;
+            return dq;
+          }
         }
       }
       return 0.0;
     };
-    std::vector<double> dist(dense.size());
-    dist.front() = oracle.Distance(dense.front());
-    dist.back() = oracle.Distance(dense.back());
-    std::vector<char> ok(dense.size(), 1);
-    for (size_t j = 1; j + 1 < dense.size(); ++j) {
-      dist[j] = make_inside(&dense[j]);
-      ok[j] = dist[j] > 0;
-    }
-    std::vector<Vector3d> covered{dense.front()};
-    std::vector<double> covered_d{dist.front()};
-    for (size_t j = 1; j < dense.size(); ++j) {
-      if (!ok[j]) continue;  // could not be moved inside: dropped
-      // Bisect the segment from the last kept point until covered (bounded depth).
-      std::vector<std::tuple<Vector3d, double, int>> todo{{dense[j], dist[j], 0}};
-      while (!todo.empty()) {
-        auto [q, dq, depth] = todo.back();
-        const Vector3d p = covered.back();
-        const double dp = covered_d.back();
-        if ((q - p).norm() <= dp + dq || depth >= 10) {
-          if ((q - p).norm() > dp + dq) ++stats->uncovered_segments;
-          covered.push_back(q);
-          covered_d.push_back(dq);
-          todo.pop_back();
-          continue;
+    // Covers a polyline (see above); returns the points and how many segments could not
+    // be covered (0: the whole polyline is inside).
+    auto cover = [&](std::vector<Vector3d> dense, int* give_ups) {
+      *give_ups = 0;
+      std::vector<double> dist(dense.size());
+      dist.front() = oracle.Distance(dense.front());
+      dist.back() = oracle.Distance(dense.back());
+      std::vector<char> ok(dense.size(), 1);
+      for (size_t j = 1; j + 1 < dense.size(); ++j) {
+        dist[j] = make_inside(&dense[j]);
+        ok[j] = dist[j] > 0;
+      }
+      std::vector<Vector3d> covered{dense.front()};
+      std::vector<double> covered_d{dist.front()};
+      for (size_t j = 1; j < dense.size(); ++j) {
+        if (!ok[j]) continue;  // could not be moved inside: dropped
+        // Bisect the segment from the last kept point until covered (bounded depth).
+        std::vector<std::tuple<Vector3d, double, int>> todo{{dense[j], dist[j], 0}};
+        while (!todo.empty()) {
+          auto [q, dq, depth] = todo.back();
+          const Vector3d p = covered.back();
+          const double dp = covered_d.back();
+          if ((q - p).norm() <= dp + dq) {
+            covered.push_back(q);
+            covered_d.push_back(dq);
+            todo.pop_back();
+            continue;
+          }
+          Vector3d m = 0.5 * (p + q);
+          const double dm = depth >= 10 ? 0.0 : make_inside(&m);
+          if (dm <= 0) {
+            ++*give_ups;
+            covered.push_back(q);  // give up on this piece (bounded work)
+            covered_d.push_back(dq);
+            todo.pop_back();
+            continue;
+          }
+          todo.emplace_back(m, dm, depth + 1);
+          std::get<2>(todo[todo.size() - 2]) = depth + 1;
         }
-        Vector3d m = 0.5 * (p + q);
-        const double dm = make_inside(&m);
-        if (dm <= 0) {
-          ++stats->uncovered_segments;
-          covered.push_back(q);  // give up on this piece (bounded work)
-          covered_d.push_back(dq);
-          todo.pop_back();
-          continue;
-        }
-        todo.emplace_back(m, dm, depth + 1);
-        std::get<2>(todo[todo.size() - 2]) = depth + 1;
+      }
+      return covered;
+    };
+    // The snake's polyline; if it cannot be covered, the unrefined start, then the
+    // straight segment.
+    int give_ups = 0;
+    std::vector<Vector3d> covered = cover(dense, &give_ups);
+    for (int attempt = 0; attempt < 2 && give_ups > 0; ++attempt) {
+      const std::vector<Vector3d> start =
+          attempt == 0 && via_mid ? std::vector<Vector3d>{node_a, link.mid, node_b}
+                                  : std::vector<Vector3d>{node_a, node_b};
+      int g = 0;
+      std::vector<Vector3d> alt = cover(Resample(start, 0.25 * link_spacing, 2000), &g);
+      if (g < give_ups) {
+        covered.swap(alt);
+        give_ups = g;
       }
     }
+    stats->uncovered_segments += give_ups;
     dense.swap(covered);
     SkeletonEdge edge;
     edge.a = out_index[link.a];

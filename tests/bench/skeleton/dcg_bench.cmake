@@ -1,0 +1,4 @@
+# lightbone-bench-dcg: Domain Connected Graph skeleton per stage per CGAL mesh, with the
+# quality measures (see dcg_bench.cc). Not run by ctest.
+lightbone_add_bench(NAME lightbone-bench-dcg SRCS dcg_bench.cc
+  DEPS lightbone_skeleton_dcg lightbone_skeleton lightbone_mesh lightbone_test_util)

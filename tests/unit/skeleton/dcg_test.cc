@@ -1,0 +1,275 @@
+// Tests of the Domain Connected Graph skeleton (common/skeleton/dcg.h) on the CGAL meshes.
+#include "common/skeleton/dcg.h"
+
+#include <cmath>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include <Eigen/Dense>
+
+#include "common/mesh/mesh_io.h"
+#include "common/mesh/perturb.h"
+#include "common/skeleton/quality.h"
+#include "gtest/gtest.h"
+#include "tests/util/test_data.h"
+
+namespace lightbone::skeleton {
+namespace {
+
+mesh::TriangleMesh Load(const std::string& name) {
+  const std::string path = testing::CgalMesh(name);
+  absl::StatusOr<mesh::TriangleMesh> m = mesh::LoadMeshFile(path);
+  EXPECT_TRUE(m.ok()) << testing::MissingDataHint(path) << ": " << m.status();
+  return m.ok() ? *m : mesh::TriangleMesh();
+}
+
+// Only the inside fraction and the topology are asserted here: few Appendix B samples.
+QualityOptions FastQuality() {
+  QualityOptions o;
+  o.surface_samples = 1000;
+  return o;
+}
+
+double Diagonal(const mesh::TriangleMesh& m) {
+  const mesh::Bounds b = mesh::ComputeBounds(m);
+  return std::sqrt(std::pow(b.max[0] - b.min[0], 2) + std::pow(b.max[1] - b.min[1], 2) +
+                   std::pow(b.max[2] - b.min[2], 2));
+}
+
+Eigen::Vector3d P(const mesh::TriangleMesh& m, size_t i) {
+  return Eigen::Vector3d(m.vertices[i][0], m.vertices[i][1], m.vertices[i][2]);
+}
+
+std::vector<Eigen::Vector3d> EndPoints(const Skeleton& s) {
+  std::vector<Eigen::Vector3d> out;
+  for (const SkeletonNode& n : s.nodes) {
+    if (n.type == NodeType::kEnd) out.push_back(n.position);
+  }
+  return out;
+}
+
+double NearestEnd(const Skeleton& s, const Eigen::Vector3d& p) {
+  double best = std::numeric_limits<double>::infinity();
+  for (const Eigen::Vector3d& e : EndPoints(s)) best = std::min(best, (e - p).norm());
+  return best;
+}
+
+// Groups the vertices with coordinate `axis` below min + fraction x extent into
+// connected pieces (over mesh edges) and returns each piece's centroid: the tips of the
+// limbs that reach down (a quadruped's hooves) or a cut end (the hand's wrist).
+std::vector<Eigen::Vector3d> LowCaps(const mesh::TriangleMesh& m, int axis, double fraction) {
+  const mesh::Bounds b = mesh::ComputeBounds(m);
+  const double limit = b.min[axis] + fraction * (b.max[axis] - b.min[axis]);
+  const size_t n = m.vertices.size();
+  std::vector<int> parent(n);
+  for (size_t i = 0; i < n; ++i) parent[i] = static_cast<int>(i);
+  auto find = [&](int x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  auto low = [&](uint32_t v) { return m.vertices[v][axis] < limit; };
+  for (const mesh::Face& f : m.faces) {
+    for (int k = 0; k < 3; ++k) {
+      if (low(f[k]) && low(f[(k + 1) % 3])) parent[find(f[k])] = find(f[(k + 1) % 3]);
+    }
+  }
+  std::vector<Eigen::Vector3d> sum(n, Eigen::Vector3d::Zero());
+  std::vector<int> count(n, 0);
+  for (size_t v = 0; v < n; ++v) {
+    if (!low(static_cast<uint32_t>(v))) continue;
+    sum[find(static_cast<int>(v))] += P(m, v);
+    ++count[find(static_cast<int>(v))];
+  }
+  std::vector<Eigen::Vector3d> caps;
+  for (size_t v = 0; v < n; ++v) {
+    if (count[v] > 0) caps.push_back(sum[v] / count[v]);
+  }
+  return caps;
+}
+
+TEST(DcgTest, EightHasTwoCyclesAndStaysInside) {
+  const mesh::TriangleMesh m = Load("eight.off");
+  absl::StatusOr<Skeleton> s = ExtractDcgSkeleton(m, {});
+  ASSERT_TRUE(s.ok()) << s.status();
+  EXPECT_EQ(s->method, "dcg");
+  absl::StatusOr<SkeletonQuality> q = EvaluateSkeleton(m, *s, FastQuality());
+  ASSERT_TRUE(q.ok()) << q.status();
+  EXPECT_EQ(q->genus, 2);
+  EXPECT_EQ(q->cycles, 2);
+  EXPECT_EQ(q->skeleton_components, 1);
+  EXPECT_EQ(q->inside_fraction, 1.0) << "max outside " << q->max_outside_distance;
+}
+
+TEST(DcgTest, ElephantKeepsItsThreeGenusCycles) {
+  const mesh::TriangleMesh m = Load("elephant.off");
+  DcgStats stats;
+  absl::StatusOr<Skeleton> s = ExtractDcgSkeleton(m, {}, {}, &stats);
+  ASSERT_TRUE(s.ok()) << s.status();
+  absl::StatusOr<SkeletonQuality> q = EvaluateSkeleton(m, *s, FastQuality());
+  ASSERT_TRUE(q.ok()) << q.status();
+  EXPECT_EQ(q->genus, 3);
+  EXPECT_EQ(stats.genus, 3);
+  EXPECT_EQ(q->cycles, 3);
+  // Pruning removed the other cycles of the domain-surface adjacency.
+  EXPECT_GT(stats.links_before_pruning - stats.links, 0);
+  EXPECT_EQ(q->inside_fraction, 1.0) << "max outside " << q->max_outside_distance;
+  // Four legs and the trunk at least (the elephant rears: its feet are not all low).
+  EXPECT_GE(q->end_points, 5);
+}
+
+TEST(DcgTest, CowHasAnEndPointPerHoofAndIsATree) {
+  const mesh::TriangleMesh m = Load("cow.off");
+  absl::StatusOr<Skeleton> s = ExtractDcgSkeleton(m, {});
+  ASSERT_TRUE(s.ok()) << s.status();
+  absl::StatusOr<SkeletonQuality> q = EvaluateSkeleton(m, *s, FastQuality());
+  ASSERT_TRUE(q.ok()) << q.status();
+  EXPECT_EQ(q->genus, 0);
+  EXPECT_EQ(q->cycles, 0);
+  EXPECT_EQ(q->skeleton_components, 1);
+  EXPECT_EQ(q->inside_fraction, 1.0) << "max outside " << q->max_outside_distance;
+  const double diag = Diagonal(m);
+  const std::vector<Eigen::Vector3d> hooves = LowCaps(m, 1, 0.04);
+  ASSERT_EQ(hooves.size(), 4u);
+  for (const Eigen::Vector3d& hoof : hooves) EXPECT_LT(NearestEnd(*s, hoof), 0.12 * diag);
+  // Every node is a domain point inside the shape with its distance to the surface.
+  for (const SkeletonNode& n : s->nodes) EXPECT_GT(n.radius, 0);
+}
+
+TEST(DcgTest, HandHasAnEndPointAtTheWrist) {
+  // CGAL's hand.off is a closed fist: the fingers are curled against the palm, the wrist
+  // is a flat cut at the bottom (lowest z), the thumb sticks out.
+  const mesh::TriangleMesh m = Load("hand.off");
+  absl::StatusOr<Skeleton> s = ExtractDcgSkeleton(m, {});
+  ASSERT_TRUE(s.ok()) << s.status();
+  absl::StatusOr<SkeletonQuality> q = EvaluateSkeleton(m, *s, FastQuality());
+  ASSERT_TRUE(q.ok()) << q.status();
+  EXPECT_EQ(q->cycles, 0);
+  EXPECT_GE(q->end_points, 2);
+  EXPECT_EQ(q->inside_fraction, 1.0) << "max outside " << q->max_outside_distance;
+  const std::vector<Eigen::Vector3d> wrist = LowCaps(m, 2, 0.02);
+  ASSERT_EQ(wrist.size(), 1u);
+  EXPECT_LT(NearestEnd(*s, wrist[0]), 0.15 * Diagonal(m));
+}
+
+TEST(DcgTest, InvariantUnderSimilarity) {
+  const mesh::TriangleMesh m = Load("cow.off");
+  DcgStats sa, sb;
+  absl::StatusOr<Skeleton> a = ExtractDcgSkeleton(m, {}, {}, &sa);
+  ASSERT_TRUE(a.ok()) << a.status();
+  mesh::SimilarityParams drawn;
+  absl::StatusOr<mesh::TriangleMesh> moved = mesh::RandomSimilarity(m, 7, {}, &drawn);
+  ASSERT_TRUE(moved.ok()) << moved.status();
+  absl::StatusOr<Skeleton> b = ExtractDcgSkeleton(*moved, {}, {}, &sb);
+  ASSERT_TRUE(b.ok()) << b.status();
+  // Map b back: p = R^T (p' - t) / s.
+  Eigen::Matrix3d r;
+  for (int i = 0; i < 9; ++i) r(i / 3, i % 3) = drawn.rotation[i];
+  const Eigen::Vector3d t(drawn.translation[0], drawn.translation[1], drawn.translation[2]);
+  auto back = [&](const Eigen::Vector3d& p) { return Eigen::Vector3d(r.transpose() * (p - t) / drawn.scale); };
+  for (SkeletonNode& n : b->nodes) n.position = back(n.position);
+  for (SkeletonEdge& e : b->edges) {
+    for (Eigen::Vector3d& p : e.polyline) p = back(p);
+  }
+  double max_d = 0;
+  const double mean_d = SkeletonDistance(*a, *b, Diagonal(m), 0.002, &max_d);
+  EXPECT_LT(mean_d, 0.02) << "max " << max_d << " nodes " << a->nodes.size() << " " << b->nodes.size() << " edges " << a->edges.size() << " " << b->edges.size();
+  EXPECT_EQ(EndPoints(*a).size(), EndPoints(*b).size());
+}
+
+TEST(DcgTest, TwoComponentsGiveTwoSkeletons) {
+  mesh::TriangleMesh m = Load("eight.off");
+  const mesh::TriangleMesh cow = Load("cow.off");
+  // The cow scaled to the eight's size and moved beside it.
+  const double s = Diagonal(m) / Diagonal(cow);
+  const uint32_t base = static_cast<uint32_t>(m.vertices.size());
+  for (const mesh::Vec3& v : cow.vertices) {
+    m.vertices.push_back({static_cast<float>(v[0] * s + 3 * Diagonal(m)),
+                          static_cast<float>(v[1] * s), static_cast<float>(v[2] * s)});
+  }
+  for (const mesh::Face& f : cow.faces) m.faces.push_back({f[0] + base, f[1] + base, f[2] + base});
+  DcgStats stats;
+  absl::StatusOr<Skeleton> sk = ExtractDcgSkeleton(m, {}, {}, &stats);
+  ASSERT_TRUE(sk.ok()) << sk.status();
+  absl::StatusOr<SkeletonQuality> q = EvaluateSkeleton(m, *sk, FastQuality());
+  ASSERT_TRUE(q.ok()) << q.status();
+  EXPECT_EQ(q->mesh_components, 2);
+  EXPECT_EQ(q->skeleton_components, 2);
+  EXPECT_EQ(q->cycles, 2);
+  // The cow at a quarter of the scene's diagonal is sampled coarsely: a few links cut a
+  // concave corner that neither the snake, the boundary centroid nor the straight segment
+  // avoids; the extractor reports them (uncovered_segments) instead of hiding them.
+  if (stats.uncovered_segments == 0) {
+    EXPECT_EQ(q->inside_fraction, 1.0) << "max outside " << q->max_outside_distance;
+  } else {
+    EXPECT_GE(q->inside_fraction, 0.99) << "max outside " << q->max_outside_distance;
+    EXPECT_LT(q->max_outside_distance, 0.005);
+  }
+}
+
+TEST(DcgTest, OpenPigIsAccepted) {
+  // pig.off has small holes; the skeleton is still inside and a tree.
+  const mesh::TriangleMesh m = Load("pig.off");
+  DcgStats stats;
+  absl::StatusOr<Skeleton> s = ExtractDcgSkeleton(m, {}, {}, &stats);
+  ASSERT_TRUE(s.ok()) << s.status();
+  EXPECT_GT(stats.boundary_edges, 0);
+  absl::StatusOr<SkeletonQuality> q = EvaluateSkeleton(m, *s, FastQuality());
+  ASSERT_TRUE(q.ok()) << q.status();
+  EXPECT_EQ(q->cycles, 0);
+  EXPECT_GE(q->end_points, 4);
+  EXPECT_GE(q->inside_fraction, 0.99);
+}
+
+TEST(DcgTest, ProgressIsMonotoneAndCancellationStops) {
+  const mesh::TriangleMesh m = Load("eight.off");
+  std::vector<double> seen;
+  absl::StatusOr<Skeleton> s = ExtractDcgSkeleton(m, {}, [&](double f, std::string_view) {
+    seen.push_back(f);
+    return true;
+  });
+  ASSERT_TRUE(s.ok()) << s.status();
+  ASSERT_GE(seen.size(), 5u);
+  for (size_t i = 1; i < seen.size(); ++i) EXPECT_GE(seen[i], seen[i - 1]);
+  EXPECT_EQ(seen.back(), 1.0);
+  for (int stop_after : {0, 3, 8}) {
+    int calls = 0;
+    absl::StatusOr<Skeleton> c =
+        ExtractDcgSkeleton(m, {}, [&](double, std::string_view) { return calls++ < stop_after; });
+    EXPECT_EQ(c.status().code(), absl::StatusCode::kCancelled) << stop_after;
+    EXPECT_EQ(calls, stop_after + 1);
+  }
+}
+
+TEST(DcgTest, BadInputIsRefused) {
+  mesh::TriangleMesh empty;
+  EXPECT_EQ(ExtractDcgSkeleton(empty, {}).status().code(), absl::StatusCode::kInvalidArgument);
+  mesh::TriangleMesh m = Load("eight.off");
+  mesh::TriangleMesh nan = m;
+  nan.vertices[3][1] = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_EQ(ExtractDcgSkeleton(nan, {}).status().code(), absl::StatusCode::kInvalidArgument);
+  mesh::TriangleMesh bad_index = m;
+  bad_index.faces[5][2] = 100000;
+  EXPECT_EQ(ExtractDcgSkeleton(bad_index, {}).status().code(),
+            absl::StatusCode::kInvalidArgument);
+  // A flat sheet has no interior.
+  mesh::TriangleMesh sheet;
+  sheet.vertices = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}};
+  sheet.faces = {{0, 1, 2}, {0, 2, 3}};
+  absl::Status st = ExtractDcgSkeleton(sheet, {}).status();
+  EXPECT_EQ(st.code(), absl::StatusCode::kInvalidArgument) << st;
+  // Options out of range.
+  for (int k = 0; k < 6; ++k) {
+    DcgOptions o;
+    if (k == 0) o.smoothness_ratio = 0;
+    if (k == 1) o.surface_samples = 5'000'000;
+    if (k == 2) o.force_rays = 1;
+    if (k == 3) o.polyline_spacing = std::numeric_limits<double>::quiet_NaN();
+    if (k == 4) o.geodesic_sources = 0;
+    if (k == 5) o.snake_iterations = -1;
+    EXPECT_EQ(ExtractDcgSkeleton(m, o).status().code(), absl::StatusCode::kInvalidArgument) << k;
+  }
+}
+
+}  // namespace
+}  // namespace lightbone::skeleton
