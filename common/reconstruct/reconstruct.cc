@@ -471,7 +471,7 @@ absl::StatusOr<ReconstructResult> Reconstruct(const std::vector<Scan>& scans,
         v.world_from_camera = poses[i];
       } else {
         Eigen::Matrix4d cam_from_scan;
-        LB_ASSIGN_OR_RETURN(DepthImage im, VirtualDepthImage(work[i].points, spacings[i], &cam_from_scan));
+        LB_ASSIGN_OR_RETURN(DepthImage im, VirtualDepthImage(work[i].points, work[i].normals, spacings[i], &cam_from_scan));
         virtual_images.push_back(std::move(im));
         v.image = &virtual_images.back();
         v.world_from_camera = poses[i] * InverseRigid(cam_from_scan);

@@ -14,10 +14,11 @@
 //   4. global multiway alignment: a pose graph over all overlapping pairs, Levenberg-
 //      Marquardt on SE(3) (Choi, Zhou, Koltun 2015), scan 0 fixed; pairwise ICP and the
 //      pose graph are iterated from the optimized poses;
-//   5. integration: a TSDF (Curless-Levoy 1996) from the depth images (or from points +
-//      normals), with space carving so that unobserved space is closed, then marching
-//      cubes -> a closed 2-manifold; or screened Poisson reconstruction (Kazhdan et al.
-//      2006; CGAL's implementation) as the second method.
+//   5. integration: a TSDF (Curless-Levoy 1996) from the depth images (a point cloud
+//      without one is first projected into a virtual depth image seen from its frame's
+//      origin), with space carving so that space hidden from every view is closed, then
+//      marching tetrahedra -> a closed 2-manifold; or Poisson reconstruction (Kazhdan et
+//      al. 2006; CGAL's implementation, Manifold_tag mesher) as the second method.
 //
 // All poses are T_world_from_scan (p_world = T * p_scan) with scan 0 as the world frame
 // unless the scans carry initial poses. Lengths are in the scans' units.
@@ -73,8 +74,8 @@ struct LoadLimits {
 
 // Decodes a 16-bit single-channel PNG and unprojects it. InvalidArgument when the bytes are
 // not such a PNG, when its size differs from intrinsics.width x height, for non-finite or
-// non-positive focal lengths / depth scale, or when no pixel has a return. Normals are
-// computed from the depth grid (PCA of the 5x5 neighbourhood, toward the camera).
+// non-positive focal lengths / depth scale, or when no pixel has a return. Normals: PCA
+// over the 16 nearest points, oriented toward the camera.
 absl::StatusOr<Scan> LoadDepthScan(std::string_view png_bytes, const Intrinsics& intrinsics,
                                    std::string name, const LoadLimits& limits = {});
 

@@ -208,8 +208,10 @@ absl::StatusOr<VoxelGrid> IntegrateTsdf(const std::vector<TsdfView>& views,
 }
 
 absl::StatusOr<DepthImage> VirtualDepthImage(const std::vector<Eigen::Vector3f>& points,
+                                             const std::vector<Eigen::Vector3f>& normals,
                                              double spacing, Eigen::Matrix4d* camera_from_scan) {
   if (points.empty() || !(spacing > 0)) return absl::InvalidArgumentError("empty point cloud");
+  const bool with_normals = normals.size() == points.size();
   Eigen::Vector3d m = Eigen::Vector3d::Zero();
   for (const auto& p : points) {
     if (p.norm() > 0) m += p.cast<double>().normalized();
@@ -233,7 +235,7 @@ absl::StatusOr<DepthImage> VirtualDepthImage(const std::vector<Eigen::Vector3f>&
     zs.push_back(q[i].z());
   }
   std::nth_element(zs.begin(), zs.begin() + zs.size() / 2, zs.end());
-  const double f = zs[zs.size() / 2] / (1.5 * spacing);
+  const double f = zs[zs.size() / 2] / (1.0 * spacing);
   DepthImage im;
   Intrinsics& k = im.intrinsics;
   k.fx = k.fy = f;
@@ -246,12 +248,27 @@ absl::StatusOr<DepthImage> VirtualDepthImage(const std::vector<Eigen::Vector3f>&
   k.cy = (k.height - 1) / 2.0;
   k.depth_scale = 1;
   im.depth.assign(size_t(k.width) * k.height, 0.f);
-  for (const auto& p : q) {
+  std::vector<float> nearest(im.depth.size(), 0.f);  // z of the point kept per pixel
+  for (size_t i = 0; i < q.size(); ++i) {
+    const Eigen::Vector3d& p = q[i];
     const int u = int(std::lround(f * p.x() / p.z() + k.cx));
     const int v = int(std::lround(f * p.y() / p.z() + k.cy));
     if (u < 0 || v < 0 || u >= k.width || v >= k.height) continue;
-    float& d = im.depth[size_t(v) * k.width + u];
-    if (d == 0 || p.z() < d) d = float(p.z());
+    const size_t id = size_t(v) * k.width + u;
+    if (nearest[id] != 0 && p.z() >= nearest[id]) continue;
+    nearest[id] = float(p.z());
+    double z = p.z();
+    if (with_normals) {
+      // The pixel centre's ray d (z = 1) meets the plane n.(x - p) = 0 at t = n.p / n.d.
+      const Eigen::Vector3d n = r * normals[i].cast<double>();
+      const Eigen::Vector3d d((u - k.cx) / f, (v - k.cy) / f, 1.0);
+      const double nd = n.dot(d);
+      if (std::abs(nd) > 0.2 * d.norm()) {
+        const double t = n.dot(p) / nd;
+        if (std::abs(t - p.z()) < 2 * spacing) z = t;
+      }
+    }
+    im.depth[id] = float(z);
   }
   *camera_from_scan = Eigen::Matrix4d::Identity();
   camera_from_scan->topLeftCorner<3, 3>() = r;

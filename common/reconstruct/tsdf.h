@@ -54,7 +54,10 @@ absl::StatusOr<VoxelGrid> IntegrateTsdf(const std::vector<TsdfView>& views,
 // whose pixel footprint is ~1.5 point spacings. *camera_from_scan receives the rotation
 // from the scan frame to that camera. InvalidArgument when the cloud spans more than a
 // half space as seen from the origin.
+// Each pixel holds the depth where its centre ray meets the tangent plane (point + normal)
+// of the nearest point projected into it, so the pixel grid adds no error of its own.
 absl::StatusOr<DepthImage> VirtualDepthImage(const std::vector<Eigen::Vector3f>& points,
+                                             const std::vector<Eigen::Vector3f>& normals,
                                              double spacing, Eigen::Matrix4d* camera_from_scan);
 
 // Marching tetrahedra (Kuhn's 6-tetrahedra split of every cube, the same diagonal in every

@@ -202,7 +202,8 @@ int main(int argc, char** argv) {
       std::printf("\n  worst pose error %.4f deg, %.4f %% of diag; graph edges %d\n",
                   mr["worst_deg"].get<double>(), mr["worst_translation_pct"].get<double>(),
                   mr["graph_edges"].get<int>());
-      for (const auto& pe : mr["pose_error"])
+      if (mr.contains("pose_error"))
+        for (const auto& pe : mr["pose_error"])
         std::printf("    %s: %.4f deg %.4f %% residual %.5f pairs %d\n",
                     pe["scan"].get<std::string>().c_str(), pe["deg"].get<double>(),
                     pe["translation_pct"].get<double>(), pe["residual"].get<double>(),
