@@ -14,7 +14,7 @@
 #include "absl/strings/str_cat.h"
 #include "common/skeleton/export.h"
 #include "common/skeleton/mesh_query.h"
-#include "common/skeleton/point_grid.h"
+#include "common/skeleton/kd_tree.h"
 
 namespace lightbone::skeleton {
 namespace {
@@ -235,7 +235,7 @@ double SkeletonDistance(const Skeleton& a, const Skeleton& b, double diagonal, d
   const std::vector<Eigen::Vector3d> sb = SampleSkeleton(b, spacing * diagonal);
   auto one_way = [&](const std::vector<Eigen::Vector3d>& from,
                      const std::vector<Eigen::Vector3d>& to, double* worst) {
-    PointGrid grid(&to, std::max(spacing * diagonal * 4, 1e-12));
+    KdTree grid(&to);
     double sum = 0;
     *worst = 0;
     for (const Eigen::Vector3d& p : from) {
@@ -305,7 +305,7 @@ absl::StatusOr<SkeletonQuality> EvaluateSkeleton(const mesh::TriangleMesh& m,
 
   // Appendix B.
   const std::vector<Eigen::Vector3d> vs = SampleSurface(m, options.surface_samples, options.seed);
-  PointGrid grid(&ks, std::max(options.skeleton_spacing * q.diagonal * 4, q.diagonal * 1e-4));
+  KdTree grid(&ks);
   std::vector<int> owner(vs.size());
   std::vector<double> rho(vs.size());
   std::vector<double> r(ks.size(), std::numeric_limits<double>::infinity());

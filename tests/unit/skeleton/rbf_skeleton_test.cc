@@ -1,0 +1,138 @@
+#include "common/skeleton/rbf_skeleton.h"
+
+#include <cmath>
+
+#include "common/mesh/perturb.h"
+#include "common/skeleton/export.h"
+#include "common/skeleton/quality.h"
+#include "gtest/gtest.h"
+#include "tests/unit/skeleton/skeleton_test_util.h"
+
+namespace lightbone::skeleton {
+namespace {
+
+SkeletonQuality Evaluate(const mesh::TriangleMesh& m, const Skeleton& s) {
+  QualityOptions o;
+  o.surface_samples = 5000;  // enough for the checks here; the bench uses 20,000
+  auto q = EvaluateSkeleton(m, s, o);
+  EXPECT_TRUE(q.ok()) << q.status();
+  return q.ok() ? *q : SkeletonQuality{};
+}
+
+TEST(RbfSkeleton, CylinderSkeletonIsItsAxis) {
+  const mesh::TriangleMesh cyl = testing::Cylinder(0.2f, 2.0f);
+  RbfSkeletonStats st;
+  auto s = ExtractRbfSkeleton(cyl, RbfSkeletonOptions{}, {}, &st);
+  ASSERT_TRUE(s.ok()) << s.status();
+  EXPECT_EQ(s->method, "rbf");
+  ASSERT_TRUE(ValidateSkeleton(*s).ok());
+  const SkeletonQuality q = Evaluate(cyl, *s);
+  EXPECT_EQ(q.end_points, 2);
+  EXPECT_EQ(q.joints, 0);
+  EXPECT_EQ(q.cycles, 0);
+  EXPECT_DOUBLE_EQ(q.inside_fraction, 1.0);
+  // Every skeleton point within a quarter radius of the axis, spanning most of it.
+  double zmin = 1, zmax = -1;
+  for (const Eigen::Vector3d& p : SampleSkeleton(*s, 0.01)) {
+    EXPECT_LT(std::hypot(p.x(), p.y()), 0.05) << p.transpose();
+    zmin = std::min(zmin, p.z());
+    zmax = std::max(zmax, p.z());
+  }
+  EXPECT_LT(zmin, -0.6);
+  EXPECT_GT(zmax, 0.6);
+  for (const SkeletonNode& n : s->nodes) EXPECT_NEAR(n.radius, 0.2, 0.05);
+  EXPECT_GT(st.seeds, 0);
+  EXPECT_GT(st.rbf.constraints, 0u);
+}
+
+TEST(RbfSkeleton, EightHasTwoCyclesInBothModes) {
+  const mesh::TriangleMesh eight = testing::LoadCgal("eight.off");
+  for (RbfAscentStop stop : {RbfAscentStop::kRidge, RbfAscentStop::kLocalMaximum}) {
+    RbfSkeletonOptions o;
+    o.stop = stop;
+    auto s = ExtractRbfSkeleton(eight, o);
+    ASSERT_TRUE(s.ok()) << s.status();
+    const SkeletonQuality q = Evaluate(eight, *s);
+    EXPECT_EQ(q.genus, 2);
+    EXPECT_EQ(q.cycles, 2) << "stop mode " << static_cast<int>(stop);
+    EXPECT_DOUBLE_EQ(q.inside_fraction, 1.0);
+  }
+}
+
+TEST(RbfSkeleton, HandHasFingerBranches) {
+  const mesh::TriangleMesh hand = testing::LoadCgal("hand.off");
+  auto s = ExtractRbfSkeleton(hand, RbfSkeletonOptions{});
+  ASSERT_TRUE(s.ok()) << s.status();
+  const SkeletonQuality q = Evaluate(hand, *s);
+  EXPECT_GE(q.end_points, 5);  // fingers (curled) and the wrist
+  EXPECT_GE(q.joints, 1);
+  EXPECT_EQ(q.cycles, 0);
+  EXPECT_GE(q.inside_fraction, 0.99);
+  for (const SkeletonNode& n : s->nodes) {
+    EXPECT_GT(n.radius, 0);
+    EXPECT_LT(n.radius, 0.5 * q.diagonal);
+  }
+}
+
+TEST(RbfSkeleton, InvariantUnderRandomSimilarity) {
+  const mesh::TriangleMesh eight = testing::LoadCgal("eight.off");
+  auto base = ExtractRbfSkeleton(eight, RbfSkeletonOptions{});
+  ASSERT_TRUE(base.ok()) << base.status();
+  const mesh::Bounds b = mesh::ComputeBounds(eight);
+  const double diag = std::hypot(b.max[0] - b.min[0], b.max[1] - b.min[1], b.max[2] - b.min[2]);
+  for (uint64_t seed : {3u, 11u}) {
+    mesh::SimilarityParams p;
+    auto moved = mesh::RandomSimilarity(eight, seed, {}, &p);
+    ASSERT_TRUE(moved.ok());
+    auto s = ExtractRbfSkeleton(*moved, RbfSkeletonOptions{});
+    ASSERT_TRUE(s.ok()) << s.status();
+    // Map back: p = R^T (p' - t) / scale.
+    Eigen::Matrix3d r;
+    for (int i = 0; i < 9; ++i) r(i / 3, i % 3) = p.rotation[i];
+    const Eigen::Vector3d t(p.translation[0], p.translation[1], p.translation[2]);
+    auto back = [&](const Eigen::Vector3d& x) { return Eigen::Vector3d(r.transpose() * (x - t) / p.scale); };
+    Skeleton mapped = *s;
+    for (SkeletonNode& n : mapped.nodes) n.position = back(n.position);
+    for (SkeletonEdge& e : mapped.edges)
+      for (Eigen::Vector3d& x : e.polyline) x = back(x);
+    double worst = 0;
+    const double mean = SkeletonDistance(*base, mapped, diag, 0.002, &worst);
+    EXPECT_LT(mean, 0.01) << "seed " << seed;
+    EXPECT_LT(worst, 0.06) << "seed " << seed;
+    EXPECT_EQ(SkeletonCycles(mapped), SkeletonCycles(*base));
+  }
+}
+
+TEST(RbfSkeleton, BadInputAndCancellation) {
+  RbfSkeletonOptions o;
+  EXPECT_EQ(ExtractRbfSkeleton(mesh::TriangleMesh{}, o).status().code(),
+            absl::StatusCode::kInvalidArgument);
+  mesh::TriangleMesh m = testing::Cylinder(0.2f, 2.0f, 16, 10);
+  mesh::TriangleMesh bad = m;
+  bad.vertices[5][0] = std::nanf("");
+  EXPECT_EQ(ExtractRbfSkeleton(bad, o).status().code(), absl::StatusCode::kInvalidArgument);
+  bad = m;
+  bad.faces[0][2] = 99999;
+  EXPECT_EQ(ExtractRbfSkeleton(bad, o).status().code(), absl::StatusCode::kInvalidArgument);
+  RbfSkeletonOptions small = o;
+  small.max_seeds = 0;
+  EXPECT_EQ(ExtractRbfSkeleton(m, small).status().code(), absl::StatusCode::kInvalidArgument);
+  small = o;
+  small.w1 = std::nan("");
+  EXPECT_EQ(ExtractRbfSkeleton(m, small).status().code(), absl::StatusCode::kInvalidArgument);
+  small = o;
+  small.max_ascent_steps = 1'000'000'000;
+  EXPECT_EQ(ExtractRbfSkeleton(m, small).status().code(), absl::StatusCode::kInvalidArgument);
+  // All vertices in one point: no extent.
+  mesh::TriangleMesh flat;
+  flat.vertices = {{1, 1, 1}, {1, 1, 1}, {1, 1, 1}};
+  flat.faces = {{0, 1, 2}};
+  EXPECT_FALSE(ExtractRbfSkeleton(flat, o).ok());
+  // Cancellation from the progress callback.
+  int calls = 0;
+  auto cancelled = ExtractRbfSkeleton(m, o, [&](double, std::string_view) { return ++calls < 3; });
+  EXPECT_EQ(cancelled.status().code(), absl::StatusCode::kCancelled);
+}
+
+}  // namespace
+}  // namespace lightbone::skeleton

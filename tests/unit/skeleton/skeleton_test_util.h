@@ -1,0 +1,59 @@
+// File: skeleton_test_util.h
+//
+// Shared helpers of the skeleton tests: loading CGAL meshes, a closed capped cylinder
+// built in code (the one shape whose ideal skeleton is known exactly: its axis).
+#ifndef LIGHTBONE_TESTS_UNIT_SKELETON_SKELETON_TEST_UTIL_H_
+#define LIGHTBONE_TESTS_UNIT_SKELETON_SKELETON_TEST_UTIL_H_
+
+#include <cmath>
+#include <string>
+
+#include "common/mesh/mesh.h"
+#include "common/mesh/mesh_io.h"
+#include "gtest/gtest.h"
+#include "tests/util/test_data.h"
+
+namespace lightbone::skeleton::testing {
+
+inline mesh::TriangleMesh LoadCgal(const std::string& name) {
+  const std::string path = lightbone::testing::CgalMesh(name);
+  EXPECT_TRUE(lightbone::testing::Exists(path)) << lightbone::testing::MissingDataHint(path);
+  auto m = mesh::LoadMeshFile(path);
+  EXPECT_TRUE(m.ok()) << m.status();
+  return m.ok() ? *m : mesh::TriangleMesh{};
+}
+
+// A closed cylinder of radius r along z from -h/2 to h/2 with flat caps (centre vertices),
+// `ring` vertices per ring, `rows` rings; outward winding.
+inline mesh::TriangleMesh Cylinder(float r, float h, int ring = 32, int rows = 40) {
+  mesh::TriangleMesh m;
+  for (int j = 0; j < rows; ++j) {
+    const float z = -h / 2 + h * j / (rows - 1);
+    for (int i = 0; i < ring; ++i) {
+      const double t = 2 * M_PI * i / ring;
+      m.vertices.push_back({static_cast<float>(r * std::cos(t)), static_cast<float>(r * std::sin(t)), z});
+    }
+  }
+  const uint32_t bottom = m.vertices.size();
+  m.vertices.push_back({0, 0, -h / 2});
+  const uint32_t top = m.vertices.size();
+  m.vertices.push_back({0, 0, h / 2});
+  for (int j = 0; j + 1 < rows; ++j)
+    for (int i = 0; i < ring; ++i) {
+      const uint32_t a = j * ring + i, b = j * ring + (i + 1) % ring;
+      const uint32_t c = a + ring, d = b + ring;
+      m.faces.push_back({a, b, d});
+      m.faces.push_back({a, d, c});
+    }
+  for (int i = 0; i < ring; ++i) {
+    const uint32_t a = i, b = (i + 1) % ring;
+    m.faces.push_back({bottom, b, a});
+    const uint32_t c = (rows - 1) * ring + i, d = (rows - 1) * ring + (i + 1) % ring;
+    m.faces.push_back({top, c, d});
+  }
+  return m;
+}
+
+}  // namespace lightbone::skeleton::testing
+
+#endif  // LIGHTBONE_TESTS_UNIT_SKELETON_SKELETON_TEST_UTIL_H_
