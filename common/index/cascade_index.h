@@ -26,8 +26,20 @@
 //     stage distance, every tie of the last one kept) rather than the mean: selecting a
 //     rank is O(n) like the mean, and unlike the mean it keeps enough candidates in small
 //     shards and few in large ones.
+//   - When the floors would keep most of a shard (a few hundred models, or k near the
+//     shard size, e.g. `lightbone eval` asking for the whole ranking) the stages would
+//     cost more than they save and every model is matched exactly instead.
 // A query may be several descriptors (the same model under other camera orientations);
 // a model's stage and final distances are then the minimum over them.
+//
+// Measured (lightbone-bench-cascade, one thread, thread CPU, the 2-core AVX2 machine
+// under load; catalogues of furniture-dev + CGAL meshes + 3 transformed re-extractions
+// each = 2,132 real descriptors, grown with light-field-shuffled, view-rotated, +-24
+// noisy copies): recall@10 against exhaustive matching 0.998 on the 2,132 real ones
+// alone, 1.000 at 10k and 100k; 10k models 8-9 ms a query (exhaustive 80-100 ms), 100k
+// models 68 ms (exhaustive 820 ms); sketches of 2 images 1.4-1.6 ms at 10k; 5.35 kB
+// per model with the id table. Stage 1 keeps 12.7% at 10k, stage 2 24% of those,
+// stage 3 40% of those: ~120 models get the exact match.
 //
 // Memory per model: the 4,800-byte descriptor + the 448-byte plane + the id table.
 // The kernels use AVX2 when the CPU has it, else portable scalar code (results are

@@ -21,7 +21,9 @@
 // --flat_max models), recall@k of the cascade against exhaustive (a hit whose exact
 // distance ties the k-th exhaustive one counts), the drop rate (queries where the
 // cascade missed at least one exhaustive top-k model), kept fraction and time per
-// stage, and the same for sketch queries (2 silhouettes of the query model).
+// stage, the same for sketch queries (2 silhouettes of the query model), and for
+// several query descriptors (the query with its family's other real descriptors as
+// extra orientations; distance = minimum).
 //
 //   lightbone-bench-cascade [--models 10000,100000] [--queries 100] [--k 10]
 //       [--threads 1] [--noise 24] [--variants 3] [--flat_max 10000] [--json]
@@ -212,7 +214,7 @@ void Synthetic(const RealSet& real, size_t i, int noise, uint8_t* out) {
 }
 
 std::string Id(size_t i) {
-  char buf[16];
+  char buf[32];
   std::snprintf(buf, sizeof(buf), "m%07zu", i);
   return buf;
 }
@@ -290,6 +292,7 @@ std::string RunSize(const Flags& f, const RealSet& real, size_t n) {
   std::array<double, kCascadeRejectStages> kept{};
   std::array<double, kCascadeRejectStages + 1> ms{}, cms{};
   double sketch_kept = 0;
+  double x_found = 0, x_wanted = 0, x_dropped = 0, x_cpu = 0, x_queries = 0;
   for (size_t qi = 0; qi < queries; ++qi) {
     const size_t m = qi * nreal / queries;
     const uint8_t* q = real.d[m].data();
@@ -329,6 +332,31 @@ std::string RunSize(const Flags& f, const RealSet& real, size_t n) {
     for (int s = 0; s <= kCascadeRejectStages; ++s) {
       ms[s] += st.ms[s];
       cms[s] += st.cpu_ms[s];
+    }
+
+    // Query-side extra orientations: the query with the other real descriptors of its
+    // family (transformed re-extractions of the same mesh) as extra_lfd; each excluded.
+    {
+      std::vector<const uint8_t*> list = {q};
+      SearchOptions xo = o;
+      for (size_t i = 0; i < nreal; ++i) {
+        if (i != m && real.family[i] == real.family[m]) {
+          list.push_back(real.d[i].data());
+          xo.exclude_ids.insert(Id(i));
+        }
+      }
+      if (list.size() > 1) {
+        c = ThreadCpuMs();
+        const auto xgot = cascade.SearchModels(list, xo);
+        x_cpu += ThreadCpuMs() - c;
+        xo.exhaustive = true;
+        const auto xwant = cascade.SearchModels(list, xo);
+        const size_t xf = Found(xgot, xwant);
+        x_found += xf;
+        x_wanted += xwant.size();
+        x_dropped += xf < xwant.size();
+        x_queries += 1;
+      }
     }
 
     // Sketch: two silhouettes of the query model (views 0 and 7 of light fields 0 and 3).
@@ -377,7 +405,14 @@ std::string RunSize(const Flags& f, const RealSet& real, size_t n) {
        ", \"sketch_exhaustive_cpu_ms\": " + Fmt("%.3f", ske_cpu / nq);
   j += ", \"sketch_recall\": " + Fmt("%.4f", s_found / s_wanted) +
        ", \"sketch_drop_rate\": " + Fmt("%.4f", s_dropped / nq) +
-       ", \"sketch_kept\": " + Fmt("%.4f", sketch_kept / nq) + "}";
+       ", \"sketch_kept\": " + Fmt("%.4f", sketch_kept / nq);
+  if (x_queries > 0) {
+    j += ", \"multi_queries\": " + Fmt("%.0f", x_queries) +
+         ", \"multi_cpu_ms\": " + Fmt("%.3f", x_cpu / x_queries) +
+         ", \"multi_recall\": " + Fmt("%.4f", x_found / x_wanted) +
+         ", \"multi_drop_rate\": " + Fmt("%.4f", x_dropped / x_queries);
+  }
+  j += "}";
   if (!f.json) {
     std::printf("models %zu (%zu real), %zu queries, k %zu, %d thread(s), %s bytes/model\n", n, nreal,
                 queries, f.k, f.threads, Fmt("%.0f", static_cast<double>(cascade.MemoryBytes()) / n).c_str());
@@ -401,6 +436,11 @@ std::string RunSize(const Flags& f, const RealSet& real, size_t n) {
                 "recall %.4f, drop rate %.4f, exact-matched fraction %.4f\n",
                 sk_wall / nq, sk_cpu / nq, ske_wall / nq, ske_cpu / nq, s_found / s_wanted, s_dropped / nq,
                 sketch_kept / nq);
+    if (x_queries > 0) {
+      std::printf("  with the family's other descriptors as extra orientations (%.0f queries, ~4 "
+                  "descriptors each): cascade %.2f ms thread CPU, recall %.4f, drop rate %.4f\n",
+                  x_queries, x_cpu / x_queries, x_found / x_wanted, x_dropped / x_queries);
+    }
     std::fflush(stdout);
   }
   return j;
