@@ -81,9 +81,9 @@ struct DcgOptions {
   // Essential balls keep their centres at least ball_spacing x (r_i + r_j) apart, > 0.
   double ball_spacing = 1.0;
   // Repulsive force field: ray directions (in [6, 1000]), exponent n (> 0), descent.
-  int force_rays = 48;
+  int force_rays = 24;
   double force_exponent = 1.0;
-  int force_iterations = 12;
+  int force_iterations = 8;
   // Connection points closer than merge_fraction x (smaller radius) are merged, >= 0.
   double merge_fraction = 0.5;
   // End points stay at least this fraction of their ball radius from the surface.

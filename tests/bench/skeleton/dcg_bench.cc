@@ -48,8 +48,8 @@ int main(int argc, char** argv) {
              "eight.off", "elephant.off", "armadillo.off", "camel.off"};
   }
   std::printf(
-      "| mesh | V | wall s | CPU s | stages ms (voronoi/prongs/balls/connect/joints+cycles/"
-      "refine) | balls | prongs | ends | joints | cycles/genus | inside | AppB median | p95 "
+      "| mesh | V | wall s | CPU s | CPU ms per stage (voronoi/prongs/balls/connect/"
+      "joints+cycles/refine) | balls | prongs | ends | joints | cycles/genus | inside | AppB median | p95 "
       "| rms |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   for (const std::string& name : names) {
     const std::string path = name.find('/') == std::string::npos ? testing::CgalMesh(name) : name;
@@ -80,7 +80,7 @@ int main(int argc, char** argv) {
       continue;
     }
     std::string stages;
-    for (const auto& [stage, ms] : best_stats.stage_ms) {
+    for (const auto& [stage, ms] : best_stats.stage_cpu_ms) {
       if (!stages.empty()) stages += "/";
       char buf[32];
       std::snprintf(buf, sizeof(buf), "%.0f", ms);
