@@ -94,29 +94,85 @@ absl::StatusOr<SilhouetteRenderer> ParseSilhouetteRenderer(const std::string& na
       absl::StrCat("unknown silhouette renderer '", name, "' (raster or osmesa)"));
 }
 
-absl::StatusOr<DescriptorBytes> ExtractDescriptor(const mesh::TriangleMesh& mesh,
-                                                  render::Renderer* renderer,
-                                                  const ExtractOptions& options) {
-  if (renderer == nullptr) return absl::InvalidArgumentError("no renderer");
+namespace internal {
+
+absl::StatusOr<mesh::TriangleMesh> NormalizedForViews(const mesh::TriangleMesh& mesh) {
   absl::Status valid = mesh::Validate(mesh);
   if (!valid.ok()) return valid;
   mesh::TriangleMesh normalized = mesh;
   absl::Status norm = mesh::NormalizeToUnitSphere(&normalized);
   if (!norm.ok()) return norm;
+  return normalized;
+}
+
+absl::StatusOr<std::vector<uint8_t>> RenderViews(const mesh::TriangleMesh& normalized,
+                                                 render::Renderer* renderer, int orientation,
+                                                 const ExtractOptions& options) {
+  if (renderer == nullptr) return absl::InvalidArgumentError("no renderer");
+  if (orientation < 0 || orientation >= kMaxQueryOrientations) {
+    return absl::InvalidArgumentError(absl::StrCat("query orientation ", orientation,
+                                                   " outside [0, ", kMaxQueryOrientations, ")"));
+  }
+  std::vector<mesh::Vec3> dirs = AllViewDirections();
+  if (orientation > 0) {
+    const std::array<float, 9> q = QueryOrientation(orientation);
+    for (mesh::Vec3& d : dirs) {
+      const mesh::Vec3 v = d;
+      for (int i = 0; i < 3; ++i) d[i] = q[3 * i] * v[0] + q[3 * i + 1] * v[1] + q[3 * i + 2] * v[2];
+    }
+  }
   std::vector<uint8_t> images;
   absl::Status rendered =
       options.silhouettes == SilhouetteRenderer::kOsMesa
-          ? renderer->RenderSilhouettesOsMesa(normalized, AllViewDirections(), kImageSize, &images)
-          : renderer->RenderSilhouettes(normalized, AllViewDirections(), kImageSize, &images);
+          ? renderer->RenderSilhouettesOsMesa(normalized, dirs, kImageSize, &images)
+          : renderer->RenderSilhouettes(normalized, dirs, kImageSize, &images);
   if (!rendered.ok()) return rendered;
   const size_t pixels = size_t{kImageSize} * kImageSize;
   if (images.size() != pixels * kImages) {
     return absl::InternalError(absl::StrCat("renderer returned ", images.size(), " bytes, expected ",
                                             pixels * kImages));
   }
+  return images;
+}
+
+DescriptorBytes DescribeViews(const std::vector<uint8_t>& images) {
+  const size_t pixels = size_t{kImageSize} * kImageSize;
   DescriptorBytes out(kDescriptorBytes);
   for (int i = 0; i < kImages; ++i) {
     ImageRecord(images.data() + pixels * i, kImageSize, out.data() + size_t{kImageStride} * i);
+  }
+  return out;
+}
+
+}  // namespace internal
+
+absl::StatusOr<DescriptorBytes> ExtractDescriptor(const mesh::TriangleMesh& mesh,
+                                                  render::Renderer* renderer,
+                                                  const ExtractOptions& options) {
+  if (renderer == nullptr) return absl::InvalidArgumentError("no renderer");
+  auto normalized = internal::NormalizedForViews(mesh);
+  if (!normalized.ok()) return normalized.status();
+  auto images = internal::RenderViews(*normalized, renderer, 0, options);
+  if (!images.ok()) return images.status();
+  return internal::DescribeViews(*images);
+}
+
+absl::StatusOr<std::vector<DescriptorBytes>> ExtractQueryDescriptors(
+    const mesh::TriangleMesh& mesh, render::Renderer* renderer, int orientations,
+    const ExtractOptions& options) {
+  if (renderer == nullptr) return absl::InvalidArgumentError("no renderer");
+  if (orientations < 1 || orientations > kMaxQueryOrientations) {
+    return absl::InvalidArgumentError(absl::StrCat("query orientations ", orientations,
+                                                   " outside [1, ", kMaxQueryOrientations, "]"));
+  }
+  auto normalized = internal::NormalizedForViews(mesh);
+  if (!normalized.ok()) return normalized.status();
+  std::vector<DescriptorBytes> out;
+  out.reserve(orientations);
+  for (int o = 0; o < orientations; ++o) {
+    auto images = internal::RenderViews(*normalized, renderer, o, options);
+    if (!images.ok()) return images.status();
+    out.push_back(internal::DescribeViews(*images));
   }
   return out;
 }

@@ -10,6 +10,7 @@
 
 #include "absl/status/statusor.h"
 #include "common/lfd/layout.h"
+#include "common/lfd/query_orientations.h"
 #include "common/mesh/mesh.h"
 #include "common/render/renderer.h"
 
@@ -36,6 +37,29 @@ struct ExtractOptions {
 absl::StatusOr<DescriptorBytes> ExtractDescriptor(const mesh::TriangleMesh& mesh,
                                                   render::Renderer* renderer,
                                                   const ExtractOptions& options = {});
+
+// Descriptors of a QUERY in `orientations` camera orientations (query_orientations.h):
+// element 0 is exactly ExtractDescriptor's result, element o (1 <= o < orientations) the
+// same descriptor with every camera direction d replaced by QueryOrientation(o) d. The
+// distance of the query to a model is then the smallest ModelDistance over them. Never
+// stored: a catalogue keeps element 0 only. InvalidArgument as ExtractDescriptor, and
+// for `orientations` outside [1, kMaxQueryOrientations].
+absl::StatusOr<std::vector<DescriptorBytes>> ExtractQueryDescriptors(
+    const mesh::TriangleMesh& mesh, render::Renderer* renderer, int orientations,
+    const ExtractOptions& options = {});
+
+namespace internal {
+// The steps of ExtractDescriptor, for tools that process the silhouettes themselves:
+// `mesh` normalized into the unit sphere (validated first).
+absl::StatusOr<mesh::TriangleMesh> NormalizedForViews(const mesh::TriangleMesh& mesh);
+// The kImages silhouettes (kImageSize^2 bytes each, 255 inside) of a normalized mesh for
+// the cameras of AllViewDirections() turned by QueryOrientation(orientation).
+absl::StatusOr<std::vector<uint8_t>> RenderViews(const mesh::TriangleMesh& normalized,
+                                                 render::Renderer* renderer, int orientation,
+                                                 const ExtractOptions& options = {});
+// One record per silhouette of RenderViews' output (kDescriptorBytes).
+DescriptorBytes DescribeViews(const std::vector<uint8_t>& images);
+}  // namespace internal
 
 // Parses "raster" / "osmesa" (flag values); InvalidArgument otherwise.
 absl::StatusOr<SilhouetteRenderer> ParseSilhouetteRenderer(const std::string& name);

@@ -1,5 +1,6 @@
 #include "services/descriptor/handlers.h"
 
+#include <algorithm>
 #include <chrono>
 #include <string>
 #include <vector>
@@ -65,21 +66,35 @@ absl::Status HandleExtract(const v1::ExtractRequest& request, v1::ExtractRespons
   if (request.want_thumbnail()) {
     LB_ASSIGN_OR_RETURN(thumbnail_size, ThumbnailSize(request.thumbnail_size()));
   }
+  const uint32_t orientations = std::max<uint32_t>(1, request.query_orientations());
+  if (orientations > static_cast<uint32_t>(lfd::kMaxQueryOrientations)) {
+    return absl::InvalidArgumentError(absl::StrCat("query_orientations ", orientations,
+                                                   " is too large; at most ",
+                                                   lfd::kMaxQueryOrientations));
+  }
   LB_ASSIGN_OR_RETURN(mesh::TriangleMesh mesh, LoadMesh(request.mesh()));
   LB_ASSIGN_OR_RETURN(render::Renderer * renderer, render::ThreadRenderer());
-  auto lfd = lfd::ExtractDescriptor(mesh, renderer, options);
-  if (!lfd.ok()) return AboutMesh(request.mesh(), lfd.status());
-  if (lfd->size() != lfd::kDescriptorBytes) {
-    return absl::InternalError(absl::StrCat("descriptor has ", lfd->size(), " bytes, expected ",
-                                            lfd::kDescriptorBytes));
+  auto all = lfd::ExtractQueryDescriptors(mesh, renderer, static_cast<int>(orientations), options);
+  if (!all.ok()) return AboutMesh(request.mesh(), all.status());
+  for (const lfd::DescriptorBytes& d : *all) {
+    if (d.size() != lfd::kDescriptorBytes) {
+      return absl::InternalError(absl::StrCat("descriptor has ", d.size(), " bytes, expected ",
+                                              lfd::kDescriptorBytes));
+    }
   }
+  const lfd::DescriptorBytes& stored = all->front();
   if (request.want_thumbnail()) {
     auto png = renderer->RenderThumbnailPng(mesh, thumbnail_size);
     if (!png.ok()) return AboutMesh(request.mesh(), png.status());
     response->set_thumbnail_png(std::move(png).value());
   }
-  response->mutable_lfd()->set_data(lfd->data(), lfd->size());
+  response->mutable_lfd()->set_data(stored.data(), stored.size());
   response->mutable_lfd()->set_version(lfd::kDescriptorVersion);
+  for (size_t o = 1; o < all->size(); ++o) {
+    v1::LightFieldDescriptor* extra = response->add_extra_lfd();
+    extra->set_data((*all)[o].data(), (*all)[o].size());
+    extra->set_version(lfd::kDescriptorVersion);
+  }
   response->set_vertex_count(mesh.VertexCount());
   response->set_face_count(mesh.FaceCount());
   response->set_extract_ms(

@@ -27,6 +27,9 @@ inline constexpr size_t kMaxSketchImageBytes = size_t{16} << 20;
 // the mesh counts and the wall time. InvalidArgument names the problem (empty data, file
 // name too long, thumbnail size out of range, unparsable or degenerate mesh);
 // ResourceExhausted for meshes over the loader's limits.
+// request.query_orientations N > 1 (at most lfd::kMaxQueryOrientations, else
+// InvalidArgument) also fills extra_lfd with the N - 1 descriptors of
+// lfd::ExtractQueryDescriptors (lfd stays exactly the stored descriptor).
 // `options` picks the silhouette rasterizer (the service's --silhouette_renderer flag).
 absl::Status HandleExtract(const v1::ExtractRequest& request, v1::ExtractResponse* response,
                            const lfd::ExtractOptions& options = {});

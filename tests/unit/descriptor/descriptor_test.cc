@@ -13,6 +13,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "common/lfd/layout.h"
+#include "common/lfd/query_orientations.h"
 #include "common/mesh/mesh_io.h"
 #include "common/service/server.h"
 #include "gtest/gtest.h"
@@ -83,6 +84,34 @@ TEST(HandleExtractTest, SameBytesSameDescriptorWithoutThumbnail) {
   ASSERT_TRUE(HandleExtract(request, &b).ok());
   EXPECT_EQ(a.lfd().data(), b.lfd().data());
   EXPECT_TRUE(a.thumbnail_png().empty());
+}
+
+TEST(HandleExtractTest, QueryOrientationsAddExtraDescriptors) {
+  v1::ExtractRequest request;
+  *request.mutable_mesh() = MeshFileOf(testing::CgalMesh("pig.off"), "pig.off");
+  v1::ExtractResponse plain;
+  ASSERT_TRUE(HandleExtract(request, &plain).ok());
+  EXPECT_EQ(plain.extra_lfd_size(), 0);
+  request.set_query_orientations(1);
+  v1::ExtractResponse one;
+  ASSERT_TRUE(HandleExtract(request, &one).ok());
+  EXPECT_EQ(one.extra_lfd_size(), 0);
+  request.set_query_orientations(4);
+  v1::ExtractResponse four;
+  ASSERT_TRUE(HandleExtract(request, &four).ok());
+  // The stored descriptor is unchanged; 3 more, all full and distinct from it.
+  EXPECT_EQ(four.lfd().data(), plain.lfd().data());
+  ASSERT_EQ(four.extra_lfd_size(), 3);
+  for (const v1::LightFieldDescriptor& extra : four.extra_lfd()) {
+    EXPECT_EQ(extra.data().size(), lfd::kDescriptorBytes);
+    EXPECT_EQ(extra.version(), lfd::kDescriptorVersion);
+    EXPECT_NE(extra.data(), plain.lfd().data());
+  }
+  request.set_query_orientations(lfd::kMaxQueryOrientations + 1);
+  v1::ExtractResponse too_many;
+  const absl::Status status = HandleExtract(request, &too_many);
+  EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument) << status;
+  EXPECT_NE(std::string(status.message()).find("query_orientations"), std::string::npos) << status;
 }
 
 TEST(HandleExtractTest, FurnitureObj) {

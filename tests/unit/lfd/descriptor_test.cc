@@ -14,6 +14,7 @@
 
 #include "common/lfd/cameras.h"
 #include "common/lfd/match.h"
+#include "common/lfd/query_orientations.h"
 #include "common/mesh/mesh_io.h"
 #include "gtest/gtest.h"
 #include "tests/util/test_data.h"
@@ -168,6 +169,118 @@ TEST(ExtractDescriptor, RejectsInvalidMeshes) {
   EXPECT_EQ(ExtractDescriptor(ok, nullptr).status().code(), absl::StatusCode::kInvalidArgument);
   // A flat triangle is a valid, if thin, model.
   EXPECT_TRUE(ExtractDescriptor(ok, R()).ok());
+}
+
+// Query orientations: proper rotations, orientation 0 the identity, and the nearest
+// alignment a match tries gets closer to a random rotation as orientations are added.
+TEST(QueryOrientations, RotationsAndAlignmentError) {
+  for (int o = 0; o < kMaxQueryOrientations; ++o) {
+    const std::array<float, 9> q = QueryOrientation(o);
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) {
+        double dot = 0;
+        for (int k = 0; k < 3; ++k) dot += double{q[3 * i + k]} * q[3 * j + k];
+        EXPECT_NEAR(dot, i == j ? 1.0 : 0.0, 1e-6) << o;
+      }
+    }
+    const double det = q[0] * (q[4] * q[8] - q[5] * q[7]) - q[1] * (q[3] * q[8] - q[5] * q[6]) +
+                       q[2] * (q[3] * q[7] - q[4] * q[6]);
+    EXPECT_NEAR(det, 1.0, 1e-5) << o;
+  }
+  const std::array<float, 9> eye = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  const std::array<float, 9> zero{};
+  EXPECT_EQ(QueryOrientation(0), eye);
+  EXPECT_EQ(QueryOrientation(kMaxQueryOrientations), zero);
+  const std::array<double, 9> identity = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  EXPECT_NEAR(AlignmentErrorDegrees(identity, 1), 0.0, 1e-3);
+  // Random rotations (uniform quaternions): mean error falls with more orientations, and
+  // each set contains the previous one so no rotation gets worse.
+  std::mt19937 rng(3);
+  std::normal_distribution<double> n(0, 1);
+  double mean[3] = {0, 0, 0};
+  const int samples = 60;
+  for (int s = 0; s < samples; ++s) {
+    double q[4], len = 0;
+    for (double& c : q) {
+      c = n(rng);
+      len += c * c;
+    }
+    for (double& c : q) c /= std::sqrt(len);
+    const double w = q[0], x = q[1], y = q[2], z = q[3];
+    const std::array<double, 9> r = {1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
+                                      2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
+                                      2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)};
+    const double e1 = AlignmentErrorDegrees(r, 1), e4 = AlignmentErrorDegrees(r, 4),
+                 e16 = AlignmentErrorDegrees(r, 16);
+    EXPECT_LE(e4, e1 + 1e-9);
+    EXPECT_LE(e16, e4 + 1e-9);
+    EXPECT_LT(e1, 18.0);  // the frozen light fields' worst case is ~17 degrees
+    mean[0] += e1 / samples;
+    mean[1] += e4 / samples;
+    mean[2] += e16 / samples;
+  }
+  std::printf("mean alignment error: 1 orientation %.2f, 4: %.2f, 16: %.2f degrees\n", mean[0],
+              mean[1], mean[2]);
+  EXPECT_LT(mean[1], 0.8 * mean[0]);
+  EXPECT_LT(mean[2], 0.6 * mean[0]);
+}
+
+TEST(ExtractQueryDescriptors, FirstIsTheStoredDescriptorOthersAreTurned) {
+  const mesh::TriangleMesh pig = Load("pig.off");
+  auto all = ExtractQueryDescriptors(pig, R(), 3);
+  ASSERT_TRUE(all.ok()) << all.status();
+  ASSERT_EQ(all->size(), 3u);
+  EXPECT_EQ((*all)[0], Extract(pig));  // byte for byte
+  for (const DescriptorBytes& d : *all) EXPECT_EQ(d.size(), kDescriptorBytes);
+  EXPECT_NE((*all)[1], (*all)[0]);
+  EXPECT_NE((*all)[2], (*all)[1]);
+  // Each is the descriptor of the same model: closer to it than to another model.
+  const DescriptorBytes cow = Extract(Load("cow.off"));
+  for (int o = 1; o < 3; ++o) {
+    EXPECT_LT(ModelDistance((*all)[o].data(), (*all)[0].data()),
+              ModelDistance((*all)[o].data(), cow.data()) / 2)
+        << o;
+  }
+  // Turning the cameras by Q_o equals turning the model by Q_o^T.
+  const std::array<float, 9> q = QueryOrientation(1);
+  const std::array<float, 9> qt = {q[0], q[3], q[6], q[1], q[4], q[7], q[2], q[5], q[8]};
+  mesh::TriangleMesh turned = pig;
+  mesh::Transform(qt, {0, 0, 0}, &turned);
+  const DescriptorBytes turned_d = Extract(turned);
+  const uint32_t same = ModelDistance(turned_d.data(), (*all)[1].data());
+  const uint32_t posed = ModelDistance((*all)[0].data(), Extract(RandomPose(pig, 5)).data());
+  std::printf("turned model vs turned cameras %u; a posed copy %u\n", same, posed);
+  EXPECT_LT(same * 4, posed);
+  EXPECT_EQ(ExtractQueryDescriptors(pig, R(), 0).status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(ExtractQueryDescriptors(pig, R(), kMaxQueryOrientations + 1).status().code(),
+            absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(ExtractQueryDescriptors(mesh::TriangleMesh{}, R(), 2).status().code(),
+            absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(ExtractQueryDescriptors(pig, nullptr, 2).status().code(),
+            absl::StatusCode::kInvalidArgument);
+}
+
+// The point of query orientations: rotated copies of real meshes are matched closer to
+// their originals (the smallest distance over 8 orientations vs the stored one alone).
+TEST(ExtractQueryDescriptors, RotatedCopiesMatchCloserWithMoreOrientations) {
+  uint64_t one = 0, eight = 0;
+  for (const std::string name : {"pig.off", "camel.off", "elephant.off"}) {
+    const mesh::TriangleMesh m = Load(name);
+    const DescriptorBytes original = Extract(m);
+    for (uint32_t seed : {11u, 12u, 13u}) {
+      auto all = ExtractQueryDescriptors(RandomPose(m, seed), R(), 8);
+      ASSERT_TRUE(all.ok()) << all.status();
+      uint32_t best = ~0u;
+      for (const DescriptorBytes& d : *all) best = std::min(best, ModelDistance(d.data(), original.data()));
+      const uint32_t first = ModelDistance((*all)[0].data(), original.data());
+      EXPECT_LE(best, first);
+      one += first;
+      eight += best;
+    }
+  }
+  std::printf("sum of distances to the originals: 1 orientation %llu, 8 orientations %llu\n",
+              static_cast<unsigned long long>(one), static_cast<unsigned long long>(eight));
+  EXPECT_LT(eight, one * 0.85);
 }
 
 std::string Png(const cv::Mat& img) {

@@ -1,0 +1,410 @@
+// File: lfd_robust.cc
+//
+// Offline robustness study of the LightField descriptor (Chen et al. 2003, sec. 4.3), in
+// process (no servers), on a labelled catalogue: the catalogue's descriptors are
+// extracted once (optionally cached), then every query row (as `lightbone eval`: class
+// not "misc" with 2+ members) is perturbed exactly as `lightbone eval --perturb P --seed
+// S` does (common/mesh/perturb.h, seed S + row index), described in up to --max-n query
+// orientations (common/lfd/query_orientations.h) and in optional query-side silhouette
+// variants, and ranked against the whole catalogue. For each number N of orientations
+// (the distance is the smallest over orientations 0..N-1) it prints the PSB measures
+// with the original removed from the ranking (as eval --perturb) and how often the
+// original is ranked first (ties with it count as first, as eval --perturb).
+// Diagnosis (--diagnose): for each query whose original is beaten at N = 1, the winner,
+// the distances query-original / query-winner / original-winner (clean), whether N =
+// max-n repairs it, and for similarity the rotation error of the drawn rotation to the
+// nearest alignment tried (query_orientations.h AlignmentErrorDegrees).
+// Usage: lightbone-lfd-robust --tsv furniture-dev.tsv --root data/furniture
+//        --perturb similarity|noise|noise-axis|decimate|none [--seed 1] [--max-n 8]
+//        [--threads 2] [--cache FILE] [--diagnose] [--variants erode1,erode2,...]
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <ctime>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "common/eval/psb.h"
+#include "common/lfd/descriptor.h"
+#include "common/lfd/match.h"
+#include "common/lfd/query_orientations.h"
+#include "common/mesh/mesh_io.h"
+#include "common/mesh/perturb.h"
+#include "common/render/renderer.h"
+
+using namespace lightbone;
+
+namespace {
+
+struct Row {
+  std::string cls, model;
+};
+
+std::vector<std::string> Split(const std::string& line, char sep) {
+  std::vector<std::string> out;
+  std::stringstream ss(line);
+  std::string f;
+  while (std::getline(ss, f, sep)) out.push_back(f);
+  return out;
+}
+
+double ThreadCpuSeconds() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+template <typename Fn>
+void ParallelFor(size_t n, int threads, Fn fn) {
+  std::atomic<size_t> next{0};
+  std::vector<std::thread> pool;
+  for (int t = 0; t < threads; ++t) {
+    pool.emplace_back([&] {
+      for (size_t i = next++; i < n; i = next++) fn(i);
+    });
+  }
+  for (auto& th : pool) th.join();
+}
+
+// A query-side silhouette variant: morphological operation of the silhouettes before the
+// features ("erodeK", "openK", "closeK", "medianK": radius / aperture K pixels).
+struct Variant {
+  std::string name;
+  int op = 0;  // cv::MORPH_* or -1 for median
+  int radius = 0;
+};
+
+Variant ParseVariant(const std::string& s) {
+  Variant v;
+  v.name = s;
+  auto num = [&](size_t at) { return std::atoi(s.c_str() + at); };
+  if (s.rfind("erode", 0) == 0) v = {s, cv::MORPH_ERODE, num(5)};
+  else if (s.rfind("open", 0) == 0) v = {s, cv::MORPH_OPEN, num(4)};
+  else if (s.rfind("close", 0) == 0) v = {s, cv::MORPH_CLOSE, num(5)};
+  else if (s.rfind("median", 0) == 0) v = {s, -1, num(6)};
+  else v.radius = -1;
+  return v;
+}
+
+void ApplyVariant(const Variant& v, std::vector<uint8_t>* images) {
+  const size_t pixels = size_t{lfd::kImageSize} * lfd::kImageSize;
+  const cv::Mat kernel = cv::getStructuringElement(
+      cv::MORPH_ELLIPSE, cv::Size(2 * v.radius + 1, 2 * v.radius + 1));
+  for (int i = 0; i < lfd::kImages; ++i) {
+    cv::Mat img(lfd::kImageSize, lfd::kImageSize, CV_8U, images->data() + pixels * i);
+    cv::Mat out;
+    if (v.op < 0) {
+      cv::medianBlur(img, out, 2 * v.radius + 1);
+    } else {
+      cv::morphologyEx(img, out, v.op, kernel);
+    }
+    if (cv::countNonZero(out) == 0) continue;  // keep the original rather than nothing
+    out.copyTo(img);
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string tsv, root = ".", cache, perturb_name = "similarity";
+  std::vector<Variant> variants;
+  int threads = 2, max_n = 8;
+  uint64_t seed = 1;
+  bool diagnose = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto next = [&]() -> std::string { return i + 1 < argc ? argv[++i] : ""; };
+    if (a == "--tsv") tsv = next();
+    else if (a == "--root") root = next();
+    else if (a == "--cache") cache = next();
+    else if (a == "--perturb") perturb_name = next();
+    else if (a == "--seed") seed = std::strtoull(next().c_str(), nullptr, 10);
+    else if (a == "--max-n") max_n = std::clamp(std::atoi(next().c_str()), 1, lfd::kMaxQueryOrientations);
+    else if (a == "--threads") threads = std::max(1, std::atoi(next().c_str()));
+    else if (a == "--diagnose") diagnose = true;
+    else if (a == "--variants") {
+      for (const std::string& s : Split(next(), ',')) {
+        Variant v = ParseVariant(s);
+        if (v.radius < 0) {
+          std::fprintf(stderr, "unknown variant %s\n", s.c_str());
+          return 2;
+        }
+        variants.push_back(v);
+      }
+    } else {
+      std::fprintf(stderr,
+                   "usage: %s --tsv FILE --root DIR --perturb P|none [--seed S] [--max-n N] "
+                   "[--threads T] [--cache FILE] [--diagnose] [--variants erode1,open2,...]\n",
+                   argv[0]);
+      return 2;
+    }
+  }
+  const bool perturbed = perturb_name != "none";
+  mesh::Perturbation perturbation = mesh::Perturbation::kSimilarity;
+  if (perturbed) {
+    auto p = mesh::ParsePerturbation(perturb_name);
+    if (!p.ok()) {
+      std::fprintf(stderr, "%s\n", std::string(p.status().message()).c_str());
+      return 2;
+    }
+    perturbation = *p;
+  }
+  std::ifstream in(tsv);
+  if (!in) {
+    std::fprintf(stderr, "cannot read %s\n", tsv.c_str());
+    return 1;
+  }
+  std::string line;
+  std::getline(in, line);
+  const std::vector<std::string> header = Split(line, '\t');
+  const auto col = [&](const std::string& name) {
+    return static_cast<size_t>(std::find(header.begin(), header.end(), name) - header.begin());
+  };
+  const size_t c_class = col("class"), c_model = col("model");
+  std::vector<Row> rows;
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    const std::vector<std::string> f = Split(line, '\t');
+    if (f.size() <= std::max(c_class, c_model)) continue;
+    rows.push_back({f[c_class], f[c_model]});
+  }
+  const size_t n = rows.size();
+
+  // 1. Catalogue descriptors (cached: n records of kDescriptorBytes + 1 ok byte).
+  std::vector<lfd::DescriptorBytes> desc(n);
+  std::vector<uint8_t> ok(n, 0);
+  bool cached = false;
+  if (!cache.empty()) {
+    std::ifstream c(cache, std::ios::binary);
+    if (c) {
+      for (size_t i = 0; i < n; ++i) {
+        desc[i].resize(lfd::kDescriptorBytes);
+        c.read(reinterpret_cast<char*>(desc[i].data()), lfd::kDescriptorBytes);
+        c.read(reinterpret_cast<char*>(&ok[i]), 1);
+      }
+      cached = static_cast<bool>(c);
+    }
+  }
+  if (!cached) {
+    ParallelFor(n, threads, [&](size_t i) {
+      auto r = render::ThreadRenderer();
+      auto m = mesh::LoadMeshFile(root + "/" + rows[i].model);
+      if (!r.ok() || !m.ok()) return;
+      auto d = lfd::ExtractDescriptor(*m, *r);
+      if (!d.ok()) return;
+      desc[i] = std::move(*d);
+      ok[i] = 1;
+    });
+    if (!cache.empty()) {
+      std::ofstream c(cache, std::ios::binary);
+      for (size_t i = 0; i < n; ++i) {
+        desc[i].resize(lfd::kDescriptorBytes);
+        c.write(reinterpret_cast<const char*>(desc[i].data()), lfd::kDescriptorBytes);
+        c.write(reinterpret_cast<const char*>(&ok[i]), 1);
+      }
+    }
+  }
+  std::map<std::string, size_t> class_size;
+  for (size_t i = 0; i < n; ++i)
+    if (ok[i]) ++class_size[rows[i].cls];
+  std::vector<size_t> queries;
+  for (size_t i = 0; i < n; ++i) {
+    if (ok[i] && rows[i].cls != "misc" && class_size[rows[i].cls] >= 2) queries.push_back(i);
+  }
+
+  // 2. Query descriptors and distances: dist[q][model][o] for orientations, then one
+  // column per variant (of orientation 0).
+  const int cols = max_n + static_cast<int>(variants.size());
+  std::vector<uint32_t> dist(queries.size() * n * cols, UINT32_MAX);
+  std::vector<double> rot_err1(queries.size(), -1), rot_errn(queries.size(), -1);
+  std::vector<double> cpu_per_orientation(queries.size(), 0);
+  std::atomic<int> failed{0};
+  const auto t0 = std::chrono::steady_clock::now();
+  ParallelFor(queries.size(), threads, [&](size_t qi) {
+    const size_t row = queries[qi];
+    auto r = render::ThreadRenderer();
+    auto m = mesh::LoadMeshFile(root + "/" + rows[row].model);
+    if (!r.ok() || !m.ok()) {
+      ++failed;
+      return;
+    }
+    mesh::TriangleMesh query = *m;
+    if (perturbed) {
+      if (perturbation == mesh::Perturbation::kSimilarity) {
+        mesh::SimilarityParams drawn;
+        auto p = mesh::RandomSimilarity(*m, seed + row, {}, &drawn);
+        if (!p.ok()) {
+          ++failed;
+          return;
+        }
+        query = std::move(*p);
+        std::array<double, 9> rot;
+        for (int e = 0; e < 9; ++e) rot[e] = drawn.rotation[e];
+        rot_err1[qi] = lfd::AlignmentErrorDegrees(rot, 1);
+        rot_errn[qi] = lfd::AlignmentErrorDegrees(rot, max_n);
+      } else {
+        auto p = mesh::ApplyPerturbation(perturbation, *m, seed + row);
+        if (!p.ok()) {
+          ++failed;
+          return;
+        }
+        query = std::move(*p);
+      }
+    }
+    auto normalized = lfd::internal::NormalizedForViews(query);
+    if (!normalized.ok()) {
+      ++failed;
+      return;
+    }
+    std::vector<lfd::DescriptorBytes> qd;
+    const double c0 = ThreadCpuSeconds();
+    std::vector<uint8_t> images0;
+    for (int o = 0; o < max_n; ++o) {
+      auto images = lfd::internal::RenderViews(*normalized, *r, o);
+      if (!images.ok()) {
+        ++failed;
+        return;
+      }
+      qd.push_back(lfd::internal::DescribeViews(*images));
+      if (o == 0) images0 = std::move(*images);
+    }
+    cpu_per_orientation[qi] = (ThreadCpuSeconds() - c0) / max_n;
+    for (const Variant& v : variants) {
+      std::vector<uint8_t> images = images0;
+      ApplyVariant(v, &images);
+      qd.push_back(lfd::internal::DescribeViews(images));
+    }
+    for (size_t b = 0; b < n; ++b) {
+      if (!ok[b]) continue;
+      for (int c = 0; c < cols; ++c) {
+        dist[(qi * n + b) * cols + c] = lfd::ModelDistance(qd[c].data(), desc[b].data());
+      }
+    }
+  });
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::vector<double> sorted_cpu = cpu_per_orientation;
+  std::sort(sorted_cpu.begin(), sorted_cpu.end());
+  std::printf("perturb %s seed %llu: %zu models, %zu queries (%d failed), %.1f s wall; "
+              "median CPU per query orientation %.1f ms\n",
+              perturb_name.c_str(), static_cast<unsigned long long>(seed), n, queries.size(),
+              failed.load(), wall, 1000 * sorted_cpu[sorted_cpu.size() / 2]);
+
+  // 3. Scoring of a distance function d(qi, b).
+  struct Score {
+    eval::Measures m;
+    double rank1 = 0, mean_rank = 0;
+  };
+  auto score = [&](auto&& d) {
+    std::vector<eval::Measures> all;
+    size_t first = 0;
+    double rank_sum = 0;
+    for (size_t qi = 0; qi < queries.size(); ++qi) {
+      const size_t row = queries[qi];
+      std::vector<size_t> order;
+      for (size_t b = 0; b < n; ++b)
+        if (ok[b] && b != row) order.push_back(b);
+      std::stable_sort(order.begin(), order.end(),
+                       [&](size_t x, size_t y) { return d(qi, x) < d(qi, y); });
+      std::vector<bool> rel;
+      for (size_t b : order) rel.push_back(rows[b].cls == rows[row].cls);
+      all.push_back(eval::ScoreRanking(rel, class_size[rows[row].cls] - 1));
+      size_t rank = 1;
+      const uint32_t self = d(qi, row);
+      for (size_t b = 0; b < n; ++b)
+        if (ok[b] && b != row && d(qi, b) < self) ++rank;
+      first += rank == 1;
+      rank_sum += static_cast<double>(rank);
+    }
+    Score s;
+    s.m = eval::Mean(all);
+    s.rank1 = static_cast<double>(first) / queries.size();
+    s.mean_rank = rank_sum / queries.size();
+    return s;
+  };
+  auto print = [&](const std::string& name, const Score& s) {
+    std::printf("  %-14s NN %.3f FT %.3f ST %.3f E %.3f DCG %.3f  original first %.1f%% mean rank %.2f\n",
+                name.c_str(), s.m.nn, s.m.ft, s.m.st, s.m.e, s.m.dcg, 100 * s.rank1, s.mean_rank);
+  };
+  auto min_over = [&](int count) {
+    return [&, count](size_t qi, size_t b) {
+      uint32_t best = UINT32_MAX;
+      for (int c = 0; c < count; ++c) best = std::min(best, dist[(qi * n + b) * cols + c]);
+      return best;
+    };
+  };
+  for (int count = 1; count <= max_n; count *= 2) {
+    print("N=" + std::to_string(count), score(min_over(count)));
+    if (count * 2 > max_n && count != max_n) print("N=" + std::to_string(max_n), score(min_over(max_n)));
+  }
+  for (size_t v = 0; v < variants.size(); ++v) {
+    const int c = max_n + static_cast<int>(v);
+    print(variants[v].name, score([&, c](size_t qi, size_t b) { return dist[(qi * n + b) * cols + c]; }));
+    print("N=1+" + variants[v].name, score([&, c](size_t qi, size_t b) {
+            return std::min(dist[(qi * n + b) * cols], dist[(qi * n + b) * cols + c]);
+          }));
+  }
+
+  if (diagnose) {
+    // Failures at N = 1: the winner, distances, repair by N = max_n, and the diagnosis.
+    const auto d1 = min_over(1);
+    const auto dn = min_over(max_n);
+    int failures = 0, repaired = 0, near_dup = 0, other = 0;
+    double err_fail = 0, err_ok = 0;
+    int n_fail_err = 0, n_ok_err = 0;
+    std::vector<double> self_ratio;
+    for (size_t qi = 0; qi < queries.size(); ++qi) {
+      const size_t row = queries[qi];
+      size_t winner = row;
+      for (size_t b = 0; b < n; ++b)
+        if (ok[b] && b != row && d1(qi, b) < d1(qi, winner)) winner = b;
+      if (rot_err1[qi] >= 0) {
+        if (winner != row) {
+          err_fail += rot_err1[qi];
+          ++n_fail_err;
+        } else {
+          err_ok += rot_err1[qi];
+          ++n_ok_err;
+        }
+      }
+      if (winner == row) continue;
+      ++failures;
+      size_t winner_n = row;
+      for (size_t b = 0; b < n; ++b)
+        if (ok[b] && b != row && dn(qi, b) < dn(qi, winner_n)) winner_n = b;
+      const uint32_t clean = lfd::ModelDistance(desc[row].data(), desc[winner].data());
+      const bool fixed = winner_n == row;
+      // Near-duplicate: the winner differs from the original by less than the perturbed
+      // query does at its best alignment (N = max_n).
+      const bool dup = !fixed && clean < dn(qi, row);
+      repaired += fixed;
+      near_dup += dup;
+      other += !fixed && !dup;
+      std::printf("  fail %-44s win %-44s d(q,o) %6u->%6u d(q,w) %6u d(o,w) %6u %s%s",
+                  rows[row].model.c_str(), rows[winner].model.c_str(), d1(qi, row), dn(qi, row),
+                  d1(qi, winner), clean, fixed ? "fixed-by-N" : (dup ? "near-duplicate" : "other"),
+                  rows[winner].cls == rows[row].cls ? " same-class" : " other-class");
+      if (rot_err1[qi] >= 0) std::printf(" rot-err %.1f->%.1f deg", rot_err1[qi], rot_errn[qi]);
+      std::printf("\n");
+    }
+    std::printf("diagnosis (N=1 failures %d of %zu): repaired by N=%d: %d; near-duplicate "
+                "(d(original, winner) < d(query, original) at N=%d): %d; other: %d\n",
+                failures, queries.size(), max_n, repaired, max_n, near_dup, other);
+    if (n_fail_err + n_ok_err > 0) {
+      std::printf("rotation error to the nearest alignment (N=1): failures mean %.2f deg, "
+                  "successes mean %.2f deg\n",
+                  n_fail_err ? err_fail / n_fail_err : 0.0, n_ok_err ? err_ok / n_ok_err : 0.0);
+    }
+  }
+  return 0;
+}
