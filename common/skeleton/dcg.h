@@ -39,19 +39,31 @@
 //     are added back in order of cost, at most `genus` of them (genus from Euler's
 //     formula). Every other cycle is pruned.
 //  7. "refinement" (7): each link starts as the polyline through the centroid of the
-//     boundary between its two domain surfaces (the paper's cutting-plane skeletal point),
-//     resampled at `polyline_spacing`; a snake moves its interior points on planes
-//     perpendicular to the link, with internal (w1, tension) and external (w2, the force
-//     field) energy. Finally every sample is checked with an inside test and any sample
-//     outside is moved back in, so every skeleton sample lies inside a closed mesh.
+//     boundary between its two domain surfaces (the paper's cutting-plane skeletal point)
+//     when that centroid lies well inside, else as the straight segment, sampled at
+//     2 x polyline_spacing (finer on thin links); a snake moves its interior points on
+//     planes perpendicular to the link, with internal (w1, tension) and external (w2,
+//     the force field, `snake_rays` rays) energy. Finally the polyline is resampled at
+//     polyline_spacing / 4 and made provably inside: every point is moved inside if
+//     needed (inwards along the closest face normal, else towards an end node) and
+//     segments are bisected until each lies in the union of its end points' empty balls
+//     (|p_i p_i+1| <= d_i + d_i+1, d = distance to the surface). A segment that cannot be
+//     covered within 10 bisections makes the link fall back to its unrefined start, then
+//     to the straight segment; what still fails is counted in
+//     DcgStats::uncovered_segments (0 on every CGAL test mesh).
+//  Leaves that are not end points are pruned after stage 6 (their domain surfaces join
+//  the neighbour's), so the end points are exactly the prong end points.
 //
 // Input: a closed triangle mesh is expected. An open one (small holes, like CGAL's
 // pig.off) is accepted: the inside test is then CGAL's ray parity, right away from the
 // holes, and the genus counts boundary loops ((2C - chi - b) / 2). A surface without
 // interior (a single sheet) fails with InvalidArgument (no Voronoi pole inside). Several
 // components are allowed (each gets its own skeleton component).
-// Speed: O(N log N) plus K Dijkstras (K = geodesic_sources) and ~100 rays per domain
-// point and snake sample; a 10,000-vertex mesh takes well under a second on one core.
+// Speed: O(N log N) for the Delaunay triangulation of the samples, K Dijkstras (K =
+// geodesic_sources), and force_rays rays per descent step / link cost sample and
+// snake_rays per snake sample (AABB first hits). Measured (one core, loaded machine):
+// 0.17 s CPU for eight.off, 0.8 s for camel.off (9,770 vertices), 1.4 s for armadillo
+// (26,002); see the DCG figures in BENCHMARKS.md.
 #ifndef LIGHTBONE_COMMON_SKELETON_DCG_H_
 #define LIGHTBONE_COMMON_SKELETON_DCG_H_
 
