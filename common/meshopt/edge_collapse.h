@@ -44,7 +44,7 @@ struct CollapseOptions {
   // Boundary and non-manifold vertices never move nor disappear. Otherwise boundary edges
   // get perpendicular constraint planes (Garland-Heckbert sec. 5.1) and may collapse.
   bool keep_boundary = true;
-  // Weight of the boundary constraint planes relative to the faces' planes.
+  // Weight of each boundary constraint plane (a face's plane has weight 1).
   double boundary_weight = 10.0;
 };
 

@@ -1,8 +1,8 @@
 // File: simplify.h
 //
 // Quadric-error mesh simplification (Garland & Heckbert 1997): edges collapse in order of
-// the area-weighted plane-quadric error of their optimal position until a face count or an
-// error bound is reached. Topology is kept: the link condition, no valence-3 folds, no
+// the plane-quadric error of their optimal position (one unit-weight plane per face, as
+// in the paper) until a face count or an error bound is reached. Topology is kept: the link condition, no valence-3 folds, no
 // pinches, no face turning over (see edge_collapse.h), so a closed 2-manifold stays a
 // closed 2-manifold of the same genus. Boundaries are kept exactly (locked) by default or
 // constrained by Garland-Heckbert boundary planes. Single-threaded; about 1 M input faces
@@ -22,8 +22,8 @@ namespace lightbone::meshopt {
 struct SimplifyOptions {
   // Stop at or below this many faces (0: no face target; then max_error must be set).
   size_t target_faces = 0;
-  // Never collapse an edge whose error (root mean squared distance to the merged planes)
-  // exceeds this fraction of the bounding-box diagonal (0: no bound).
+  // Never collapse an edge whose error (root mean squared distance of the new position to
+  // the merged planes) exceeds this fraction of the bounding-box diagonal (0: no bound).
   double max_error = 0;
   // Boundary vertices never move (true) or are held by boundary planes (false).
   bool keep_boundary = true;
