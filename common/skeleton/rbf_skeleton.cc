@@ -766,43 +766,39 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
       // direction times a quarter of the smaller end radius, halved until inside).
       {
         const double step = o.inside_spacing * diag;
-        std::vector<Eigen::Vector3d> dense{poly.front()};
-        for (size_t i = 0; i + 1 < poly.size(); ++i) {
-          const double len = (poly[i + 1] - poly[i]).norm();
-          const int n = std::clamp(static_cast<int>(std::ceil(len / step)), 1, 1000);
-          for (int j = 1; j <= n; ++j) dense.push_back(poly[i] + (poly[i + 1] - poly[i]) * (double(j) / n));
-        }
         const double depth = 0.25 * std::min(crad[piece.front()], crad[piece.back()]);
-        bool any = false;
-        std::vector<char> moved(dense.size(), 0);
-        for (size_t i = 1; i + 1 < dense.size(); ++i) {
-          if (query.Inside(dense[i])) continue;
-          const Eigen::Vector3d c = query.ClosestPoint(dense[i]);
-          Eigen::Vector3d out = dense[i] - c;
-          if (!(out.norm() > 0)) continue;
-          out.normalize();
-          for (double d = depth; d > 1e-6 * diag; d *= 0.5) {
-            const Eigen::Vector3d q = c - out * d;
-            if (query.Inside(q)) {
-              dense[i] = q;
-              break;
-            }
-          }
-          moved[i] = 1;
-          any = true;
+        // Moves *x inside; when the normal push fails, onto `fallback` (an inside point).
+        auto push_inside = [&](Eigen::Vector3d* x, const Eigen::Vector3d& fallback) {
+          if (query.Inside(*x)) return false;
           ++pushed;
-        }
-        if (any) {
-          // Keep the original candidates and every moved point with its neighbours.
-          std::vector<Eigen::Vector3d> kept{dense.front()};
-          for (size_t i = 1; i + 1 < dense.size(); ++i) {
-            if (moved[i] || moved[i - 1] || moved[i + 1] ||
-                (dense[i] - kept.back()).norm() >= o.snake_spacing * diag) {
-              kept.push_back(dense[i]);
+          const Eigen::Vector3d c = query.ClosestPoint(*x);
+          Eigen::Vector3d out = *x - c;
+          if (out.norm() > 0) {
+            out.normalize();
+            for (double d = depth; d > 1e-6 * diag; d *= 0.5) {
+              const Eigen::Vector3d q = c - out * d;
+              if (query.Inside(q)) {
+                *x = q;
+                return true;
+              }
             }
           }
-          kept.push_back(dense.back());
-          poly = std::move(kept);
+          *x = fallback;
+          return true;
+        };
+        // Passes until the polyline, sampled as the quality measures sample it (every
+        // `step` along each segment), is inside (bounded: 16 passes).
+        for (int pass = 0; pass < 16; ++pass) {
+          std::vector<Eigen::Vector3d> dense{poly.front()};
+          for (size_t i = 0; i + 1 < poly.size(); ++i) {
+            const double len = (poly[i + 1] - poly[i]).norm();
+            const int n = std::clamp(static_cast<int>(std::ceil(len / step)), 1, 1000);
+            for (int j = 1; j <= n; ++j) dense.push_back(poly[i] + (poly[i + 1] - poly[i]) * (double(j) / n));
+          }
+          bool any = false;
+          for (size_t i = 1; i + 1 < dense.size(); ++i) any |= push_inside(&dense[i], dense[i - 1]);
+          if (!any) break;
+          poly = std::move(dense);
         }
       }
       snake_points += static_cast<int>(poly.size());

@@ -9,10 +9,12 @@
 //   lightbone-bench-skeleton [--json] [--meshes pig,hand,...] [--methods rbf,cgal_mcf,...]
 //                            [--out DIR] [--samples 20000] [--threads 1]
 //                            [--set key=value ...]   (RbfSkeletonOptions overrides)
+//   LIGHTBONE_SKELETON_DEBUG_OUTSIDE=1 prints every skeleton sample found outside the mesh.
 // The paper's Table 1 (Pentium 4, 1.5 GHz, MATLAB): ~2,000 constraints, 39-75 s RBF fit,
 // 21-80 s shrinking (descent), 110-345 s snakes; DCG (Wu et al.) 1-15 min per model.
 #include <time.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -27,6 +29,7 @@
 #include "common/mesh/mesh.h"
 #include "common/mesh/mesh_io.h"
 #include "common/skeleton/export.h"
+#include "common/skeleton/mesh_query.h"
 #include "common/skeleton/quality.h"
 #include "common/skeleton/rbf_skeleton.h"
 #include "tests/bench/skeleton/bench_methods.h"
@@ -221,6 +224,36 @@ int Main(int argc, char** argv) {
                       std::string(q.status().message()).c_str());
         }
         std::fflush(stdout);
+      }
+      if (std::getenv("LIGHTBONE_SKELETON_DEBUG_OUTSIDE") != nullptr && q.ok()) {
+        auto mq = MeshQuery::Create(*m);
+        for (size_t ei = 0; ei < run.skeleton.edges.size(); ++ei) {
+          const SkeletonEdge& e = run.skeleton.edges[ei];
+          Skeleton one;
+          one.nodes = {run.skeleton.nodes[e.a], run.skeleton.nodes[e.b]};
+          one.edges = {{0, 1, e.polyline}};
+          int out = 0;
+          for (const Eigen::Vector3d& p : SampleSkeleton(one, 0.002 * q->diagonal)) {
+            if (!(*mq)->Inside(p)) {
+              ++out;
+              int seg = -1;
+              for (size_t k = 0; k + 1 < e.polyline.size(); ++k) {
+                const Eigen::Vector3d ab = e.polyline[k + 1] - e.polyline[k];
+                const double t = std::clamp((p - e.polyline[k]).dot(ab) / std::max(ab.squaredNorm(), 1e-30), 0.0, 1.0);
+                if ((e.polyline[k] + t * ab - p).norm() < 1e-9 * q->diagonal) seg = static_cast<int>(k);
+              }
+              std::printf("    outside by %.2e diag, segment %d, its ends inside %d %d\n",
+                          (*mq)->Distance(p) / q->diagonal, seg,
+                          seg >= 0 ? (*mq)->Inside(e.polyline[seg]) : -1,
+                          seg >= 0 ? (*mq)->Inside(e.polyline[seg + 1]) : -1);
+            }
+          }
+          if (out > 0) {
+            std::printf("  edge %zu (%d-%d) %zu points: %d samples outside; nodes inside %d %d\n", ei, e.a, e.b,
+                        e.polyline.size(), out, (*mq)->Inside(one.nodes[0].position) ? 1 : 0,
+                        (*mq)->Inside(one.nodes[1].position) ? 1 : 0);
+          }
+        }
       }
       if (!out_dir.empty()) {
         const std::string base = out_dir + "/" + name + "_" + method;
