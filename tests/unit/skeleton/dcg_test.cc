@@ -101,6 +101,21 @@ TEST(DcgTest, EightHasTwoCyclesAndStaysInside) {
   EXPECT_EQ(q->inside_fraction, 1.0) << "max outside " << q->max_outside_distance;
 }
 
+TEST(DcgTest, KnottedTorusAndDoubleTorusKeepTheirCycles) {
+  // knot.off is a knotted torus (genus 1): the skeleton is one loop following the knot.
+  for (const char* name : {"knot.off", "double-torus-example.off"}) {
+    const mesh::TriangleMesh m = Load(name);
+    absl::StatusOr<Skeleton> s = ExtractDcgSkeleton(m, {});
+    ASSERT_TRUE(s.ok()) << s.status();
+    absl::StatusOr<SkeletonQuality> q = EvaluateSkeleton(m, *s, FastQuality());
+    ASSERT_TRUE(q.ok()) << q.status();
+    EXPECT_GE(q->genus, 1) << name;
+    EXPECT_EQ(q->cycles, q->genus) << name;
+    EXPECT_EQ(q->skeleton_components, 1) << name;
+    EXPECT_EQ(q->inside_fraction, 1.0) << name << " max outside " << q->max_outside_distance;
+  }
+}
+
 TEST(DcgTest, ElephantKeepsItsThreeGenusCycles) {
   const mesh::TriangleMesh m = Load("elephant.off");
   DcgStats stats;
