@@ -485,7 +485,7 @@ absl::StatusOr<ReconstructResult> Reconstruct(const std::vector<Scan>& scans,
     LB_ASSIGN_OR_RETURN(VoxelGrid grid, IntegrateTsdf(views, lo, hi, topt));
     timer.Lap("tsdf");
     LB_RETURN_IF_ERROR(ReportProgress(progress, 0.85, "tsdf"));
-    result.mesh = MarchingTetrahedra(grid, 0.0);
+    LB_ASSIGN_OR_RETURN(result.mesh, ExtractTsdfSurface(std::move(grid)));
     timer.Lap("isosurface");
   } else {
     Cloud pts, nrm;

@@ -4,7 +4,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <unordered_map>
 
 #include <Eigen/Dense>
 #include <Eigen/Eigenvalues>
@@ -275,89 +274,19 @@ absl::StatusOr<DepthImage> VirtualDepthImage(const std::vector<Eigen::Vector3f>&
   return im;
 }
 
-mesh::TriangleMesh MarchingTetrahedra(const VoxelGrid& grid, double level) {
-  mesh::TriangleMesh out;
-  const int nx = grid.dims[0], ny = grid.dims[1], nz = grid.dims[2];
-  if (nx < 2 || ny < 2 || nz < 2) return out;
-  // Kuhn split: the 6 monotone paths from corner 0 to corner 7 (corner bits: x=1, y=2, z=4).
-  static const int kTets[6][4] = {{0, 1, 3, 7}, {0, 1, 5, 7}, {0, 2, 3, 7},
-                                  {0, 2, 6, 7}, {0, 4, 5, 7}, {0, 4, 6, 7}};
-  std::unordered_map<uint64_t, uint32_t> edge_vertex;
-  edge_vertex.reserve(1 << 20);
-  const float lv = float(level);
-  auto value = [&](size_t id) {
-    float v = grid.values[id] - lv;
-    if (v == 0) v = 1e-7f;  // no sample exactly on the level
-    return v;
-  };
-  auto corner_pos = [&](int i, int j, int k, int c) {
-    return Eigen::Vector3d(i + (c & 1), j + ((c >> 1) & 1), k + ((c >> 2) & 1));
-  };
-  for (int k = 0; k + 1 < nz; ++k) {
-    for (int j = 0; j + 1 < ny; ++j) {
-      for (int i = 0; i + 1 < nx; ++i) {
-        size_t cid[8];
-        float cv[8];
-        bool any_pos = false, any_neg = false, any_nan = false;
-        for (int c = 0; c < 8; ++c) {
-          cid[c] = grid.Index(i + (c & 1), j + ((c >> 1) & 1), k + ((c >> 2) & 1));
-          cv[c] = value(cid[c]);
-          if (std::isnan(cv[c])) any_nan = true;
-          else if (cv[c] > 0) any_pos = true;
-          else any_neg = true;
-        }
-        if (any_nan || !any_pos || !any_neg) continue;
-        auto vertex_on = [&](int a, int b) -> uint32_t {
-          if (a > b) std::swap(a, b);  // corners of a Kuhn path are nested: a's bits within b's
-          const uint64_t key = uint64_t(cid[a]) * 8 + uint64_t(a ^ b);
-          auto it = edge_vertex.find(key);
-          if (it != edge_vertex.end()) return it->second;
-          double t = cv[a] / (cv[a] - cv[b]);
-          t = std::clamp(t, 0.001, 0.999);
-          const Eigen::Vector3d p =
-              grid.origin + grid.spacing * ((1 - t) * corner_pos(i, j, k, a) + t * corner_pos(i, j, k, b));
-          const uint32_t id = uint32_t(out.vertices.size());
-          out.vertices.push_back({float(p.x()), float(p.y()), float(p.z())});
-          edge_vertex.emplace(key, id);
-          return id;
-        };
-        for (const auto& tet : kTets) {
-          int pos[4], neg[4], np = 0, nn = 0;
-          for (int c : tet) {
-            if (cv[c] > 0) pos[np++] = c;
-            else neg[nn++] = c;
-          }
-          if (np == 0 || nn == 0) continue;
-          // Outward = from the negative corners toward the positive ones.
-          Eigen::Vector3d dir = Eigen::Vector3d::Zero();
-          for (int a = 0; a < np; ++a) dir += corner_pos(0, 0, 0, pos[a]) / np;
-          for (int a = 0; a < nn; ++a) dir -= corner_pos(0, 0, 0, neg[a]) / nn;
-          auto emit = [&](uint32_t a, uint32_t b, uint32_t c) {
-            const auto& pa = out.vertices[a];
-            const auto& pb = out.vertices[b];
-            const auto& pc = out.vertices[c];
-            const Eigen::Vector3d e1(pb[0] - pa[0], pb[1] - pa[1], pb[2] - pa[2]);
-            const Eigen::Vector3d e2(pc[0] - pa[0], pc[1] - pa[1], pc[2] - pa[2]);
-            if (e1.cross(e2).dot(dir) < 0) std::swap(b, c);
-            out.faces.push_back({a, b, c});
-          };
-          if (np == 1 || nn == 1) {
-            const bool single_pos = np == 1;
-            const int apex = single_pos ? pos[0] : neg[0];
-            const int* others = single_pos ? neg : pos;
-            emit(vertex_on(apex, others[0]), vertex_on(apex, others[1]), vertex_on(apex, others[2]));
-          } else {
-            // Quad p0n0, p0n1, p1n1, p1n0 (a cycle around the tet), split in two.
-            const uint32_t a = vertex_on(pos[0], neg[0]), b = vertex_on(pos[0], neg[1]);
-            const uint32_t c = vertex_on(pos[1], neg[1]), d = vertex_on(pos[1], neg[0]);
-            emit(a, b, c);
-            emit(a, c, d);
-          }
-        }
-      }
-    }
-  }
-  return out;
+implicit::ScalarGrid ToScalarGrid(VoxelGrid grid) {
+  implicit::ScalarGrid g;
+  g.dims = grid.dims;
+  g.origin = grid.origin;
+  g.spacing = grid.spacing;
+  g.values = std::move(grid.values);  // both x fastest, then y, then z
+  return g;
+}
+
+absl::StatusOr<mesh::TriangleMesh> ExtractTsdfSurface(VoxelGrid grid) {
+  implicit::IsosurfaceOptions o;
+  o.inside_is_greater = false;  // negative behind the surface
+  return implicit::ExtractIsosurface(ToScalarGrid(std::move(grid)), 0.0, o);
 }
 
 }  // namespace lightbone::reconstruct

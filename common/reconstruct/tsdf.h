@@ -1,7 +1,8 @@
 // File: tsdf.h
 //
-// Volumetric integration (Curless-Levoy 1996) and isosurface extraction, internal to
-// common/reconstruct and exposed for tests.
+// Volumetric integration (Curless-Levoy 1996), internal to common/reconstruct and exposed
+// for tests. The zero set is extracted by common/implicit's ExtractIsosurface (marching
+// tetrahedra on the Kuhn split) with inside_is_greater = false; ToScalarGrid converts.
 #ifndef LIGHTBONE_COMMON_RECONSTRUCT_TSDF_H_
 #define LIGHTBONE_COMMON_RECONSTRUCT_TSDF_H_
 
@@ -11,6 +12,7 @@
 #include <Eigen/Core>
 
 #include "absl/status/statusor.h"
+#include "common/implicit/marching_cubes.h"
 #include "common/mesh/mesh.h"
 #include "common/reconstruct/reconstruct.h"
 
@@ -60,11 +62,11 @@ absl::StatusOr<DepthImage> VirtualDepthImage(const std::vector<Eigen::Vector3f>&
                                              const std::vector<Eigen::Vector3f>& normals,
                                              double spacing, Eigen::Matrix4d* camera_from_scan);
 
-// Marching tetrahedra (Kuhn's 6-tetrahedra split of every cube, the same diagonal in every
-// cube, so the pieces match across faces): a closed 2-manifold without self-intersections
-// whenever no unknown sample touches the level set and the boundary samples are > level.
-// Vertices are welded; triangles face the side where values are larger than `level`.
-mesh::TriangleMesh MarchingTetrahedra(const VoxelGrid& grid, double level);
+// The grid as common/implicit's ScalarGrid (NaN samples stay unknown).
+implicit::ScalarGrid ToScalarGrid(VoxelGrid grid);
+
+// The closed zero set of a TSDF grid, triangles facing the positive (outside) side.
+absl::StatusOr<mesh::TriangleMesh> ExtractTsdfSurface(VoxelGrid grid);
 
 }  // namespace lightbone::reconstruct
 

@@ -114,7 +114,9 @@ TEST(TsdfTest, SphereScansGiveASphere) {
   opt.truncation = 2 * voxel;
   auto grid = IntegrateTsdf(views, centre.array() - radius, centre.array() + radius, opt);
   ASSERT_TRUE(grid.ok()) << grid.status();
-  mesh::TriangleMesh m = MarchingTetrahedra(*grid, 0.0);
+  auto extracted = ExtractTsdfSurface(*grid);
+  ASSERT_TRUE(extracted.ok()) << extracted.status();
+  mesh::TriangleMesh m = std::move(*extracted);
   ASSERT_GT(m.faces.size(), 1000u);
   // Specks of space that no view saw (just outside the sphere where every view grazes it)
   // are dropped as the pipeline does; they are a tiny part of the surface.
