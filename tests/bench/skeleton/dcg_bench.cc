@@ -4,7 +4,8 @@
 // core, time per stage (wall) and process CPU time, with the quality measures of
 // common/skeleton/quality.h (Appendix B with 20,000 surface samples, inside fraction,
 // cycles vs genus, end points). Prints a markdown table. Usage:
-//   lightbone-bench-dcg [--repeat N] [mesh.off ...]   (default: the nine meshes)
+//   lightbone-bench-dcg [--repeat N] [--smoothness R] [--samples N] [--end-fraction F]
+//                       [mesh.off ...]   (default: the nine meshes)
 #include <ctime>
 #include <cstdio>
 #include <cstring>
@@ -36,9 +37,16 @@ int main(int argc, char** argv) {
   using namespace lightbone;
   int repeat = 3;
   std::vector<std::string> names;
+  skeleton::DcgOptions options;
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--repeat") == 0 && i + 1 < argc) {
       repeat = std::max(1, std::atoi(argv[++i]));
+    } else if (std::strcmp(argv[i], "--smoothness") == 0 && i + 1 < argc) {
+      options.smoothness_ratio = std::atof(argv[++i]);
+    } else if (std::strcmp(argv[i], "--samples") == 0 && i + 1 < argc) {
+      options.surface_samples = std::atoi(argv[++i]);
+    } else if (std::strcmp(argv[i], "--end-fraction") == 0 && i + 1 < argc) {
+      options.end_radius_fraction = std::atof(argv[++i]);
     } else {
       names.push_back(argv[i]);
     }
@@ -58,7 +66,6 @@ int main(int argc, char** argv) {
       std::printf("| %s | load failed: %s |\n", name.c_str(), m.status().ToString().c_str());
       continue;
     }
-    skeleton::DcgOptions options;
     skeleton::DcgStats stats;
     absl::StatusOr<skeleton::Skeleton> s;
     double best_wall = 1e300, best_cpu = 1e300;
