@@ -249,6 +249,7 @@ struct SearchArgs {
   bool strict = false;
   int shard_timeout_ms = 0;
   std::string thumbnails_dir;
+  bool exhaustive = false;
 };
 
 SearchSummary Summarize(const v1::SearchResponse& response) {
@@ -292,6 +293,7 @@ int RunSearch(const Globals& globals, const SearchArgs& args) {
   request.set_allow_partial(!args.strict);
   request.set_shard_timeout_ms(static_cast<uint32_t>(std::max(0, args.shard_timeout_ms)));
   request.set_want_thumbnails(!args.thumbnails_dir.empty());
+  request.set_exhaustive(args.exhaustive);
   Gateway gateway(globals);
   v1::SearchResponse response;
   auto ctx = gateway.Context(kSearchSeconds);
@@ -532,13 +534,14 @@ struct EvalArgs {
   int jobs = 2;
   std::string perturb;  // empty: plain eval by id
   uint64_t seed = 1;
+  bool exhaustive = false;
 };
 
 // eval --perturb: loads row i's model from disk, perturbs it (seed + i) and searches the
 // cluster with the perturbed mesh. Fills `ranking` with every hit (the original included).
 grpc::Status PerturbedSearch(const Gateway& gateway, const std::string& path,
                              mesh::Perturbation perturbation, uint64_t seed, uint32_t k,
-                             Ranking* ranking, bool* partial) {
+                             bool exhaustive, Ranking* ranking, bool* partial) {
   auto loaded = mesh::LoadMeshFile(path);
   if (!loaded.ok()) {
     return grpc::Status(grpc::StatusCode::FAILED_PRECONDITION,
@@ -554,6 +557,7 @@ grpc::Status PerturbedSearch(const Gateway& gateway, const std::string& path,
   request.mutable_mesh()->set_filename("perturbed.off");
   request.set_k(k);
   request.set_allow_partial(true);
+  request.set_exhaustive(exhaustive);
   v1::SearchResponse response;
   auto ctx = gateway.Context(kSearchSeconds);
   const grpc::Status status = gateway.stub()->Search(ctx.get(), request, &response);
@@ -642,7 +646,7 @@ int RunEval(const Globals& globals, const EvalArgs& args) {
       bool was_partial = false;
       const auto start = Clock::now();
       const grpc::Status status = PerturbedSearch(gateway, path, *perturbation, args.seed + i, k,
-                                                  &ranking, &was_partial);
+                                                  args.exhaustive, &ranking, &was_partial);
       const double ms = MsSince(start);
       {
         std::lock_guard<std::mutex> lock(mu);
@@ -663,6 +667,7 @@ int RunEval(const Globals& globals, const EvalArgs& args) {
       request.set_model_id(rows[i].id);
       request.set_k(k);
       request.set_allow_partial(true);
+      request.set_exhaustive(args.exhaustive);
       v1::SearchResponse response;
       auto ctx = gateway.Context(kSearchSeconds);
       const auto start = Clock::now();
@@ -700,6 +705,7 @@ int RunEval(const Globals& globals, const EvalArgs& args) {
     out["k"] = k;
     out["reused"] = reused;
     out["partial_answers"] = partial;
+    out["exhaustive"] = args.exhaustive;
     out["ingest_failures"] = failures;
     if (perturbation.has_value()) {
       AddSelfRankJson(self, args.perturb, &out);
@@ -778,6 +784,9 @@ int Main(int argc, char** argv) {
                          "Per-shard deadline in ms (default: the gateway's)");
   search_cmd->add_option("--thumbnails", search.thumbnails_dir,
                          "Write each hit's thumbnail into this directory (RANK_ID.png)");
+  search_cmd->add_flag("--exhaustive", search.exhaustive,
+                       "Score every model with the full match instead of the shards' "
+                       "early-jump-out cascade (slower; the cascade's reference)");
 
   GetArgs get;
   auto* get_cmd = app.add_subcommand("get", "Show a stored model's metadata; save its file or thumbnail.");
@@ -846,14 +855,13 @@ int Main(int argc, char** argv) {
                        "Seed of the perturbations (row i uses seed + i; default 1)")
       ->needs(perturb_opt);
   perturb_opt->excludes(eval_cmd->get_option("--matrix"));
+  eval_cmd->add_flag("--exhaustive", eval_args.exhaustive,
+                     "Every search scores every model with the full match (no early-jump-out "
+                     "cascade): the reference the cascade's measures compare with");
 
   std::vector<Command> commands;
-#ifdef LIGHTBONE_CLI_SHAPE
   AddShapeCommands(app, globals, commands);
-#endif
-#ifdef LIGHTBONE_CLI_RECONSTRUCT
   AddReconstructCommands(app, globals, commands);
-#endif
 
   try {
     app.parse(argc, argv);

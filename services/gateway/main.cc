@@ -22,6 +22,9 @@ ABSL_FLAG(std::string, shards, "",
           "Comma-separated shard host:port list; the position in the list is the shard "
           "number (required; append only).");
 ABSL_FLAG(int, shard_timeout_ms, 5000, "Default deadline of each shard call, milliseconds.");
+ABSL_FLAG(int, query_orientations, 1,
+          "Mesh queries are described in this many camera orientations (1..16); each model "
+          "scores the smallest distance over them. 1 = the stored descriptor only.");
 ABSL_FLAG(int, describe_timeout_ms, 120000,
           "Deadline of each descriptor-service call (extraction), milliseconds.");
 
@@ -46,12 +49,19 @@ int main(int argc, char** argv) {
     return 2;
   }
 
+  if (absl::GetFlag(FLAGS_query_orientations) < 1 || absl::GetFlag(FLAGS_query_orientations) > 16) {
+    std::fprintf(stderr, "lightbone-gateway: --query_orientations must be in [1, 16]\n");
+    return 2;
+  }
+
   const auto options =
       lightbone::service::ServerOptionsFromFlags("lightbone-gateway", absl::GetFlag(FLAGS_addr));
   lightbone::gateway::GatewayOptions gateway_options;
   gateway_options.descriptor_address = absl::GetFlag(FLAGS_descriptor);
   gateway_options.shard_timeout = absl::Milliseconds(absl::GetFlag(FLAGS_shard_timeout_ms));
   gateway_options.describe_timeout = absl::Milliseconds(absl::GetFlag(FLAGS_describe_timeout_ms));
+  gateway_options.query_orientations =
+      static_cast<uint32_t>(absl::GetFlag(FLAGS_query_orientations));
 
   std::vector<std::unique_ptr<lightbone::gateway::ShardClient>> shards;
   for (const std::string& address : shard_addresses) {
@@ -66,7 +76,8 @@ int main(int argc, char** argv) {
   lightbone::service::LogEvent(
       "lightbone-gateway", "config",
       absl::StrCat("descriptor=", gateway_options.descriptor_address,
-                   " shards=", absl::GetFlag(FLAGS_shards)));
+                   " shards=", absl::GetFlag(FLAGS_shards),
+                   " query_orientations=", gateway_options.query_orientations));
   const absl::Status status = lightbone::service::ServeUntilSignal(options, {&service});
   if (!status.ok()) {
     std::fprintf(stderr, "lightbone-gateway: %s\n", std::string(status.message()).c_str());

@@ -151,6 +151,9 @@ absl::Status GatewayServiceImpl::Describe(absl::Time deadline, const v1::SearchR
     case v1::SearchRequest::kMesh: {
       v1::ExtractRequest extract;
       *extract.mutable_mesh() = request.mesh();
+      if (options_.query_orientations > 1) {
+        extract.set_query_orientations(options_.query_orientations);
+      }
       v1::ExtractResponse described;
       LB_RETURN_IF_ERROR(CallDescriptor(
           [this](grpc::ClientContext* c, const v1::ExtractRequest& q, v1::ExtractResponse* r) {
@@ -158,6 +161,9 @@ absl::Status GatewayServiceImpl::Describe(absl::Time deadline, const v1::SearchR
           },
           describe_deadline, extract, &described));
       *shard_request->mutable_lfd() = std::move(*described.mutable_lfd());
+      for (v1::LightFieldDescriptor& extra : *described.mutable_extra_lfd()) {
+        *shard_request->add_extra_lfd() = std::move(extra);
+      }
       return absl::OkStatus();
     }
     case v1::SearchRequest::kSketch: {
@@ -210,6 +216,7 @@ absl::Status GatewayServiceImpl::DoSearch(grpc::ServerContext* ctx, absl::Time d
   v1::ShardSearchRequest shard_request;
   LB_RETURN_IF_ERROR(Describe(deadline, request, &shard_request));
   shard_request.set_k(k);
+  shard_request.set_exhaustive(request.exhaustive());
   response->set_describe_ms(MsSince(describe_start));
   if (ctx != nullptr && ctx->IsCancelled()) {
     return absl::CancelledError("the client cancelled the search");

@@ -27,6 +27,11 @@ struct GatewayOptions {
   absl::Duration status_timeout = absl::Seconds(2);
   // Largest number of hits a search may ask for.
   uint32_t max_k = 10000;
+  // Mesh queries are described in this many camera orientations (ExtractRequest.
+  // query_orientations; 1 = the stored descriptor only) and the shards score each model
+  // by the smallest distance over them (ShardSearchRequest.extra_lfd). At most
+  // lfd::kMaxQueryOrientations (16).
+  uint32_t query_orientations = 1;
 };
 
 class GatewayServiceImpl final : public v1::GatewayService::Service {
