@@ -11,11 +11,5 @@ target_link_libraries(lightbone PRIVATE lightbone_cli_lib lightbone_protos light
   lightbone_mesh CLI11::CLI11 gRPC::grpc++ absl::strings absl::str_format absl::time)
 
 # Command groups of the shape and reconstruction services, each in its own file.
-foreach(group shape reconstruct)
-  string(TOUPPER ${group} GROUP)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${group}_commands.cc AND TARGET lightbone_${group}_proto)
-    target_sources(lightbone PRIVATE ${group}_commands.cc)
-    target_link_libraries(lightbone PRIVATE lightbone_${group}_proto)
-    target_compile_definitions(lightbone PRIVATE LIGHTBONE_CLI_${GROUP})
-  endif()
-endforeach()
+target_sources(lightbone PRIVATE shape_commands.cc reconstruct_commands.cc)
+target_link_libraries(lightbone PRIVATE lightbone_shape_proto lightbone_reconstruct_proto)

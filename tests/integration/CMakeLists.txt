@@ -38,3 +38,4 @@ lightbone_add_integration(integration.eval eval_test.sh TIMEOUT 1200 LABELS eval
 # ~1.5 minutes on 2 cores: half of the labelled furniture, three perturbed evals.
 lightbone_add_integration(integration.robustness robustness_test.sh TIMEOUT 600 LABELS eval)
 lightbone_add_integration(integration.reconstruct reconstruct_test.sh TIMEOUT 900)
+lightbone_add_integration(integration.shape shape_test.sh TIMEOUT 900)
