@@ -263,7 +263,26 @@ absl::Status SolveDense(const std::vector<Constraint>& cons, const Kernel& kerne
     b.tail<4>().setZero();
   }
   Eigen::VectorXd x;
-  if (!with_poly && lu) {
+  const bool positive_definite = kernel.basis != RbfBasis::kThinPlate;
+  if (with_poly && lu && positive_definite) {
+    // W + Lambda is positive definite for IMQ and Gaussian bases: Cholesky of W and the
+    // 4x4 Schur complement of the polynomial block (half the flops of LU on the whole
+    // system): s = (P^T W^-1 P)^-1 P^T W^-1 h, d = W^-1 (h - P s).
+    Eigen::LLT<Eigen::MatrixXd, Eigen::Lower> llt(A.topLeftCorner(n, n));
+    if (llt.info() == Eigen::Success) {
+      const Eigen::MatrixXd P = A.topRightCorner(n, 4);
+      const Eigen::MatrixXd Y = llt.solve(P);
+      const Eigen::VectorXd z = llt.solve(b.head(n));
+      const Eigen::Matrix4d S = P.transpose() * Y;
+      const Eigen::Vector4d sp = S.fullPivLu().solve(P.transpose() * z);
+      x.resize(m);
+      x.head(n) = z - Y * sp;
+      x.tail<4>() = sp;
+    }
+  }
+  if (x.size() == static_cast<Eigen::Index>(m)) {
+    // solved above
+  } else if (!with_poly && lu) {
     // Positive definite kernels (IMQ, Gaussian) + lambda: Cholesky, LU if that fails.
     Eigen::LLT<Eigen::MatrixXd> llt(A);
     if (llt.info() == Eigen::Success) x = llt.solve(b);
