@@ -331,7 +331,10 @@ absl::StatusOr<bool> ProgressiveDecoder::ParseBase() {
   GetU32(&tail, &crc);
   if (crc != Crc32(section)) return Corrupt("base mesh checksum mismatch");
   const size_t nv = header_.base_vertices, nf = header_.base_faces;
-  if (section.size() < nv * 12) return Corrupt("base mesh shorter than its vertex count");
+  // At least 12 bytes per vertex and 3 per face: checked before anything is allocated.
+  if (section.size() < nv * 12 + nf * 3) {
+    return Corrupt("base mesh shorter than its vertex and face counts");
+  }
   positions_.resize(nv);
   for (size_t i = 0; i < nv; ++i) {
     for (int c = 0; c < 3; ++c) {
