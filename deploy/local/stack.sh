@@ -125,10 +125,8 @@ binary_of() {
     reconstruct) echo "$BIN/lightbone-reconstruct" ;;
   esac
 }
-# TEMPORARY while the shape and reconstruct services are being written: start them when built.
-for svc in shape reconstruct; do
-  [ -x "$(binary_of "$svc")" ] && SERVICES+=("$svc")
-done
+# The shape and reconstruction services stand beside the retrieval stack (no dependencies).
+SERVICES+=(shape reconstruct)
 
 shard_addrs() {
   local out="" i

@@ -142,7 +142,8 @@ if cmake -S "$REPO" -B "$WORK/image-build" -DCMAKE_BUILD_TYPE=Release \
      -DLIGHTBONE_BUILD_TESTS=OFF -DLIGHTBONE_BUILD_BENCHMARKS=OFF >"$WORK/image-configure.log" 2>&1; then
   pass "configure with LIGHTBONE_BUILD_TESTS=OFF"
   targets="$(cmake --build "$WORK/image-build" --target help 2>/dev/null)"
-  for t in lightbone lightbone-descriptor lightbone-shard lightbone-gateway; do
+  for t in lightbone lightbone-descriptor lightbone-shard lightbone-gateway lightbone-shape \
+           lightbone-reconstruct; do
     check "image build has target $t" grep -qx "\.\.\. $t" <<<"$targets"
   done
 else

@@ -440,6 +440,35 @@ int main(int argc, char** argv) {
                          }});
     }
   }
+  // Heavier depth weights (Z and F scaled down further), and depth + eccentricity (all 3
+  // padding bytes).
+  for (float zf : {0.33f, 0.25f}) {
+    char name[64];
+    std::snprintf(name, sizeof name, "depth w1 (Z,F x%.2g)", zf);
+    configs.push_back({"depth", name, [&, zf](const Model& md, uint8_t* o) {
+                         scaled_record(md, o, zf, zf);
+                         for (int im = 0; im < lfd::kImages; ++im) {
+                           const float* e = md.extra.data() + size_t{kExtra} * im;
+                           uint8_t* dst = o + size_t{lfd::kImageStride} * im;
+                           dst[45] = q8(e[2], scale[2], 1);
+                           dst[46] = q8(e[3], scale[3], 1);
+                         }
+                       }});
+  }
+  for (float zf : {1.0f, 0.5f, 0.33f}) {
+    char name[64];
+    std::snprintf(name, sizeof name, "depth+ecc w1 (Z,F x%.2g)", zf);
+    configs.push_back({"depth+ecc", name, [&, zf](const Model& md, uint8_t* o) {
+                         scaled_record(md, o, zf, zf);
+                         for (int im = 0; im < lfd::kImages; ++im) {
+                           const float* e = md.extra.data() + size_t{kExtra} * im;
+                           uint8_t* dst = o + size_t{lfd::kImageStride} * im;
+                           dst[45] = q8(e[2], scale[2], 1);
+                           dst[46] = q8(e[3], scale[3], 1);
+                           dst[47] = q8(e[0], scale[0], 1);
+                         }
+                       }});
+  }
   // ART in place of the Zernike moments (the same 35 bytes), Fourier kept.
   for (float wa : {0.5f, 1.0f}) {
     char name[64];
