@@ -727,7 +727,10 @@ int RunEval(const Globals& globals, const EvalArgs& args) {
 int Main(int argc, char** argv) {
   CLI::App app{
       "lightbone: the command-line client of a Lightbone cluster (3D shape retrieval with "
-      "LightField descriptors). Every command talks to the gateway, except health."};
+      "LightField descriptors, shape analysis, scan reconstruction). Catalogue commands talk "
+      "to the gateway; implicit, skeleton, curvature, silhouette and prongs to "
+      "lightbone-shape; reconstruct, simplify and progressive to lightbone-reconstruct; "
+      "health to any server."};
   app.require_subcommand(1);
   app.fallthrough();
   Globals globals;

@@ -13,7 +13,7 @@
 //   3. query light fields 0-6, all 10 views, the first 16 Zernike (the paper's stage 3),
 //      also from the 8-bit descriptor;
 //   4-6. the full 8-bit match over all 6,000 alignments, Zernike and Fourier together.
-// Deviations from the paper, each measured (see /work/notes/cascade-figures.md and
+// Deviations from the paper, each measured (see BENCHMARKS.md and
 // lightbone-bench-cascade):
 //   - Stages 2-3 read the 8-bit Zernike bytes of the stored descriptor instead of 4-bit
 //     planes of their own: one copy of the data serves them, the final stage and

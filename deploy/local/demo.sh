@@ -20,13 +20,16 @@ step "dependencies (deploy/install-deps.sh)"
 bash "$REPO/deploy/install-deps.sh"
 
 step "build ($BUILD)"
-if [ -x "$BUILD/bin/lightbone" ] && [ -x "$BUILD/bin/lightbone-gateway" ] &&
-   [ -x "$BUILD/bin/lightbone-shard" ] && [ -x "$BUILD/bin/lightbone-descriptor" ]; then
+TARGETS=(lightbone lightbone-descriptor lightbone-shard lightbone-gateway lightbone-shape
+         lightbone-reconstruct)
+built=1
+for t in "${TARGETS[@]}"; do [ -x "$BUILD/bin/$t" ] || built=""; done
+if [ -n "$built" ]; then
   echo "already built (rebuild with: cmake --build $BUILD -j2)"
 else
   export CCACHE_BASEDIR="$REPO"
   cmake -S "$REPO" -B "$BUILD" -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
-  cmake --build "$BUILD" -j2 --target lightbone lightbone-descriptor lightbone-shard lightbone-gateway
+  cmake --build "$BUILD" -j2 --target "${TARGETS[@]}"
 fi
 export LIGHTBONE_BUILD="$BUILD"
 CLI="$BUILD/bin/lightbone"
@@ -81,6 +84,31 @@ if [ -x "$BUILD/bin/tests/draw_sketch" ]; then
   lb search --sketch "$SKETCH" -k 5
 fi
 
+# The shape service: the skeleton of CGAL's elephant by the Domain Connected Graph, with
+# its quality measures; the files (JSON, Maya ASCII, OBJ, PNG) go to a temporary folder.
+OUT="$(mktemp -d "${TMPDIR:-/tmp}/lightbone-demo-out.XXXXXX")"
+ELEPHANT="$DATA/cgal/meshes/elephant.off"
+if [ -f "$ELEPHANT" ]; then
+  step "skeleton of $(basename "$ELEPHANT") (lightbone-shape, Domain Connected Graph) -> $OUT"
+  lb skeleton "$ELEPHANT" --method dcg --out "$OUT"
+  step "curvature of $(basename "$ELEPHANT")"
+  lb curvature "$ELEPHANT" --out "$OUT/elephant.curvature.tsv"
+fi
+
+# The reconstruction service: the shared synthetic range scans of an armadillo (12 scans,
+# poses unknown) merged into one closed mesh, simplified, and found in the catalogue.
+SCANS="$REPO/../shared/data/scans/armadillo"
+if [ -f "$SCANS/scans.json" ]; then
+  step "reconstruct 12 range scans ($SCANS) -> $OUT/armadillo.ply (lightbone-reconstruct)"
+  lb reconstruct "$SCANS" --out "$OUT/armadillo.ply"
+  step "simplify it to 5,000 faces and ingest it"
+  lb simplify "$OUT/armadillo.ply" --faces 5000 --out "$OUT/armadillo-5k.ply"
+  lb ingest "$OUT/armadillo-5k.ply" --id demo/armadillo-reconstructed --overwrite >/dev/null
+  step "progressive mesh of the simplified scan: encode, then decode a coarse level"
+  lb progressive encode "$OUT/armadillo-5k.ply" --out "$OUT/armadillo.lbpm"
+  lb progressive decode "$OUT/armadillo.lbpm" --vertices 500 --out "$OUT/armadillo-500v.ply"
+fi
+
 cat <<EOF
 
 ==> done. The stack keeps running.
@@ -88,6 +116,10 @@ cat <<EOF
                   $CLI --gateway $GATEWAY search --sketch drawing.png -k 10
                   $CLI --gateway $GATEWAY search --id <model id>
                   $CLI --gateway $GATEWAY eval --labels $REPO/../shared/data/furniture-dev.tsv --root $DATA/furniture
+  shape:          $CLI --gateway $GATEWAY skeleton MESH --method rbf|dcg --out DIR
+                  $CLI --gateway $GATEWAY implicit MESH --out DIR
+  reconstruction: $CLI --gateway $GATEWAY reconstruct SCAN_DIR --out mesh.ply
+  demo outputs:   $OUT
   status:         $REPO/deploy/local/stack.sh status ${STACK_ARGS[*]}
   stop:           $REPO/deploy/local/stack.sh down ${STACK_ARGS[*]}
 EOF

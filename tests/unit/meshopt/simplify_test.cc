@@ -69,7 +69,7 @@ INSTANTIATE_TEST_SUITE_P(CgalMeshes, MeshoptSimplifyClosed,
 
 // Sampled two-sided Hausdorff distance at 10 % and 1 % of the armadillo's 52 k faces. CGAL's
 // Garland-Heckbert edge collapse measures 0.33 % and 1.98 % of the diagonal on this mesh
-// (tests/bench/meshopt, /work/notes/meshopt-figures.md); the bounds allow 1.5 x that.
+// (tests/bench/meshopt, BENCHMARKS.md); the bounds allow 1.5 x that.
 TEST(MeshoptSimplify, HausdorffDistanceComparableToCgalGarlandHeckbert) {
   const mesh::TriangleMesh in = Load("armadillo.off");
   DistanceOptions d;
