@@ -400,6 +400,25 @@ struct Centre {
   Vector3d n;  // area-weighted, not normalized
 };
 
+// The constraints of a fit: f = 0 at every centre and f = 1 at p - k n (Turk & O'Brien)
+// for every centre with a usable normal. (Validating each offset point as Carr et al. do,
+// halving k where the part is thinner, was tried: it made the pig's dense fit worse, max
+// |f| at the vertices 0.05 -> 0.2, and did not repair dino's.)
+std::vector<Constraint> BuildConstraints(const std::vector<Centre>& centres, double offset,
+                                         double lambda_s, double lambda_n, size_t* normals) {
+  std::vector<Constraint> cons;
+  cons.reserve(2 * centres.size());
+  for (const Centre& c : centres) cons.push_back({c.p, 0.0, lambda_s});
+  *normals = 0;
+  for (const Centre& c : centres) {
+    const double len = c.n.norm();
+    if (!(len > 1e-300) || !std::isfinite(len)) continue;
+    cons.push_back({c.p - offset * (c.n / len), 1.0, lambda_n});
+    ++*normals;
+  }
+  return cons;
+}
+
 // Voxel-grid decimation of `out` to at most max_vertices centres.
 void DecimateCentres(size_t max_vertices, std::vector<Centre>* out) {
     // Voxel-grid decimation: the smallest voxel (bisection on its size) that leaves at most
@@ -584,8 +603,9 @@ const RbfFrame& RbfImplicit::frame() const { return impl_->frame; }
 const RbfFitStats& RbfImplicit::stats() const { return impl_->stats; }
 const RbfOptions& RbfImplicit::options() const { return impl_->options; }
 
-absl::StatusOr<RbfImplicit> FitRbf(const mesh::TriangleMesh& mesh, const RbfOptions& options,
-                                   const ProgressFn& progress) {
+absl::StatusOr<RbfImplicit> RbfImplicit::FitOnce(const mesh::TriangleMesh& mesh,
+                                                 const RbfOptions& options,
+                                                 const ProgressFn& progress) {
   const auto t0 = std::chrono::steady_clock::now();
   const double cpu0 = CpuSeconds();
   if (absl::Status s = mesh::Validate(mesh); !s.ok()) return s;
@@ -599,16 +619,9 @@ absl::StatusOr<RbfImplicit> FitRbf(const mesh::TriangleMesh& mesh, const RbfOpti
 
   const double lambda_s = options.lambda;
   const double lambda_n = options.lambda_normal < 0 ? options.lambda : options.lambda_normal;
-  std::vector<Constraint> cons;
-  cons.reserve(2 * centres.size());
   size_t normals = 0;
-  for (const Centre& c : centres) cons.push_back({c.p, 0.0, lambda_s});
-  for (const Centre& c : centres) {
-    const double len = c.n.norm();
-    if (!(len > 1e-300) || !std::isfinite(len)) continue;
-    cons.push_back({c.p - options.normal_offset * (c.n / len), 1.0, lambda_n});
-    ++normals;
-  }
+  std::vector<Constraint> cons =
+      BuildConstraints(centres, options.normal_offset, lambda_s, lambda_n, &normals);
   if (normals == 0) return absl::InvalidArgumentError("mesh has no vertex with a usable normal");
   const size_t surface_count = centres.size();
 
@@ -647,13 +660,9 @@ absl::StatusOr<RbfImplicit> FitRbf(const mesh::TriangleMesh& mesh, const RbfOpti
     std::vector<Centre> coarse_centres = centres;
     if (coarse_centres.size() > options.pu_coarse_vertices)
       DecimateCentres(options.pu_coarse_vertices, &coarse_centres);
-    std::vector<Constraint> coarse_cons;
-    for (const Centre& c : coarse_centres) coarse_cons.push_back({c.p, 0.0, lambda_s});
-    for (const Centre& c : coarse_centres) {
-      const double len = c.n.norm();
-      if (!(len > 1e-300) || !std::isfinite(len)) continue;
-      coarse_cons.push_back({c.p - options.normal_offset * (c.n / len), 1.0, lambda_n});
-    }
+    size_t coarse_normals = 0;
+    const std::vector<Constraint> coarse_cons = BuildConstraints(
+        coarse_centres, options.normal_offset, lambda_s, lambda_n, &coarse_normals);
     if (absl::Status s = SolveDense(coarse_cons, MakeKernel(options.basis, c_user), Vector3d::Zero(),
                                     1.0, threads, true, impl.get(), &impl->coarse);
         !s.ok())
@@ -860,6 +869,27 @@ absl::StatusOr<RbfImplicit> FitRbf(const mesh::TriangleMesh& mesh, const RbfOpti
   stats.fit_cpu_seconds = CpuSeconds() - cpu0;
   if (absl::Status s = ReportProgress(progress, 1.0, "rbf: done"); !s.ok()) return s;
   return result;
+}
+
+absl::StatusOr<RbfImplicit> FitRbf(const mesh::TriangleMesh& mesh, const RbfOptions& options,
+                                   const ProgressFn& progress) {
+  absl::StatusOr<RbfImplicit> fit = RbfImplicit::FitOnce(mesh, options, progress);
+  if (!fit.ok() || fit->stats().solver != RbfSolver::kDense ||
+      fit->stats().rms_surface_value <= kDenseFitMaxRms) {
+    return fit;
+  }
+  // A dense solve that does not reproduce its own constraints (seen on dense samplings with
+  // the smooth IMQ basis, where the system is numerically rank deficient whatever lambda)
+  // is never returned as if it were a surface.
+  const double rms = fit->stats().rms_surface_value;
+  if (options.solver == RbfSolver::kDense) {
+    return absl::FailedPreconditionError(absl::StrCat(
+        "the dense RBF solve is numerically singular on this mesh (RMS |f| at the vertices ",
+        rms, ", want <= ", kDenseFitMaxRms, "); use the partition-of-unity solver"));
+  }
+  RbfOptions pu = options;
+  pu.solver = RbfSolver::kPartitionOfUnity;
+  return RbfImplicit::FitOnce(mesh, pu, progress);
 }
 
 }  // namespace lightbone::implicit

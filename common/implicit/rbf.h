@@ -100,6 +100,11 @@ struct RbfFrame {
   Eigen::Vector3d ToWorld(const Eigen::Vector3d& frame) const { return frame / scale + centre; }
 };
 
+// A dense fit whose RMS |f| over its surface constraints exceeds this is numerically broken
+// (healthy fits stay below ~0.01): kDense then fails with FAILED_PRECONDITION and kAuto
+// falls back to the partition of unity.
+inline constexpr double kDenseFitMaxRms = 0.05;
+
 struct RbfFitStats {
   RbfSolver solver = RbfSolver::kDense;  // the solver actually used (never kAuto)
   size_t vertices_used = 0;              // centres (deduplicated, possibly subsampled)
@@ -144,6 +149,9 @@ class RbfImplicit {
  private:
   friend absl::StatusOr<RbfImplicit> FitRbf(const mesh::TriangleMesh&, const RbfOptions&,
                                             const ProgressFn&);
+  // One fit with the solver `options` names (FitRbf checks a dense one and falls back).
+  static absl::StatusOr<RbfImplicit> FitOnce(const mesh::TriangleMesh& mesh,
+                                             const RbfOptions& options, const ProgressFn& progress);
   std::shared_ptr<const Impl> impl_;
 };
 

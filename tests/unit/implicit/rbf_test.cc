@@ -237,6 +237,27 @@ TEST(RbfTest, SubsamplingKeepsAtMostMaxVertices) {
   EXPECT_GT(fit->stats().vertices_used, 400u);
 }
 
+// dino.off's 3,916 vertices (7.8k constraints) make the dense IMQ system numerically rank
+// deficient: the solve does not reproduce its constraints. An explicit dense fit says so;
+// the automatic choice, even when its threshold would allow dense, falls back to the
+// partition of unity, which fits.
+TEST(RbfTest, BrokenDenseSolveIsRefusedOrReplaced) {
+  const mesh::TriangleMesh dino = Load("dino.off");
+  RbfOptions o;
+  o.threads = 2;
+  o.solver = RbfSolver::kDense;
+  auto dense = FitRbf(dino, o);
+  ASSERT_FALSE(dense.ok());
+  EXPECT_EQ(dense.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_NE(dense.status().message().find("partition-of-unity"), std::string::npos);
+  o.solver = RbfSolver::kAuto;
+  o.dense_threshold = 10000;
+  auto fit = FitRbf(dino, o);
+  ASSERT_TRUE(fit.ok()) << fit.status();
+  EXPECT_EQ(fit->stats().solver, RbfSolver::kPartitionOfUnity);
+  EXPECT_LE(fit->stats().rms_surface_value, kDenseFitMaxRms);
+}
+
 TEST(RbfTest, BadInput) {
   mesh::TriangleMesh empty;
   EXPECT_EQ(FitRbf(empty, {}).status().code(), absl::StatusCode::kInvalidArgument);
