@@ -1,8 +1,12 @@
 #include "clients/cli/client_common.h"
 
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <system_error>
 
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
@@ -40,10 +44,39 @@ absl::StatusOr<std::string> ReadFile(const std::string& path) {
 }
 
 absl::Status WriteFile(const std::string& path, const std::string& data) {
+  errno = 0;
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
   out.write(data.data(), static_cast<std::streamsize>(data.size()));
   out.close();
-  if (!out) return absl::PermissionDeniedError(absl::StrCat("cannot write ", path));
+  if (!out) {
+    return absl::PermissionDeniedError(
+        absl::StrCat("cannot write ", path, errno != 0 ? ": " : "", errno != 0 ? std::strerror(errno) : ""));
+  }
+  return absl::OkStatus();
+}
+
+absl::Status PrepareOutput(const std::string& path) {
+  if (path.empty()) return absl::OkStatus();
+  namespace fs = std::filesystem;
+  const fs::path p(path);
+  std::error_code ec;
+  if (p.has_parent_path()) {
+    fs::create_directories(p.parent_path(), ec);
+    if (ec) {
+      return absl::PermissionDeniedError(
+          absl::StrCat("cannot create the folder of ", path, ": ", ec.message()));
+    }
+  }
+  if (fs::is_directory(p, ec)) return absl::InvalidArgumentError(absl::StrCat(path, " is a folder"));
+  const bool existed = fs::exists(p, ec);
+  errno = 0;
+  std::ofstream probe(path, std::ios::binary | std::ios::app);
+  if (!probe) {
+    return absl::PermissionDeniedError(
+        absl::StrCat("cannot write ", path, errno != 0 ? ": " : "", errno != 0 ? std::strerror(errno) : ""));
+  }
+  probe.close();
+  if (!existed) fs::remove(p, ec);
   return absl::OkStatus();
 }
 

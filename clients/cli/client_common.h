@@ -44,6 +44,10 @@ double MsSince(Clock::time_point start);
 
 absl::StatusOr<std::string> ReadFile(const std::string& path);
 absl::Status WriteFile(const std::string& path, const std::string& data);
+// Makes sure `path` can be written before any long call whose result goes there: creates
+// its parent folders and tries to open it (a file that did not exist is removed again).
+// Empty paths are fine (no output asked for).
+absl::Status PrepareOutput(const std::string& path);
 
 std::shared_ptr<grpc::Channel> Channel(const std::string& address);
 // A client context whose deadline is --timeout, or default_seconds when it is unset.

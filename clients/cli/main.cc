@@ -740,8 +740,9 @@ int Main(int argc, char** argv) {
   app.add_option("--gateway", globals.gateway,
                  "Gateway host:port (default localhost:50051, or $LIGHTBONE_GATEWAY)");
   app.add_option("--timeout", globals.timeout,
-                 "Deadline of each call in seconds (default: ingest 300, search 60, others 30; "
-                 "health 2 per check)")
+                 "Deadline of each call in seconds (default: skeleton 900; reconstruct and "
+                 "implicit 600; ingest, simplify, progressive and prongs 300; curvature and "
+                 "silhouette 120; search 60; others 30; health 2 per check)")
       ->check(CLI::NonNegativeNumber);
   app.add_flag("--json", globals.json, "Print machine-readable JSON on stdout");
   if (const char* env = std::getenv("LIGHTBONE_SHAPE"); env != nullptr) globals.shape = env;

@@ -203,6 +203,7 @@ absl::StatusOr<std::vector<v1::ScanInput>> CollectScans(const ReconstructArgs& a
 
 int RunReconstruct(const Globals& g, const ReconstructArgs& args) {
   const auto start = Clock::now();
+  if (absl::Status s = PrepareOutput(args.out); !s.ok()) return Fail(std::string(s.message()));
   absl::StatusOr<std::vector<v1::ScanInput>> scans = CollectScans(args);
   if (!scans.ok()) return Fail(std::string(scans.status().message()));
   auto stub = Stub(g);
@@ -294,6 +295,7 @@ struct SimplifyArgs {
 
 int RunSimplify(const Globals& g, const SimplifyArgs& args) {
   if (args.faces == 0 && args.error == 0) return Fail("give --faces N or --error E");
+  if (absl::Status s = PrepareOutput(args.out); !s.ok()) return Fail(std::string(s.message()));
   absl::StatusOr<std::string> data = ReadFile(args.mesh);
   if (!data.ok()) return Fail(std::string(data.status().message()));
   v1::SimplifyRequest req;
@@ -340,6 +342,7 @@ struct ProgressiveArgs {
 };
 
 int RunEncode(const Globals& g, const ProgressiveArgs& args) {
+  if (absl::Status s = PrepareOutput(args.out); !s.ok()) return Fail(std::string(s.message()));
   absl::StatusOr<std::string> data = ReadFile(args.input);
   if (!data.ok()) return Fail(std::string(data.status().message()));
   v1::BuildProgressiveRequest req;
@@ -367,6 +370,7 @@ int RunEncode(const Globals& g, const ProgressiveArgs& args) {
 }
 
 int RunDecode(const Globals& g, const ProgressiveArgs& args) {
+  if (absl::Status s = PrepareOutput(args.out); !s.ok()) return Fail(std::string(s.message()));
   absl::StatusOr<std::string> data = ReadFile(args.input);
   if (!data.ok()) return Fail(std::string(data.status().message()));
   const auto start = Clock::now();
@@ -398,6 +402,7 @@ int RunDecode(const Globals& g, const ProgressiveArgs& args) {
 }
 
 int RunStream(const Globals& g, const ProgressiveArgs& args) {
+  if (absl::Status s = PrepareOutput(args.out); !s.ok()) return Fail(std::string(s.message()));
   absl::StatusOr<std::string> data = ReadFile(args.input);
   if (!data.ok()) return Fail(std::string(data.status().message()));
   v1::StreamProgressiveRequest req;

@@ -300,6 +300,7 @@ int RunCurvature(const Globals& globals, const CurvatureArgs& args) {
     return Fail(std::string(s.message()));
   request.set_smoothing_passes(static_cast<uint32_t>(std::max(0, args.smoothing)));
   v1::CurvatureResponse response;
+  if (absl::Status s = PrepareOutput(args.out); !s.ok()) return Fail(std::string(s.message()));
   auto ctx = CallContext(globals, 120);
   const grpc::Status status = ShapeStub(globals)->Curvature(ctx.get(), request, &response);
   if (!status.ok()) return Fail(status, "curvature");
@@ -350,6 +351,7 @@ int RunSilhouette(const Globals& globals, const SilhouetteArgs& args) {
   request.set_view_z(v[2]);
   request.set_size(args.size);
   v1::SilhouetteResponse response;
+  if (absl::Status s = PrepareOutput(args.out); !s.ok()) return Fail(std::string(s.message()));
   auto ctx = CallContext(globals, 120);
   const grpc::Status status = ShapeStub(globals)->Silhouette(ctx.get(), request, &response);
   if (!status.ok()) return Fail(status, "silhouette");

@@ -17,7 +17,8 @@
 
 ABSL_FLAG(int, max_message_mb, 64,
           "Largest request or reply message in MiB; larger ones get RESOURCE_EXHAUSTED.");
-ABSL_FLAG(int, threads, 0, "Most server threads (0: gRPC's default).");
+ABSL_FLAG(int, threads, 0,
+          "Most calls served at once (0: gRPC's default); one more thread polls for calls.");
 ABSL_FLAG(int, grace_ms, 5000, "How long in-flight calls may finish after SIGTERM.");
 
 namespace lightbone::service {
@@ -61,8 +62,13 @@ absl::StatusOr<StartedServer> StartServer(const ServerOptions& options,
   builder.SetMaxReceiveMessageSize(options.max_message_bytes);
   builder.SetMaxSendMessageSize(options.max_message_bytes);
   if (options.max_threads > 0) {
+    // The synchronous server's threads poll for calls and then serve them, so the quota
+    // needs one thread beyond the calls served at once (with a quota of exactly 1 the
+    // only thread polls and every call is refused as "Server Threadpool Exhausted").
+    builder.SetSyncServerOption(grpc::ServerBuilder::SyncServerOption::NUM_CQS, 1);
+    builder.SetSyncServerOption(grpc::ServerBuilder::SyncServerOption::MIN_POLLERS, 1);
     grpc::ResourceQuota quota(options.name);
-    quota.SetMaxThreads(options.max_threads);
+    quota.SetMaxThreads(options.max_threads + 1);
     builder.SetResourceQuota(quota);
   }
   for (grpc::Service* s : services) builder.RegisterService(s);

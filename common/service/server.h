@@ -24,7 +24,7 @@ struct ServerOptions {
   std::string name;                        // binary name, for logs ("lightbone-shard")
   std::string address = "127.0.0.1:0";     // host:port to listen on
   int max_message_bytes = 64 << 20;        // larger requests get RESOURCE_EXHAUSTED
-  int max_threads = 0;                     // 0: gRPC's default thread quota
+  int max_threads = 0;                     // calls served at once; 0: gRPC's default
   std::chrono::milliseconds grace{5000};   // in-flight calls get this long at shutdown
 };
 

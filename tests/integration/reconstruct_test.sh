@@ -21,6 +21,12 @@ check "simplified armadillo is a closed manifold" jqe '.topology.closed and .top
 check "the simplified PLY reads back (simplified again)" \
   bash -c "\"$CLI\" --gateway $(gateway_addr) --json simplify \"$WORK/arm5k.ply\" --faces 1000 --out \"$WORK/arm1k.off\" | jq -e '.faces <= 1000' >/dev/null"
 check "OFF output" bash -c "head -c 3 \"$WORK/arm1k.off\" | grep -q OFF"
+: >"$WORK/a_file"
+err="$(cli simplify "$M/armadillo.off" --faces 5000 --out "$WORK/a_file/x.ply" 2>&1)"; rc=$?
+check "an output under a file is refused before any work (exit $rc)" \
+  bash -c "[ $rc -eq 1 ] && grep -q 'cannot create the folder' <<<\"$err\""
+cli --json simplify "$M/pig.off" --faces 500 --out "$WORK/new/dir/pig.ply" >/dev/null
+check "missing output folders are created" test -s "$WORK/new/dir/pig.ply"
 out="$(cli --json simplify "$M/bull.off" --error 0.001 --out "$WORK/bull_e.ply")"
 check "error bound respected" jqe '.max_error <= 0.001 and .faces < .input_faces' <<<"$out"
 out="$(cli --json simplify "$M/mushroom.off" --faces 400 --out "$WORK/mush.ply")"

@@ -25,7 +25,8 @@ SHAPE_PORT=""
 for attempt in 1 2 3 4 5; do
   p=$((20000 + (RANDOM * 32768 + RANDOM) % 40000))
   port_free "$p" || continue
-  "$BIN/lightbone-shape" --addr "127.0.0.1:$p" >"$WORK/shape.log" 2>&1 &
+  # --threads=1: one call at a time must still be served (a poller thread beside it).
+  "$BIN/lightbone-shape" --addr "127.0.0.1:$p" --threads=1 >"$WORK/shape.log" 2>&1 &
   SHAPE_PID=$!
   for _ in $(seq 1 100); do
     if ! port_free "$p"; then SHAPE_PORT="$p"; break; fi
