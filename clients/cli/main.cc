@@ -57,7 +57,9 @@ class Gateway {
 };
 
 constexpr double kIngestSeconds = 300;
-constexpr double kSearchSeconds = 60;
+// Above the gateway's own deadline for describing a query mesh (--describe_timeout_ms, 120 s),
+// so that a slow mesh query fails with the gateway's message rather than the client's.
+constexpr double kSearchSeconds = 180;
 constexpr double kShortSeconds = 30;
 
 // Runs fn(i) for i in [0, n) on `jobs` threads.
@@ -685,7 +687,9 @@ int RunEval(const Globals& globals, const EvalArgs& args) {
   }
   if (!query_errors.empty()) {
     for (const std::string& e : query_errors) std::fprintf(stderr, "eval: query %s\n", e.c_str());
-    return Fail(absl::StrCat(query_errors.size(), " search(es) failed"));
+    // The measures need every query: none is left out silently.
+    return Fail(absl::StrCat(query_errors.size(), " search(es) failed; no measures (a "
+                             "DEADLINE_EXCEEDED wants a larger --timeout)"));
   }
   if (partial > 0) {
     std::fprintf(stderr, "eval: warning: %zu answer(s) were partial (a shard did not answer)\n",
@@ -741,8 +745,8 @@ int Main(int argc, char** argv) {
                  "Gateway host:port (default localhost:50051, or $LIGHTBONE_GATEWAY)");
   app.add_option("--timeout", globals.timeout,
                  "Deadline of each call in seconds (default: skeleton 900; reconstruct and "
-                 "implicit 600; ingest, simplify, progressive and prongs 300; curvature and "
-                 "silhouette 120; search 60; others 30; health 2 per check)")
+                 "implicit 600; ingest, simplify, progressive and prongs 300; search 180; "
+                 "curvature and silhouette 120; others 30; health 2 per check)")
       ->check(CLI::NonNegativeNumber);
   app.add_flag("--json", globals.json, "Print machine-readable JSON on stdout");
   if (const char* env = std::getenv("LIGHTBONE_SHAPE"); env != nullptr) globals.shape = env;
