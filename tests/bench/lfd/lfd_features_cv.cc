@@ -482,9 +482,9 @@ int main(int argc, char** argv) {
                          }
                        }});
   }
-  // ART and Zernike together (each x0.5) with Fourier x0.5: all 80 bytes do not fit in
-  // one record, so ART replaces Zernike in the odd light fields' records only is not a
-  // fair test; instead sum two matches: this family is scored by late fusion below.
+  // Not tried: ART and Zernike together. All 80 bytes do not fit in one record, and
+  // putting ART in some light fields' records only would not be a fair test; it would
+  // need the sum of two full matches (late fusion), which this tool does not do.
 
   std::vector<Result> results;
   for (const Config& c : configs) {
