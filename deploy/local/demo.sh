@@ -101,9 +101,14 @@ SCANS="$REPO/../shared/data/scans/armadillo"
 if [ -f "$SCANS/scans.json" ]; then
   step "reconstruct 12 range scans ($SCANS) -> $OUT/armadillo.ply (lightbone-reconstruct)"
   lb reconstruct "$SCANS" --out "$OUT/armadillo.ply"
-  step "simplify it to 5,000 faces and ingest it"
+  step "simplify it to 5,000 faces; search with it (CGAL's armadillo model is in the catalogue)"
   lb simplify "$OUT/armadillo.ply" --faces 5000 --out "$OUT/armadillo-5k.ply"
-  lb ingest "$OUT/armadillo-5k.ply" --id demo/armadillo-reconstructed --overwrite >/dev/null
+  if [ -f "$DATA/cgal/meshes/armadillo.off" ]; then
+    lb ingest "$DATA/cgal/meshes/armadillo.off" --id cgal/armadillo >/dev/null 2>&1 || true
+  fi
+  lb search "$OUT/armadillo-5k.ply" -k 3
+  step "ingest the reconstruction like any other model"
+  lb ingest "$OUT/armadillo-5k.ply" --id demo/armadillo-reconstructed --overwrite
   step "progressive mesh of the simplified scan: encode, then decode a coarse level"
   lb progressive encode "$OUT/armadillo-5k.ply" --out "$OUT/armadillo.lbpm"
   lb progressive decode "$OUT/armadillo.lbpm" --vertices 500 --out "$OUT/armadillo-500v.ply"
