@@ -788,7 +788,7 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
         };
         // Passes until the polyline, sampled as the quality measures sample it (every
         // `step` along each segment), is inside (bounded: 16 passes).
-        for (int pass = 0; pass < 16; ++pass) {
+        for (int pass = 0; pass < 64; ++pass) {
           std::vector<Eigen::Vector3d> dense{poly.front()};
           for (size_t i = 0; i + 1 < poly.size(); ++i) {
             const double len = (poly[i + 1] - poly[i]).norm();
