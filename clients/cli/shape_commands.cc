@@ -62,6 +62,28 @@ class ProgressPrinter {
   int decile_ = -1;
 };
 
+// Reads a streaming call of progress events and one result (FitImplicitStream,
+// ExtractSkeletonStream): progress goes to stderr, the result into *result. Exit code 0,
+// or 1 after printing why (the call failed, or ended without a result).
+template <typename Event, typename Result>
+int ReadProgressStream(grpc::ClientReaderInterface<Event>* reader, bool show_progress,
+                       const char* what, Result* result) {
+  ProgressPrinter printer(show_progress);
+  Event event;
+  bool have_result = false;
+  while (reader->Read(&event)) {
+    if (event.has_progress()) printer.Show(event.progress());
+    if (event.has_result()) {
+      *result = event.result();
+      have_result = true;
+    }
+  }
+  const grpc::Status status = reader->Finish();
+  if (!status.ok()) return Fail(status, what);
+  if (!have_result) return Fail(absl::StrCat(what, ": the service sent no result"));
+  return 0;
+}
+
 // ------------------------------------------------------------------ implicit
 
 struct ImplicitArgs {
@@ -122,26 +144,16 @@ int RunImplicit(const Globals& globals, const ImplicitArgs& args) {
     request.set_cross_section_size(args.size);
   }
   request.set_grid_resolution(args.grid);
+  if (!args.out.empty()) {  // the folder before the long call, so no result is lost to it
+    if (absl::Status s = EnsureDir(args.out); !s.ok()) return Fail(std::string(s.message()));
+  }
   auto stub = ShapeStub(globals);
   auto ctx = CallContext(globals, 600);
   auto reader = stub->FitImplicitStream(ctx.get(), request);
-  ProgressPrinter printer(!globals.json);
-  v1::FitImplicitEvent event;
   v1::FitImplicitResponse response;
-  bool have_result = false;
-  while (reader->Read(&event)) {
-    if (event.has_progress()) printer.Show(event.progress());
-    if (event.has_result()) {
-      response = event.result();
-      have_result = true;
-    }
-  }
-  const grpc::Status status = reader->Finish();
-  if (!status.ok()) return Fail(status, "implicit");
-  if (!have_result) return Fail("implicit: the service sent no result");
+  if (int rc = ReadProgressStream(reader.get(), !globals.json, "implicit", &response); rc != 0) return rc;
   std::vector<std::string> written;
   if (!args.out.empty()) {
-    if (absl::Status s = EnsureDir(args.out); !s.ok()) return Fail(std::string(s.message()));
     for (const auto& m : response.meshes()) {
       const std::string path =
           (fs::path(args.out) / absl::StrFormat("%s.level_%g.off", Stem(args.mesh), m.level())).string();
@@ -215,26 +227,16 @@ int RunSkeleton(const Globals& globals, const SkeletonArgs& args) {
   request.set_w2(args.w2);
   request.set_png_size(args.png_size);
   request.set_skip_quality(args.skip_quality);
+  if (!args.out.empty()) {  // the folder before the long call, so no result is lost to it
+    if (absl::Status s = EnsureDir(args.out); !s.ok()) return Fail(std::string(s.message()));
+  }
   auto stub = ShapeStub(globals);
   auto ctx = CallContext(globals, 900);
   auto reader = stub->ExtractSkeletonStream(ctx.get(), request);
-  ProgressPrinter printer(!globals.json);
-  v1::ExtractSkeletonEvent event;
   v1::ExtractSkeletonResponse response;
-  bool have_result = false;
-  while (reader->Read(&event)) {
-    if (event.has_progress()) printer.Show(event.progress());
-    if (event.has_result()) {
-      response = event.result();
-      have_result = true;
-    }
-  }
-  const grpc::Status status = reader->Finish();
-  if (!status.ok()) return Fail(status, "skeleton");
-  if (!have_result) return Fail("skeleton: the service sent no result");
+  if (int rc = ReadProgressStream(reader.get(), !globals.json, "skeleton", &response); rc != 0) return rc;
   std::vector<std::string> written;
   if (!args.out.empty()) {
-    if (absl::Status s = EnsureDir(args.out); !s.ok()) return Fail(std::string(s.message()));
     const std::string base = (fs::path(args.out) / (Stem(args.mesh) + "." + response.method())).string();
     const std::pair<std::string, const std::string*> files[] = {
         {base + ".json", &response.json()},

@@ -79,6 +79,13 @@ for method in rbf dcg; do
   check "hand $method: OBJ polylines" grep -q "^l " "$WORK/sk/hand.$method.obj"
   check "hand $method: PNG" is_png "$WORK/sk/hand.$method.png"
 done
+: >"$WORK/a_file"
+start=$SECONDS
+err="$(scli skeleton "$M/hand.off" --method dcg --out "$WORK/a_file/sk" 2>&1)"; rc=$?
+check "an --out folder under a file is refused (exit $rc)" \
+  bash -c "[ $rc -eq 1 ] && grep -q 'cannot create' <<<\"$err\""
+check "it was refused before any call (the service logged only the two skeletons above)" \
+  bash -c "[ \$(grep -c ExtractSkeleton \"$WORK/shape.log\") -eq 2 ]"
 err="$(scli skeleton "$M/hand.off" --method mcf 2>&1)"; rc=$?
 check "an unknown method is refused (exit $rc)" bash -c "[ $rc -eq 1 ] && grep -q -- '--method' <<<\"$err\""
 
