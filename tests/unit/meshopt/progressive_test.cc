@@ -1,8 +1,11 @@
 #include "common/meshopt/progressive.h"
 
 #include <algorithm>
+#include <cstdint>
+#include <cstring>
 #include <random>
 #include <string>
+#include <string_view>
 
 #include "common/meshopt/topology.h"
 #include "gtest/gtest.h"
@@ -155,6 +158,55 @@ TEST(MeshoptProgressive, CorruptedStreamsAreClearErrors) {
   std::string v2 = bytes;
   v2[4] = 2;
   EXPECT_NE(DecodeProgressive(v2).status().message().find("version"), std::string::npos);
+}
+
+// A hostile stream written by hand with valid checksums (docs/PROGRESSIVE.md): its header
+// promises 30 M base faces but the base section holds 3 vertices and one face. The decoder
+// must refuse it from the sizes, before allocating for the promised counts.
+TEST(MeshoptProgressive, BaseCountsLargerThanTheirSectionAreRefused) {
+  auto crc32 = [](std::string_view data) {  // CRC-32, IEEE (as zlib)
+    uint32_t c = 0xFFFFFFFFu;
+    for (unsigned char b : data) {
+      c ^= b;
+      for (int k = 0; k < 8; ++k) c = (c & 1) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+    }
+    return c ^ 0xFFFFFFFFu;
+  };
+  auto varint = [](uint64_t v, std::string* out) {
+    while (v >= 0x80) {
+      out->push_back(static_cast<char>((v & 0x7F) | 0x80));
+      v >>= 7;
+    }
+    out->push_back(static_cast<char>(v));
+  };
+  auto u32 = [](uint32_t v, std::string* out) {
+    for (int i = 0; i < 4; ++i) out->push_back(static_cast<char>((v >> (8 * i)) & 0xFF));
+  };
+  std::string base;
+  const float corners[3][3] = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+  for (const auto& p : corners) {
+    for (float c : p) {
+      uint32_t b = 0;
+      std::memcpy(&b, &c, 4);
+      u32(b, &base);
+    }
+  }
+  for (uint32_t v : {0u, 1u, 2u}) varint(v, &base);
+  std::string bytes = "LBPM";
+  bytes.push_back(1);  // version
+  bytes.push_back(0);  // flags
+  varint(3, &bytes);
+  varint(30'000'000, &bytes);  // base faces claimed
+  varint(0, &bytes);
+  varint(base.size(), &bytes);
+  u32(crc32(bytes), &bytes);
+  bytes += base;
+  u32(crc32(base), &bytes);
+  auto m = DecodeProgressive(bytes);
+  ASSERT_FALSE(m.ok());
+  EXPECT_EQ(m.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(m.status().message().find("shorter than its vertex and face counts"), std::string::npos)
+      << m.status();
 }
 
 TEST(MeshoptProgressive, NonManifoldOrInvalidInputIsRefused) {
