@@ -80,7 +80,6 @@ for method in rbf dcg; do
   check "hand $method: PNG" is_png "$WORK/sk/hand.$method.png"
 done
 : >"$WORK/a_file"
-start=$SECONDS
 err="$(scli skeleton "$M/hand.off" --method dcg --out "$WORK/a_file/sk" 2>&1)"; rc=$?
 check "an --out folder under a file is refused (exit $rc)" \
   bash -c "[ $rc -eq 1 ] && grep -q 'cannot create' <<<\"$err\""
