@@ -1,15 +1,16 @@
 // File: edge_collapse.h
 //
-// The edge-collapse engine behind Simplify() and EncodeProgressive(): a mesh held as
-// triangles plus per-vertex triangle lists, Garland-Heckbert quadrics per vertex, and a
-// monotone bucket queue of candidate collapses ordered by quadric error (65536 buckets on
-// the float bit pattern of the cost, i.e. costs equal to 1 part in 256 share a bucket:
-// O(1) push and pop where a binary heap spent a third of the time). The queue is lazy: a
-// collapse only records where the removed vertex went; an entry whose endpoints moved or
-// whose cost grew is re-evaluated and pushed again when it reaches the top. Merged
-// quadrics only grow (Q_u + Q_v + Q_w >= Q_v + Q_w everywhere), so this pops collapses in
-// the same order as re-queueing every edge around each collapse, at a fraction of the
-// heap traffic. Each collapse is checked before it is applied:
+// The edge-collapse engine behind Simplify() and EncodeProgressive(): triangles with
+// per-vertex corner lists threaded through the faces (no per-vertex allocation),
+// Garland-Heckbert quadrics per vertex, and a monotone bucket queue of candidate collapses
+// ordered by quadric error (65536 buckets on the float bit pattern of the cost, i.e. costs
+// equal to 1 part in 256 share a bucket: O(1) push and pop where a binary heap spent a
+// third of the time). Updates are eager, as in Garland-Heckbert and CGAL: after a collapse
+// every edge around the surviving vertex is re-planned and queued again, and older entries
+// of those edges are recognised as stale on their way out by a per-vertex stamp (a cost
+// depends only on the quadrics and positions of its two endpoints, which change only when
+// a vertex survives a collapse). An edge refused once returns to the queue when a collapse
+// changes one of its endpoints. Each collapse is checked before it is applied:
 //  - the link condition (Dey et al. 1999; Hoppe 1996 sec. 3.2): the vertices adjacent to
 //    both endpoints are exactly the apexes of the one or two triangles on the edge;
 //  - no apex of valence 3 (a tetrahedral corner would fold into two coincident faces);
@@ -24,6 +25,7 @@
 #define LIGHTBONE_COMMON_MESHOPT_EDGE_COLLAPSE_H_
 
 #include <cstddef>
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <vector>
@@ -59,7 +61,9 @@ struct CollapseStats {
 class EdgeCollapser {
  public:
   // Called before each collapse of `removed` into `kept` is applied; the engine's state
-  // (Faces(), VertexFaces()) is still the pre-collapse one.
+  // (Face(), VertexFaces()) is still the pre-collapse one. Vertex ids are the input
+  // mesh's throughout this interface (the engine numbers vertices along a space-filling
+  // curve inside, so that neighbours share cache lines).
   using Hook = std::function<void(uint32_t removed, uint32_t kept)>;
 
   // Copies the mesh (which must pass mesh::Validate) and builds adjacency and quadrics.
@@ -78,22 +82,51 @@ class EdgeCollapser {
   mesh::TriangleMesh Extract(std::vector<uint32_t>* old_to_new = nullptr) const;
 
   size_t LiveFaces() const { return live_faces_; }
-  const std::vector<mesh::Face>& Faces() const { return faces_; }
-  bool FaceAlive(uint32_t f) const { return !dead_[f]; }
-  const std::vector<uint32_t>& VertexFaces(uint32_t v) const { return vfaces_[v]; }
-  bool VertexAlive(uint32_t v) const { return alive_[v]; }
-  bool Locked(uint32_t v) const { return locked_[v]; }
+  // Face f (an opaque index from VertexFaces) in input vertex ids.
+  mesh::Face Face(uint32_t f) const {
+    const mesh::Face& t = faces_[f].v;
+    return {order_[t[0]], order_[t[1]], order_[t[2]]};
+  }
+  // The live faces around live vertex v, in no particular order.
+  void VertexFaces(uint32_t v, std::vector<uint32_t>* out) const {
+    out->clear();
+    for (uint32_t c = vert_[rank_[v]].head; c != kNone; c = faces_[c / 3].next[c % 3]) {
+      out->push_back(c / 3);
+    }
+  }
+  bool VertexAlive(uint32_t v) const { return vert_[rank_[v]].alive != 0; }
+  bool Locked(uint32_t v) const { return vert_[rank_[v]].locked != 0; }
 
  private:
   struct Entry {
     float cost;
     uint32_t a, b;
+    uint32_t stamp;  // stamp of a + stamp of b when queued
   };
-  // The live vertex an original vertex has been merged into.
-  uint32_t Find(uint32_t v) {
-    while (forward_[v] != v) v = forward_[v] = forward_[forward_[v]];
-    return v;
+  // Everything a candidate collapse reads of a vertex, in two cache lines.
+  struct alignas(64) Vertex {
+    Quadric q;
+    Vec3d p;
+    uint32_t head = kNone;  // first corner (3 * face + k) of the vertex's list
+    uint32_t valence = 0;   // live faces around it
+    uint8_t alive = 0, locked = 0, boundary = 0;
+  };
+  // Per vertex, bumped whenever its quadric or position change; kDeadStamp once it has
+  // been removed. Apart from the vertices so that stale queue entries are told apart
+  // without touching the (much larger) vertex records.
+  static constexpr uint32_t kDeadStamp = 0x80000000u;
+  bool Current(const Entry& e) const {
+    const uint32_t sa = stamp_[e.a], sb = stamp_[e.b];
+    return ((sa | sb) & kDeadStamp) == 0 && sa + sb == e.stamp;
   }
+  // A triangle and, per corner, the next corner of the same vertex's list.
+  struct FaceRec {
+    mesh::Face v;
+    std::array<uint32_t, 3> next;
+  };
+  static int CornerOf(const mesh::Face& f, uint32_t v) { return f[0] == v ? 0 : (f[1] == v ? 1 : 2); }
+  static bool Has(const mesh::Face& f, uint32_t v) { return f[0] == v || f[1] == v || f[2] == v; }
+
   // Chooses which endpoint goes (`removed`), which stays and where; false when neither
   // may go.
   bool Plan(uint32_t a, uint32_t b, uint32_t* removed, uint32_t* kept, Vec3d* position,
@@ -101,24 +134,25 @@ class EdgeCollapser {
   void Push(uint32_t a, uint32_t b);
   // Checks and, if valid, applies the collapse. Returns false (nothing changed) otherwise.
   bool Collapse(uint32_t u, uint32_t v, const Vec3d& p, const Hook& hook, CollapseStats* stats);
-  void CompactFaces(uint32_t v);
+  // Removes face f from w's corner list.
+  void Unlink(uint32_t w, uint32_t f);
 
   CollapseOptions options_;
-  std::vector<Vec3d> pos_;
-  std::vector<Quadric> quadric_;
-  std::vector<mesh::Face> faces_;
+  std::vector<Vertex> vert_;
+  std::vector<uint32_t> stamp_;
+  std::vector<FaceRec> faces_;
+  std::vector<uint32_t> order_;      // internal vertex -> input vertex
+  std::vector<uint32_t> rank_;       // input vertex -> internal vertex
+  std::vector<uint32_t> face_order_; // internal face -> input face
   std::vector<uint8_t> dead_;
-  std::vector<std::vector<uint32_t>> vfaces_;
-  std::vector<uint8_t> alive_, locked_, boundary_;
-  std::vector<uint32_t> forward_;
   std::vector<uint32_t> mark_;
   uint32_t tag_ = 0;
+  static constexpr size_t kPrefetchFar = 16, kPrefetchNear = 6;
   static constexpr int kBucketShift = 15;  // 2^17 float bit patterns >> 15: 65536 buckets
   void Enqueue(const Entry& e);
   bool Dequeue(Entry* e);
   std::vector<std::vector<Entry>> buckets_;
   size_t current_bucket_ = 0;
-  std::vector<uint32_t> ring_;
   size_t live_faces_ = 0;
 };
 

@@ -138,17 +138,17 @@ absl::StatusOr<std::string> EncodeProgressive(const mesh::TriangleMesh& mesh,
   std::vector<uint32_t> rings;
   std::vector<uint32_t> mark(mesh.vertices.size(), 0);
   uint32_t tag = 0;
+  std::vector<uint32_t> fs, ws;  // faces around u, around a vertex of the merged ring
   absl::Status hook_status;
   const auto hook = [&](uint32_t u, uint32_t v) {
     Record r;
     r.u = u;
     r.v = v;
     r.ring_begin = static_cast<uint32_t>(rings.size());
-    const auto& fs = engine.VertexFaces(u);
-    const auto& faces = engine.Faces();
+    engine.VertexFaces(u, &fs);
     // Face with corner u followed by v, then walk u's fan.
     auto next_of = [&](uint32_t fi, uint32_t* next, uint32_t* prev) {
-      const mesh::Face& f = faces[fi];
+      const mesh::Face& f = engine.Face(fi);
       const int k = f[0] == u ? 0 : (f[1] == u ? 1 : 2);
       *next = f[(k + 1) % 3];
       *prev = f[(k + 2) % 3];
@@ -179,8 +179,9 @@ absl::StatusOr<std::string> EncodeProgressive(const mesh::TriangleMesh& mesh,
     ++tag;
     mark[u] = mark[v] = tag;
     for (uint32_t w : {u, v}) {
-      for (uint32_t fi : engine.VertexFaces(w)) {
-        for (uint32_t x : faces[fi]) {
+      engine.VertexFaces(w, &ws);
+      for (uint32_t fi : ws) {
+        for (uint32_t x : engine.Face(fi)) {
           if (mark[x] == tag) continue;
           mark[x] = tag;
           rings.push_back(x);

@@ -7,11 +7,18 @@
 //
 // Usage: lightbone-bench-meshopt [--mesh=armadillo.off] [--subdivide=2] [--cgal]
 //                                [--samples=200000] [--no_quality] [--no_progressive]
+//                                [--order=input|morton|random] [--repeat=1]
+// --order renumbers the input's vertices first (a Morton curve: coherent, as scanners and
+// marching cubes write them; random: the worst case for caches); --repeat reports the
+// fastest of N simplifications.
 #include <time.h>
 
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <algorithm>
+#include <random>
+#include <vector>
 #include <string>
 
 #include "absl/strings/str_format.h"
@@ -52,12 +59,58 @@ void Quality(const char* who, double fraction, const mesh::TriangleMesh& in,
 
 }  // namespace
 
+// The same mesh with its vertices renumbered: along a Morton curve of their positions
+// (a spatially coherent order, as scanners and marching cubes produce) or at random (the
+// worst case for caches).
+mesh::TriangleMesh Reorder(const mesh::TriangleMesh& in, bool morton) {
+  const size_t n = in.vertices.size();
+  std::vector<uint32_t> order(n);
+  for (uint32_t i = 0; i < n; ++i) order[i] = i;
+  if (morton) {
+    const mesh::Bounds box = mesh::ComputeBounds(in);
+    std::vector<uint64_t> key(n);
+    for (size_t i = 0; i < n; ++i) {
+      uint64_t k = 0;
+      uint32_t c[3];
+      for (int d = 0; d < 3; ++d) {
+        const double ext = std::max(1e-30, double(box.max[d] - box.min[d]));
+        c[d] = static_cast<uint32_t>(std::min(1.0, (in.vertices[i][d] - box.min[d]) / ext) * 2097151.0);
+      }
+      for (int b = 20; b >= 0; --b) {
+        for (int d = 0; d < 3; ++d) k = (k << 1) | ((c[d] >> b) & 1);
+      }
+      key[i] = k;
+    }
+    std::sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) { return key[a] < key[b]; });
+  } else {
+    std::mt19937 rng(1);
+    std::shuffle(order.begin(), order.end(), rng);
+  }
+  std::vector<uint32_t> inverse(n);
+  mesh::TriangleMesh out;
+  out.vertices.resize(n);
+  for (uint32_t i = 0; i < n; ++i) {
+    out.vertices[i] = in.vertices[order[i]];
+    inverse[order[i]] = i;
+  }
+  out.faces = in.faces;
+  for (mesh::Face& f : out.faces) {
+    for (uint32_t& v : f) v = inverse[v];
+  }
+  std::sort(out.faces.begin(), out.faces.end(), [](const mesh::Face& a, const mesh::Face& b) {
+    return std::min({a[0], a[1], a[2]}) < std::min({b[0], b[1], b[2]});
+  });
+  return out;
+}
+
 int main(int argc, char** argv) {
   std::string name = "armadillo.off";
   int subdivide = 2;
   bool cgal = false;
   size_t samples = 200000;
   bool quality = true, progressive = true;
+  std::string order = "input";
+  int repeat = 1;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a.rfind("--mesh=", 0) == 0) name = a.substr(7);
@@ -66,8 +119,10 @@ int main(int argc, char** argv) {
     else if (a.rfind("--samples=", 0) == 0) samples = std::stoul(a.substr(10));
     else if (a == "--no_quality") quality = false;
     else if (a == "--no_progressive") progressive = false;
+    else if (a.rfind("--order=", 0) == 0) order = a.substr(8);
+    else if (a.rfind("--repeat=", 0) == 0) repeat = std::max(1, std::stoi(a.substr(9)));
     else {
-      std::fprintf(stderr, "usage: %s [--mesh=NAME.off] [--subdivide=N] [--cgal] [--samples=N] [--no_quality] [--no_progressive]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--mesh=NAME.off] [--subdivide=N] [--cgal] [--samples=N] [--no_quality] [--no_progressive] [--order=input|morton|random] [--repeat=N]\n", argv[0]);
       return 2;
     }
   }
@@ -81,6 +136,13 @@ int main(int argc, char** argv) {
   }
   mesh::TriangleMesh input = *loaded;
   for (int i = 0; i < subdivide; ++i) input = meshopt::bench::LoopSubdivide(input);
+  if (order != "input") {
+    if (order != "morton" && order != "random") {
+      std::fprintf(stderr, "--order must be input, morton or random\n");
+      return 2;
+    }
+    input = Reorder(input, order == "morton");
+  }
   std::printf("input %s subdivided %d times: %zu vertices, %zu faces; %s\n", name.c_str(),
               subdivide, input.vertices.size(), input.faces.size(),
               meshopt::AnalyzeTopology(input).Summary().c_str());
@@ -88,10 +150,18 @@ int main(int argc, char** argv) {
   for (double fraction : {0.1, 0.01}) {
     meshopt::SimplifyOptions opt;
     opt.target_faces = static_cast<size_t>(input.faces.size() * fraction);
-    const double w0 = Wall(), c0 = ThreadCpu();
+    // The best of `repeat` runs: on a shared machine the fastest run is the one least
+    // disturbed by other work.
+    double wall = 0, cpu = 0;
     meshopt::SimplifyReport report;
-    auto out = meshopt::Simplify(input, opt, {}, &report);
-    const double wall = Wall() - w0, cpu = ThreadCpu() - c0;
+    absl::StatusOr<mesh::TriangleMesh> out;
+    for (int r = 0; r < repeat; ++r) {
+      const double w0 = Wall(), c0 = ThreadCpu();
+      out = meshopt::Simplify(input, opt, {}, &report);
+      const double w = Wall() - w0, c = ThreadCpu() - c0;
+      if (r == 0 || c < cpu) cpu = c;
+      if (r == 0 || w < wall) wall = w;
+    }
     if (!out.ok()) {
       std::fprintf(stderr, "%s\n", std::string(out.status().message()).c_str());
       return 1;
