@@ -137,7 +137,7 @@ absl::Status EdgeCollapser::Init(const mesh::TriangleMesh& mesh, const CollapseO
   // Edges: counted per vertex from its faces. Boundary edge = 1 face, non-manifold = 3+.
   std::vector<uint32_t> slot(n, 0);
   std::vector<std::pair<uint32_t, uint32_t>> local;  // (neighbour, faces on the edge)
-  std::vector<std::pair<uint32_t, uint32_t>> edges;
+  BigVector<std::pair<uint32_t, uint32_t>> edges;
   edges.reserve(faces_.size() * 3 / 2 + 16);
   for (uint32_t v = 0; v < n; ++v) {
     if (!vert_[v].alive) continue;
@@ -199,7 +199,23 @@ absl::Status EdgeCollapser::Init(const mesh::TriangleMesh& mesh, const CollapseO
 
   buckets_.assign(size_t{1} << (32 - kBucketShift), {});
   current_bucket_ = 0;
-  for (const auto& [a, b] : edges) Push(a, b);
+  // The first entries, placed bucket by bucket (sized once, no regrowth).
+  BigVector<Entry> first;
+  first.reserve(edges.size());
+  std::vector<uint32_t> count(buckets_.size(), 0);
+  for (const auto& [a, b] : edges) {
+    uint32_t u, v;
+    Vec3d p;
+    double cost;
+    if (!Plan(a, b, &u, &v, &p, &cost)) continue;
+    const Entry e{static_cast<float>(std::max(cost, 0.0)), a, b, stamp_[a] + stamp_[b]};
+    ++count[BucketOf(e)];
+    first.push_back(e);
+  }
+  for (size_t i = 0; i < buckets_.size(); ++i) {
+    if (count[i] > 0) buckets_[i].reserve(count[i] + count[i] / 2);
+  }
+  for (const Entry& e : first) buckets_[BucketOf(e)].push_back(e);
   return absl::OkStatus();
 }
 
@@ -254,12 +270,13 @@ bool EdgeCollapser::Plan(uint32_t a, uint32_t b, uint32_t* removed, uint32_t* ke
   return true;
 }
 
-void EdgeCollapser::Enqueue(const Entry& e) {
+size_t EdgeCollapser::BucketOf(const Entry& e) const {
   uint32_t bits;
   std::memcpy(&bits, &e.cost, 4);
-  const size_t bucket = std::max<size_t>(bits >> kBucketShift, current_bucket_);
-  buckets_[bucket].push_back(e);
+  return std::max<size_t>(bits >> kBucketShift, current_bucket_);
 }
+
+void EdgeCollapser::Enqueue(const Entry& e) { buckets_[BucketOf(e)].push_back(e); }
 
 bool EdgeCollapser::Dequeue(Entry* e) {
   while (current_bucket_ < buckets_.size() && buckets_[current_bucket_].empty()) {
@@ -349,10 +366,16 @@ bool EdgeCollapser::Collapse(uint32_t u, uint32_t v, const Vec3d& p, const Hook&
       return false;
     }
   }
-  // Link condition.
+  // Link condition. (The ring's vertex records are fetched here: the flip test reads
+  // their positions and the re-queueing their quadrics.)
   ++tag_;
   for (uint32_t c = vv.head; c != kNone; c = faces_[c / 3].next[c % 3]) {
-    for (uint32_t w : faces_[c / 3].v) mark_[w] = tag_;
+    for (uint32_t w : faces_[c / 3].v) {
+      mark_[w] = tag_;
+      const char* line = reinterpret_cast<const char*>(&vert_[w]);
+      __builtin_prefetch(line);
+      __builtin_prefetch(line + 64);
+    }
   }
   for (uint32_t c = vu.head; c != kNone; c = faces_[c / 3].next[c % 3]) {
     const mesh::Face& f = faces_[c / 3].v;

@@ -33,6 +33,7 @@
 #include "absl/status/status.h"
 #include "common/mesh/mesh.h"
 #include "common/mesh/progress.h"
+#include "common/meshopt/huge_pages.h"
 #include "common/meshopt/quadric.h"
 
 namespace lightbone::meshopt::internal {
@@ -138,9 +139,11 @@ class EdgeCollapser {
   void Unlink(uint32_t w, uint32_t f);
 
   CollapseOptions options_;
-  std::vector<Vertex> vert_;
+  template <class T>
+  using BigVector = std::vector<T, HugePageAllocator<T>>;
+  BigVector<Vertex> vert_;
   std::vector<uint32_t> stamp_;
-  std::vector<FaceRec> faces_;
+  BigVector<FaceRec> faces_;
   std::vector<uint32_t> order_;      // internal vertex -> input vertex
   std::vector<uint32_t> rank_;       // input vertex -> internal vertex
   std::vector<uint32_t> face_order_; // internal face -> input face
@@ -149,6 +152,7 @@ class EdgeCollapser {
   uint32_t tag_ = 0;
   static constexpr size_t kPrefetchFar = 16, kPrefetchNear = 6;
   static constexpr int kBucketShift = 15;  // 2^17 float bit patterns >> 15: 65536 buckets
+  size_t BucketOf(const Entry& e) const;
   void Enqueue(const Entry& e);
   bool Dequeue(Entry* e);
   std::vector<std::vector<Entry>> buckets_;
