@@ -190,7 +190,7 @@ absl::Status ValidateOptions(const RbfSkeletonOptions& o) {
   if (!(o.cluster_ratio >= 0 && o.cluster_ratio < 100)) return bad("cluster_ratio");
   if (!(o.min_cluster_radius > 0 && o.min_cluster_radius <= 1)) return bad("min_cluster_radius");
   if (!(o.paper_cluster_radius >= 0 && o.paper_cluster_radius <= 1)) return bad("paper_cluster_radius");
-  if (!(o.prune_ratio >= 0 && o.prune_ratio < 100)) return bad("prune_ratio");
+  if (!(o.limb_extrusion >= 0 && o.limb_extrusion < 100)) return bad("limb_extrusion");
   if (o.contraction_steps < 0 || o.contraction_steps > 100) return bad("contraction_steps");
   if (!(o.node_spacing > 0 && o.node_spacing <= 10)) return bad("node_spacing");
   if (!(o.w1 >= 0 && o.w1 < 1e6) || !(o.w2 >= 0 && o.w2 < 1e6)) return bad("w1/w2");
@@ -327,6 +327,99 @@ int CutExtraCycles(const std::vector<Eigen::Vector3d>& pos, int genus, ClusterGr
     ++cut;
   }
   return cut;
+}
+
+// Branch significance (the extrusion idea of skeleton pruning: a branch matters by how far
+// it reaches out of the rest of the shape, measured in its own thickness). A spur is the
+// chain of clusters from an end cluster to the first cluster of degree >= 3, its joint j.
+// Every cluster k stands for its ball (centre c_k, radius r_k = distance to the surface);
+// the rest of the skeleton (every live cluster off the chain) reconstructs the shape
+// without the spur as the union of its balls. The spur's protrusion is how far its own
+// balls reach out of that union: max over the chain of r_k + min over the rest of
+// (|c_k - c_m| - r_m). Its thickness is the largest distance to the surface along its
+// polyline (c_j, ..., end) once it has left the joint's ball, and never less than
+// `resolution`, the clustering's own scale (nothing finer is resolved). The spur is a limb
+// when it protrudes by more than `limb_extrusion` x its thickness: a limb at least as long
+// as it is wide protrudes by at least twice its radius (the default 2), while a round cap
+// on the body protrudes by about its radius, and a twig from a thick joint straight to a
+// nearby piece of surface (the usual spur of a non-tubular body: it runs through a cone
+// whose width at the joint's ball is its length) by about its thickness. The maximum, not
+// a mean, of the distances along the polyline is what tells that cone from a limb.
+//
+// Spurs are removed least significant first, one at a time, with the protrusions
+// evaluated again after each removal (removing a twig can dissolve a joint, and the
+// branch that continues through it is then measured whole). Chains that end in a cluster
+// of degree < 3 (an isolated path) and cycles are never touched. Returns the spurs removed.
+int PruneInsignificantBranches(const std::vector<Eigen::Vector3d>& cpos,
+                               const std::vector<double>& crad, double limb_extrusion,
+                               double resolution, const MeshQuery& query,
+                               std::vector<std::set<int>>* adj_io, std::vector<char>* alive) {
+  std::vector<std::set<int>>& adj = *adj_io;
+  const int nc = static_cast<int>(adj.size());
+  int removed = 0;
+  std::vector<char> on_chain(nc, 0);
+  std::map<std::pair<int, int>, double> thickness_of;  // (end, joint) -> thickness
+  for (;;) {
+    std::vector<int> rest;
+    for (int c = 0; c < nc; ++c)
+      if ((*alive)[c]) rest.push_back(c);
+    double weakest = std::numeric_limits<double>::infinity();
+    std::vector<int> weakest_chain;
+    int weakest_joint = -1;
+    for (int c = 0; c < nc; ++c) {
+      if (!(*alive)[c] || adj[c].size() != 1) continue;
+      std::vector<int> chain{c};
+      int prev = c, cur = *adj[c].begin();
+      while (adj[cur].size() == 2 && cur != c) {
+        chain.push_back(cur);
+        const int nxt = *adj[cur].begin() == prev ? *adj[cur].rbegin() : *adj[cur].begin();
+        prev = cur;
+        cur = nxt;
+      }
+      if (adj[cur].size() < 3) continue;  // an isolated path: keep
+      for (int k : chain) on_chain[k] = 1;
+      double protrusion = -std::numeric_limits<double>::infinity();
+      for (int k : chain) {
+        double out = std::numeric_limits<double>::infinity();
+        for (int m : rest)
+          if (!on_chain[m]) out = std::min(out, (cpos[k] - cpos[m]).norm() - crad[m]);
+        protrusion = std::max(protrusion, out + crad[k]);
+      }
+      for (int k : chain) on_chain[k] = 0;
+      auto [it, fresh] = thickness_of.try_emplace({c, cur}, resolution);
+      if (fresh) {
+        // The largest distance to the surface along the chain's polyline once it has left
+        // the joint's ball, sampled every resolution / 4 (once per chain: a chain changes
+        // only when its joint dissolves, and then its joint is another cluster).
+        std::vector<Eigen::Vector3d> poly{cpos[cur]};
+        for (auto k = chain.rbegin(); k != chain.rend(); ++k) poly.push_back(cpos[*k]);
+        for (size_t i = 0; i + 1 < poly.size(); ++i) {
+          const double len = (poly[i + 1] - poly[i]).norm();
+          const int n = std::max(1, static_cast<int>(std::ceil(len / (0.25 * resolution))));
+          for (int j = 1; j <= n; ++j) {
+            const Eigen::Vector3d p = poly[i] + (poly[i + 1] - poly[i]) * (double(j) / n);
+            if ((p - cpos[cur]).norm() > crad[cur]) it->second = std::max(it->second, query.Distance(p));
+          }
+        }
+      }
+      const double thickness = it->second;
+      const double significance = protrusion / thickness;
+      if (significance < weakest) {
+        weakest = significance;
+        weakest_chain = std::move(chain);
+        weakest_joint = cur;
+      }
+    }
+    if (weakest_joint < 0 || !(weakest < limb_extrusion)) return removed;
+    for (size_t k = 0; k < weakest_chain.size(); ++k) {
+      const int a = weakest_chain[k];
+      const int b = k + 1 < weakest_chain.size() ? weakest_chain[k + 1] : weakest_joint;
+      adj[a].erase(b);
+      adj[b].erase(a);
+      (*alive)[a] = 0;
+    }
+    ++removed;
+  }
 }
 
 }  // namespace
@@ -606,36 +699,11 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
       if (members[c].size() > members[best].size()) best = c;
     alive[best] = 1;
   }
-  for (int round = 0; round < 16; ++round) {
-    bool changed = false;
-    for (int c = 0; c < nc; ++c) {
-      if (!alive[c] || adj[c].size() != 1) continue;
-      // Walk to the first node of degree != 2.
-      std::vector<int> chain{c};
-      double len = 0;
-      int prev = c, cur = *adj[c].begin();
-      len += (cpos[cur] - cpos[prev]).norm();
-      while (adj[cur].size() == 2) {
-        chain.push_back(cur);
-        const int nxt = *adj[cur].begin() == prev ? *adj[cur].rbegin() : *adj[cur].begin();
-        prev = cur;
-        cur = nxt;
-        len += (cpos[cur] - cpos[prev]).norm();
-        if (cur == c) break;
-      }
-      if (adj[cur].size() < 3) continue;  // an isolated path: keep
-      if (len > o.prune_ratio * std::max(crad[cur], crad[c])) continue;
-      for (size_t k = 0; k < chain.size(); ++k) {
-        const int a = chain[k];
-        const int b = k + 1 < chain.size() ? chain[k + 1] : cur;
-        adj[a].erase(b);
-        adj[b].erase(a);
-        alive[a] = 0;
-      }
-      ++st.pruned_spurs;
-      changed = true;
-    }
-    if (!changed) break;
+  {
+    // The clustering's scale: no cluster is smaller than this (see rho above).
+    const double resolution =
+        (ridge ? o.min_cluster_radius : std::max(o.min_cluster_radius, o.paper_cluster_radius)) * diag;
+    st.pruned_spurs = PruneInsignificantBranches(cpos, crad, o.limb_extrusion, resolution, query, &adj, &alive);
   }
   graph_timer.Stop(&st.graph_seconds, &st.graph_cpu);
   {

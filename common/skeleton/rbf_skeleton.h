@@ -29,11 +29,13 @@
 // wherever three clusters meet at a mesh face; those triangles are 2-cells of the
 // cluster complex and are collapsed through their weakest free edge (an elementary
 // collapse keeps the homotopy type), and any remaining cycle beyond the mesh genus is cut
-// at the weakest edge of the shortest cycle. Spurs shorter than `prune_ratio` times the
-// larger radius of their two ends are removed. Chains of degree-2 clusters are merged into edges
-// whose nodes are kept at most `node_spacing` apart. A snake candidate that left the mesh
-// returns to its start; then each polyline is checked every `inside_spacing` and points
-// outside are pushed back inside along the surface normal (counted in the stats).
+// at the weakest edge of the shortest cycle. Spurs whose balls reach out of the union of
+// the other clusters' balls by less than `limb_extrusion` times their own thickness are
+// removed, least significant first (rbf_skeleton.cc, PruneInsignificantBranches). Chains
+// of degree-2 clusters are merged into edges whose nodes are kept at most `node_spacing`
+// apart. A snake candidate that left the mesh returns to its start; then each polyline is
+// checked every `inside_spacing` and points outside are pushed back inside along the
+// surface normal (counted in the stats).
 //
 // Node types follow the degrees (end 1, joint >= 3, connection 2); node radius = distance
 // to the surface.
@@ -80,7 +82,10 @@ struct RbfSkeletonOptions {
   int contraction_steps = 6;
   double min_cluster_radius = 0.02;
   double paper_cluster_radius = 0.04;
-  double prune_ratio = 1.5;       // spur removal (x max(joint radius, end radius))
+  // A spur is kept as a limb when its balls reach out of the other clusters' balls by
+  // more than limb_extrusion x its thickness (its largest inscribed radius outside its
+  // joint's ball); 2: a limb at least as long as it is wide.
+  double limb_extrusion = 2.0;
   double node_spacing = 0.08;     // x diagonal, between kept connection nodes
   // Snake (Appendix A): w1 external (implicit gradient), w2 internal (Hooke springs).
   double w1 = 1.0;

@@ -48,7 +48,7 @@ void ApplyOverrides(RbfSkeletonOptions* o) {
   for (const auto& [k, v] : Overrides()) {
     if (k == "cluster_ratio") o->cluster_ratio = v;
     else if (k == "min_cluster_radius") o->min_cluster_radius = v;
-    else if (k == "prune_ratio") o->prune_ratio = v;
+    else if (k == "limb_extrusion") o->limb_extrusion = v;
     else if (k == "ridge_angle_deg") o->ridge_angle_deg = v;
     else if (k == "max_travel_ratio") o->max_travel_ratio = v;
     else if (k == "max_seeds") o->max_seeds = static_cast<size_t>(v);

@@ -59,18 +59,45 @@ TEST(RbfSkeleton, EightHasTwoCyclesInBothModes) {
   }
 }
 
-TEST(RbfSkeleton, HandHasFingerBranches) {
+TEST(RbfSkeleton, HandHasThumbAndWristBranches) {
+  // CGAL's hand.off is a fist: the thumb and the cut wrist stick out; the four fingers
+  // are curled into the palm, fused side by side, and protrude by less than their width,
+  // so they may or may not get a branch (at most one each).
   const mesh::TriangleMesh hand = testing::LoadCgal("hand.off");
   auto s = ExtractRbfSkeleton(hand, RbfSkeletonOptions{});
   ASSERT_TRUE(s.ok()) << s.status();
   const SkeletonQuality q = Evaluate(hand, *s);
-  EXPECT_GE(q.end_points, 5);  // fingers (curled) and the wrist
+  EXPECT_GE(q.end_points, 2);
+  EXPECT_LE(q.end_points, 6);
   EXPECT_GE(q.joints, 1);
   EXPECT_EQ(q.cycles, 0);
   EXPECT_GE(q.inside_fraction, 0.99);
   for (const SkeletonNode& n : s->nodes) {
     EXPECT_GT(n.radius, 0);
     EXPECT_LT(n.radius, 0.5 * q.diagonal);
+  }
+}
+
+// One end point per limb on meshes whose limbs are unambiguous: CGAL's camel has four
+// long legs, a head at the end of its neck and a hanging tail, and no other part longer
+// than it is wide (its ears and hump are not); the cow has the same six limbs and two
+// horns, thin and longer than wide, which are limbs by the same rule.
+TEST(RbfSkeleton, OneEndPointPerLimb) {
+  struct Case {
+    const char* mesh;
+    int min_ends, max_ends;
+  };
+  for (const Case& c : {Case{"camel.off", 6, 6}, Case{"cow.off", 6, 8}}) {
+    const mesh::TriangleMesh m = testing::LoadCgal(c.mesh);
+    RbfSkeletonStats st;
+    auto s = ExtractRbfSkeleton(m, RbfSkeletonOptions{}, {}, &st);
+    ASSERT_TRUE(s.ok()) << c.mesh << ": " << s.status();
+    const SkeletonQuality q = Evaluate(m, *s);
+    EXPECT_GE(q.end_points, c.min_ends) << c.mesh;
+    EXPECT_LE(q.end_points, c.max_ends) << c.mesh;
+    EXPECT_GT(st.pruned_spurs, 0) << c.mesh;  // both have spurs to prune
+    EXPECT_EQ(q.cycles, 0) << c.mesh;
+    EXPECT_DOUBLE_EQ(q.inside_fraction, 1.0) << c.mesh;
   }
 }
 
