@@ -152,6 +152,46 @@ class Timer {
   double last_cpu_;
 };
 
+// The boundary of an open mesh (edges of one face only) as loops: connected components
+// of the boundary edges, each as its vertices (two loops touching at a vertex are one).
+std::vector<std::vector<uint32_t>> BoundaryLoops(const mesh::TriangleMesh& m) {
+  std::map<std::pair<uint32_t, uint32_t>, int> uses;
+  for (const mesh::Face& f : m.faces) {
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t a = f[k], b = f[(k + 1) % 3];
+      ++uses[{std::min(a, b), std::max(a, b)}];
+    }
+  }
+  std::unordered_map<uint32_t, std::vector<uint32_t>> adj;
+  for (const auto& [e, n] : uses) {
+    if (n != 1) continue;
+    adj[e.first].push_back(e.second);
+    adj[e.second].push_back(e.first);
+  }
+  std::vector<std::vector<uint32_t>> loops;
+  std::unordered_map<uint32_t, char> seen;
+  for (const auto& [start, nbrs] : adj) {
+    if (seen[start]) continue;
+    std::vector<uint32_t> loop, stack{start};
+    seen[start] = 1;
+    while (!stack.empty()) {
+      const uint32_t v = stack.back();
+      stack.pop_back();
+      loop.push_back(v);
+      for (uint32_t w : adj[v]) {
+        if (!seen[w]) {
+          seen[w] = 1;
+          stack.push_back(w);
+        }
+      }
+    }
+    std::sort(loop.begin(), loop.end());  // a deterministic order (adj is unordered)
+    loops.push_back(std::move(loop));
+  }
+  std::sort(loops.begin(), loops.end());
+  return loops;
+}
+
 }  // namespace
 
 absl::StatusOr<Skeleton> ExtractDcgSkeleton(const mesh::TriangleMesh& mesh,
@@ -430,6 +470,45 @@ absl::StatusOr<Skeleton> ExtractDcgSkeleton(const mesh::TriangleMesh& mesh,
       }
     }
     if (l >= 0 && end_tip[l] < 0) end_tip[l] = static_cast<int>(p.tip);
+  }
+  // Open meshes: a boundary loop is where the surface was cut off. A loop that cuts
+  // across a limb (the open soles of CGAL's pig) leaves that limb without a tip, and the
+  // geodesics of the scale function run round its rim, so a short limb there is no prong
+  // (the pig's hind legs: valley / peak 0.92-0.97 next to the rump). Such a loop is an end
+  // like a prong tip. It cuts across the limb when it is about as wide as the limb: its
+  // mean distance from its centroid is at least half the radius of the largest ball
+  // holding a face along it (a full cross-section of a tube of radius r gives r, a crack
+  // in the surface next to 0; the pig's cracks: 0.03 against balls of 0.15). The end is
+  // the ball holding the loop's vertex of highest scale function, as for a prong.
+  for (const std::vector<uint32_t>& loop : BoundaryLoops(mesh)) {
+    Vector3d centroid = Vector3d::Zero();
+    for (uint32_t v : loop) centroid += V[v];
+    centroid /= static_cast<double>(loop.size());
+    double spread = 0;
+    for (uint32_t v : loop) spread += (V[v] - centroid).norm();
+    spread /= static_cast<double>(loop.size());
+    uint32_t tip = loop[0];  // the loop vertex farthest from the shape's centre
+    for (uint32_t v : loop) {
+      if ((*scale)[v] > (*scale)[tip]) tip = v;
+    }
+    // The limb's width there: the largest ball holding a face along the loop (a small
+    // ball next to the surface may hold a few of them).
+    double width = 0;
+    for (uint32_t v : loop) {
+      for (uint32_t f : vertex_faces[v]) {
+        if (face_label[f] >= 0) width = std::max(width, balls[face_label[f]].radius);
+      }
+    }
+    int l = -1;
+    for (uint32_t f : vertex_faces[tip]) {
+      if (face_label[f] >= 0) {
+        l = face_label[f];
+        break;
+      }
+    }
+    if (l < 0 || end_tip[l] >= 0 || spread < 0.5 * width) continue;
+    end_tip[l] = static_cast<int>(tip);
+    ++stats->open_ends;
   }
   const std::vector<Vector3d> dirs = dcg_internal::SphereDirections(options.force_rays);
   const std::vector<Vector3d> snake_dirs = dcg_internal::SphereDirections(options.snake_rays);

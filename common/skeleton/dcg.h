@@ -22,6 +22,9 @@
 //     `smoothness_ratio` (common/meshopt/prongs.h). The essential ball nearest to each
 //     prong tip is an end point; its position is moved towards the tip along the limb
 //     while it stays at least `end_radius_fraction` of its radius away from the surface.
+//     On an open mesh, so is the ball holding a boundary loop about as wide as the limb
+//     there (a limb cut open: the loop's mean distance from its centroid is at least
+//     half the radius of the largest ball holding a face along it).
 //  4. "connection_points" (5): every other essential ball centre descends the level
 //     iso-surface function |F| of the repulsive force field F(p) = -sum_u u / r_u(p)^n
 //     (n = 1, r_u the ray distance to the surface along `force_rays` unit directions),
@@ -52,7 +55,7 @@
 //     to the straight segment; what still fails is counted in
 //     DcgStats::uncovered_segments (0 on every CGAL test mesh).
 //  Leaves that are not end points are pruned after stage 6 (their domain surfaces join
-//  the neighbour's), so the end points are exactly the prong end points.
+//  the neighbour's), so the end points are exactly the prong (and open-loop) end points.
 //
 // Input: a closed triangle mesh is expected. An open one (small holes, like CGAL's
 // pig.off) is accepted: the inside test is then CGAL's ray parity, right away from the
@@ -124,6 +127,7 @@ struct DcgStats {
   int candidates = 0;          // inside poles
   int essential_balls = 0;
   int prongs = 0;
+  int open_ends = 0;           // boundary loops across a limb taken as end points
   int end_points = 0;
   int connection_points = 0;   // after merging
   int links_before_pruning = 0;
