@@ -9,6 +9,12 @@
 //   lightbone-bench-skeleton [--json] [--meshes pig,hand,...] [--methods rbf,cgal_mcf,...]
 //                            [--out DIR] [--samples 20000] [--threads 1]
 //                            [--set key=value ...]   (RbfSkeletonOptions overrides)
+//                            [--invariance]
+// --invariance also extracts each skeleton from a copy of the mesh under a random proper
+// similarity (uniform rotation, scale 0.5-2, translation up to one diagonal per axis;
+// seed fixed per mesh), maps it back by the inverse similarity and reports its distance
+// to the original's (quality.h SkeletonDistance: symmetric mean and Hausdorff, relative
+// to the diagonal).
 //   LIGHTBONE_SKELETON_DEBUG_OUTSIDE=1 prints every skeleton sample found outside the mesh.
 // The paper's Table 1 (Pentium 4, 1.5 GHz, MATLAB): ~2,000 constraints, 39-75 s RBF fit,
 // 21-80 s shrinking (descent), 110-345 s snakes; DCG (Wu et al.) 1-15 min per model.
@@ -28,6 +34,7 @@
 #include "absl/strings/str_split.h"
 #include "common/mesh/mesh.h"
 #include "common/mesh/mesh_io.h"
+#include "common/mesh/perturb.h"
 #include "common/skeleton/export.h"
 #include "common/skeleton/mesh_query.h"
 #include "common/skeleton/quality.h"
@@ -94,12 +101,31 @@ absl::Status RunRbf(const mesh::TriangleMesh& m, MethodRun* run, RbfAscentStop s
   return absl::OkStatus();
 }
 
+// p = (R^T (p' - t)) / scale: a skeleton of the transformed mesh in the original's frame.
+Skeleton MapBack(const Skeleton& in, const mesh::SimilarityParams& sp) {
+  Eigen::Matrix3d r;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) r(i, j) = sp.rotation[3 * i + j];
+  const Eigen::Vector3d t(sp.translation[0], sp.translation[1], sp.translation[2]);
+  const double inv = 1.0 / sp.scale;
+  auto back = [&](const Eigen::Vector3d& p) -> Eigen::Vector3d { return inv * (r.transpose() * (p - t)); };
+  Skeleton out = in;
+  for (SkeletonNode& n : out.nodes) {
+    n.position = back(n.position);
+    n.radius *= std::abs(inv);
+  }
+  for (SkeletonEdge& e : out.edges)
+    for (Eigen::Vector3d& p : e.polyline) p = back(p);
+  return out;
+}
+
 double Wall() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
 int Main(int argc, char** argv) {
   bool json = false;
+  bool invariance = false;
   std::string out_dir;
   int samples = 20000;
   int threads = 1;
@@ -116,6 +142,7 @@ int Main(int argc, char** argv) {
       return argv[++i];
     };
     if (a == "--json") json = true;
+    else if (a == "--invariance") invariance = true;
     else if (a == "--out") out_dir = next();
     else if (a == "--samples") samples = std::atoi(next().c_str());
     else if (a == "--threads") threads = std::atoi(next().c_str());
@@ -132,7 +159,8 @@ int Main(int argc, char** argv) {
     else if (a == "--methods") methods = absl::StrSplit(next(), ',', absl::SkipEmpty());
     else {
       std::cerr << "usage: lightbone-bench-skeleton [--json] [--meshes a,b] [--methods "
-                   "rbf,rbf_paper,cgal_mcf,...] [--out DIR] [--samples N] [--threads N]\n";
+                   "rbf,rbf_paper,cgal_mcf,...] [--out DIR] [--samples N] [--threads N] [--set k=v] "
+                   "[--invariance]\n";
       return 2;
     }
   }
@@ -211,6 +239,32 @@ int Main(int argc, char** argv) {
       } else {
         row["quality_error"] = std::string(q.status().message());
       }
+      std::string inv_text;
+      if (invariance && q.ok()) {
+        mesh::SimilarityOptions so;
+        so.max_translation = 1;
+        so.min_scale = 0.5f;
+        so.max_scale = 2;
+        so.allow_mirror = false;
+        mesh::SimilarityParams sp;
+        uint64_t seed = 7;
+        for (char c : name) seed = seed * 131 + static_cast<unsigned char>(c);
+        absl::StatusOr<mesh::TriangleMesh> moved = mesh::RandomSimilarity(*m, seed, so, &sp);
+        MethodRun again;
+        absl::Status s2 = moved.ok() ? fn->run(*moved, &again) : moved.status();
+        if (s2.ok()) {
+          double worst = 0;
+          const double mean = SkeletonDistance(run.skeleton, MapBack(again.skeleton, sp),
+                                               q->diagonal, 0.002, &worst);
+          row["invariance"] = {{"mean", mean}, {"max", worst}, {"scale", sp.scale}};
+          char buf[96];
+          std::snprintf(buf, sizeof buf, " invariance mean %.4f max %.4f", mean, worst);
+          inv_text = buf;
+        } else {
+          row["invariance"] = {{"error", std::string(s2.message())}};
+          inv_text = " invariance error: " + std::string(s2.message());
+        }
+      }
       rows.push_back(row);
       if (!json) {
         if (q.ok()) {
@@ -218,7 +272,7 @@ int Main(int argc, char** argv) {
                       name.c_str(), method.c_str(), m->vertices.size(), wall, cpu,
                       q->inside_fraction, q->cycles, q->genus, q->end_points, q->nodes,
                       q->appendix_b_median, q->appendix_b_p95, q->appendix_b_rms,
-                      stage_text.c_str());
+                      (stage_text + inv_text).c_str());
         } else {
           std::printf("%-10s %-10s quality error: %s\n", name.c_str(), method.c_str(),
                       std::string(q.status().message()).c_str());
