@@ -1,7 +1,7 @@
 // File: descriptor.cc
 //
-// LightField descriptor extraction (Chen et al. 2003, sec. 2.5): normalize the model into
-// the unit sphere, render the 100 silhouettes of the 10 light fields (cameras.h), and
+// LightField descriptor extraction (Chen et al. 2003, sec. 2.5): turn the model into its
+// principal axes (by default), normalize it into the unit sphere, render the 100 silhouettes of the 10 light fields (cameras.h), and
 // describe each (features.h). Sketch queries (sec. 3.3): a drawing is binarized, its
 // outlines filled, and it is cropped and scaled into a silhouette like a rendered one.
 #include "common/lfd/descriptor.h"
@@ -16,6 +16,7 @@
 #include "absl/strings/str_cat.h"
 #include "common/lfd/cameras.h"
 #include "common/lfd/features.h"
+#include "common/lfd/principal_frame.h"
 
 namespace lightbone::lfd {
 namespace {
@@ -94,26 +95,55 @@ absl::StatusOr<SilhouetteRenderer> ParseSilhouetteRenderer(const std::string& na
       absl::StrCat("unknown silhouette renderer '", name, "' (raster or osmesa)"));
 }
 
+absl::StatusOr<ViewFrame> ParseViewFrame(const std::string& name) {
+  if (name == "model") return ViewFrame::kModel;
+  if (name == "pca") return ViewFrame::kPrincipalAxes;
+  if (name == "pca0") return ViewFrame::kPrincipalFirst;
+  return absl::InvalidArgumentError(
+      absl::StrCat("unknown view frame '", name, "' (model, pca or pca0)"));
+}
+
 namespace internal {
 
-absl::StatusOr<mesh::TriangleMesh> NormalizedForViews(const mesh::TriangleMesh& mesh) {
+absl::StatusOr<mesh::TriangleMesh> NormalizedForViews(const mesh::TriangleMesh& mesh,
+                                                      ViewFrame frame) {
   absl::Status valid = mesh::Validate(mesh);
   if (!valid.ok()) return valid;
   mesh::TriangleMesh normalized = mesh;
+  if (frame != ViewFrame::kModel) {
+    // A surface without area (only degenerate faces) keeps its own frame; the unit-sphere
+    // step below still refuses one without extent.
+    absl::StatusOr<PrincipalFrame> axes = SurfacePrincipalFrame(mesh);
+    if (axes.ok()) {
+      const std::array<double, 9>& r = axes->rotation;
+      const std::array<double, 3>& c = axes->centroid;
+      for (mesh::Vec3& p : normalized.vertices) {
+        const double x = p[0] - c[0], y = p[1] - c[1], z = p[2] - c[2];
+        for (int i = 0; i < 3; ++i) {
+          p[i] = static_cast<float>(r[3 * i] * x + r[3 * i + 1] * y + r[3 * i + 2] * z);
+        }
+      }
+    }
+  }
   absl::Status norm = mesh::NormalizeToUnitSphere(&normalized);
   if (!norm.ok()) return norm;
   return normalized;
 }
 
-absl::StatusOr<std::vector<uint8_t>> RenderViews(const mesh::TriangleMesh& normalized,
-                                                 render::Renderer* renderer, int orientation,
-                                                 const ExtractOptions& options) {
-  if (renderer == nullptr) return absl::InvalidArgumentError("no renderer");
+namespace {
+
+absl::Status CheckOrientation(int orientation) {
   if (orientation < 0 || orientation >= kMaxQueryOrientations) {
     return absl::InvalidArgumentError(absl::StrCat("query orientation ", orientation,
                                                    " outside [0, ", kMaxQueryOrientations, ")"));
   }
-  std::vector<mesh::Vec3> dirs = AllViewDirections();
+  return absl::OkStatus();
+}
+
+// The view directions of light fields [first, last) turned by QueryOrientation(orientation).
+std::vector<mesh::Vec3> Directions(int orientation, int first, int last) {
+  const std::vector<mesh::Vec3> all = AllViewDirections();
+  std::vector<mesh::Vec3> dirs(all.begin() + first * kViews, all.begin() + last * kViews);
   if (orientation > 0) {
     const std::array<float, 9> q = QueryOrientation(orientation);
     for (mesh::Vec3& d : dirs) {
@@ -121,17 +151,70 @@ absl::StatusOr<std::vector<uint8_t>> RenderViews(const mesh::TriangleMesh& norma
       for (int i = 0; i < 3; ++i) d[i] = q[3 * i] * v[0] + q[3 * i + 1] * v[1] + q[3 * i + 2] * v[2];
     }
   }
-  std::vector<uint8_t> images;
+  return dirs;
+}
+
+// Appends the silhouettes of `normalized` for `dirs` to `images`.
+absl::Status Render(const mesh::TriangleMesh& normalized, const std::vector<mesh::Vec3>& dirs,
+                    render::Renderer* renderer, const ExtractOptions& options,
+                    std::vector<uint8_t>* images) {
+  std::vector<uint8_t> part;
   absl::Status rendered =
       options.silhouettes == SilhouetteRenderer::kOsMesa
-          ? renderer->RenderSilhouettesOsMesa(normalized, dirs, kImageSize, &images)
-          : renderer->RenderSilhouettes(normalized, dirs, kImageSize, &images);
+          ? renderer->RenderSilhouettesOsMesa(normalized, dirs, kImageSize, &part)
+          : renderer->RenderSilhouettes(normalized, dirs, kImageSize, &part);
   if (!rendered.ok()) return rendered;
   const size_t pixels = size_t{kImageSize} * kImageSize;
-  if (images.size() != pixels * kImages) {
-    return absl::InternalError(absl::StrCat("renderer returned ", images.size(), " bytes, expected ",
-                                            pixels * kImages));
+  if (part.size() != pixels * dirs.size()) {
+    return absl::InternalError(absl::StrCat("renderer returned ", part.size(), " bytes, expected ",
+                                            pixels * dirs.size()));
   }
+  if (images->empty()) {
+    *images = std::move(part);
+  } else {
+    images->insert(images->end(), part.begin(), part.end());
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+absl::StatusOr<std::vector<uint8_t>> RenderViews(const mesh::TriangleMesh& normalized,
+                                                 render::Renderer* renderer, int orientation,
+                                                 const ExtractOptions& options) {
+  if (renderer == nullptr) return absl::InvalidArgumentError("no renderer");
+  absl::Status valid = CheckOrientation(orientation);
+  if (!valid.ok()) return valid;
+  std::vector<uint8_t> images;
+  absl::Status rendered =
+      Render(normalized, Directions(orientation, 0, kLightFields), renderer, options, &images);
+  if (!rendered.ok()) return rendered;
+  return images;
+}
+
+absl::StatusOr<std::vector<uint8_t>> RenderModelViews(const mesh::TriangleMesh& mesh,
+                                                      render::Renderer* renderer,
+                                                      int orientation,
+                                                      const ExtractOptions& options) {
+  if (renderer == nullptr) return absl::InvalidArgumentError("no renderer");
+  absl::Status valid = CheckOrientation(orientation);
+  if (!valid.ok()) return valid;
+  if (options.frame != ViewFrame::kPrincipalFirst) {
+    auto normalized = NormalizedForViews(mesh, options.frame);
+    if (!normalized.ok()) return normalized.status();
+    return RenderViews(*normalized, renderer, orientation, options);
+  }
+  // Light field 0 from the principal frame, the others from the model's own.
+  auto principal = NormalizedForViews(mesh, ViewFrame::kPrincipalAxes);
+  if (!principal.ok()) return principal.status();
+  std::vector<uint8_t> images;
+  absl::Status rendered =
+      Render(*principal, Directions(orientation, 0, 1), renderer, options, &images);
+  if (!rendered.ok()) return rendered;
+  auto own = NormalizedForViews(mesh, ViewFrame::kModel);
+  if (!own.ok()) return own.status();
+  rendered = Render(*own, Directions(orientation, 1, kLightFields), renderer, options, &images);
+  if (!rendered.ok()) return rendered;
   return images;
 }
 
@@ -150,9 +233,7 @@ absl::StatusOr<DescriptorBytes> ExtractDescriptor(const mesh::TriangleMesh& mesh
                                                   render::Renderer* renderer,
                                                   const ExtractOptions& options) {
   if (renderer == nullptr) return absl::InvalidArgumentError("no renderer");
-  auto normalized = internal::NormalizedForViews(mesh);
-  if (!normalized.ok()) return normalized.status();
-  auto images = internal::RenderViews(*normalized, renderer, 0, options);
+  auto images = internal::RenderModelViews(mesh, renderer, 0, options);
   if (!images.ok()) return images.status();
   return internal::DescribeViews(*images);
 }
@@ -165,12 +246,11 @@ absl::StatusOr<std::vector<DescriptorBytes>> ExtractQueryDescriptors(
     return absl::InvalidArgumentError(absl::StrCat("query orientations ", orientations,
                                                    " outside [1, ", kMaxQueryOrientations, "]"));
   }
-  auto normalized = internal::NormalizedForViews(mesh);
-  if (!normalized.ok()) return normalized.status();
   std::vector<DescriptorBytes> out;
   out.reserve(orientations);
   for (int o = 0; o < orientations; ++o) {
-    auto images = internal::RenderViews(*normalized, renderer, o, options);
+    // Normalizing again per orientation costs one pass over the mesh against 100 renders.
+    auto images = internal::RenderModelViews(mesh, renderer, o, options);
     if (!images.ok()) return images.status();
     out.push_back(internal::DescribeViews(*images));
   }

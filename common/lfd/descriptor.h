@@ -27,13 +27,42 @@ enum class SilhouetteRenderer {
   kOsMesa,         // Renderer::RenderSilhouettesOsMesa, the paper's OpenGL route
 };
 
-struct ExtractOptions {
-  SilhouetteRenderer silhouettes = SilhouetteRenderer::kScanConverter;
+// The frame the light fields' camera systems are placed in.
+enum class ViewFrame {
+  // The model's own coordinates (the paper): a rotated copy of a model is seen from other
+  // directions, up to the ~7.6 degrees (mean) between a random rotation and the nearest
+  // of the 6,000 alignments matched.
+  kModel,
+  // All 10 light fields in the area-weighted principal axes of the surface
+  // (principal_frame.h), largest variance on x, then y, z: three 2-fold axes of the
+  // dodecahedron of cameras.cc, so the sign ambiguities of the axes are half-turns among
+  // the 60 rotations matched, and light field 0 of a rotated copy sees the model from the
+  // same directions as the original's. Where two variances are nearly equal the frame
+  // turns freely about the third axis and the 10 x 60 alignments search as in kModel.
+  kPrincipalAxes,
+  // Light field 0 in the principal axes (as kPrincipalAxes), light fields 1-9 in the
+  // model's own coordinates (as kModel): rotated copies get light field 0's exact
+  // alignment, while models that their authors gave a common pose (upright, facing
+  // alike) keep the exact identity alignment of the nine others.
+  kPrincipalFirst,
 };
 
-// The LightField descriptor of `mesh` (sec. 2.5): normalized to the unit sphere, rendered
-// into 100 silhouettes of 256 x 256, one record per silhouette. InvalidArgument for an
-// invalid mesh (mesh::Validate) or one without extent.
+// Parses "model" / "pca" / "pca0" (flag values); InvalidArgument otherwise.
+absl::StatusOr<ViewFrame> ParseViewFrame(const std::string& name);
+
+struct ExtractOptions {
+  SilhouetteRenderer silhouettes = SilhouetteRenderer::kScanConverter;
+  // Descriptors stored under kDescriptorVersion use the default; the other frames are for
+  // studies (lightbone-lfd-robust --frame) and must not be mixed with stored ones. The
+  // default because it wins (BENCHMARKS.md "Robustness"): a rotated copy finds its
+  // original first in 99.6 % of the dev queries (88.1 % in kModel) at the same clean
+  // DCG; kPrincipalAxes loses the unrotated noisy and decimated queries' exact alignment.
+  ViewFrame frame = ViewFrame::kPrincipalFirst;
+};
+
+// The LightField descriptor of `mesh` (sec. 2.5): turned into options.frame, normalized to
+// the unit sphere, rendered into 100 silhouettes of 256 x 256, one record per silhouette.
+// InvalidArgument for an invalid mesh (mesh::Validate) or one without extent.
 absl::StatusOr<DescriptorBytes> ExtractDescriptor(const mesh::TriangleMesh& mesh,
                                                   render::Renderer* renderer,
                                                   const ExtractOptions& options = {});
@@ -50,13 +79,22 @@ absl::StatusOr<std::vector<DescriptorBytes>> ExtractQueryDescriptors(
 
 namespace internal {
 // The steps of ExtractDescriptor, for tools that process the silhouettes themselves:
-// `mesh` normalized into the unit sphere (validated first).
-absl::StatusOr<mesh::TriangleMesh> NormalizedForViews(const mesh::TriangleMesh& mesh);
+// `mesh` (validated first) turned into `frame` (kPrincipalFirst: the principal axes) and
+// normalized into the unit sphere.
+absl::StatusOr<mesh::TriangleMesh> NormalizedForViews(const mesh::TriangleMesh& mesh,
+                                                      ViewFrame frame);
 // The kImages silhouettes (kImageSize^2 bytes each, 255 inside) of a normalized mesh for
-// the cameras of AllViewDirections() turned by QueryOrientation(orientation).
+// the cameras of AllViewDirections() turned by QueryOrientation(orientation), all light
+// fields in the one frame of `normalized` (options.frame is not looked at).
 absl::StatusOr<std::vector<uint8_t>> RenderViews(const mesh::TriangleMesh& normalized,
                                                  render::Renderer* renderer, int orientation,
                                                  const ExtractOptions& options = {});
+// The kImages silhouettes ExtractDescriptor describes: `mesh` (validated first) put into
+// each light field's frame of options.frame, normalized, and rendered as RenderViews.
+absl::StatusOr<std::vector<uint8_t>> RenderModelViews(const mesh::TriangleMesh& mesh,
+                                                      render::Renderer* renderer,
+                                                      int orientation,
+                                                      const ExtractOptions& options = {});
 // One record per silhouette of RenderViews' output (kDescriptorBytes).
 DescriptorBytes DescribeViews(const std::vector<uint8_t>& images);
 }  // namespace internal

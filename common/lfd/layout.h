@@ -30,8 +30,12 @@ inline constexpr size_t kDescriptorBytes = size_t{kImages} * kImageStride;  // 4
 inline constexpr int kImageSize = 256;    // silhouette edge in pixels (sec. 2.2)
 
 // Version of the features and layout above; stored with every descriptor. Bump it when
-// anything that changes the bytes changes (cameras, moments, quantization).
-inline constexpr uint32_t kDescriptorVersion = 1;
+// anything that changes the bytes changes (cameras, moments, quantization). A shard
+// refuses requests of another version and skips stored descriptors of another version at
+// start-up (they must be described again).
+//   1: all light fields in the model's own frame (the paper).
+//   2: light field 0 in the surface's principal axes (descriptor.h ViewFrame).
+inline constexpr uint32_t kDescriptorVersion = 2;
 
 }  // namespace lightbone::lfd
 

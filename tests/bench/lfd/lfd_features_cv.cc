@@ -273,7 +273,9 @@ int main(int argc, char** argv) {
       auto r = render::ThreadRenderer();
       auto m = mesh::LoadMeshFile(root + "/" + rows[i].model);
       if (!r.ok() || !m.ok()) return;
-      auto norm = lfd::internal::NormalizedForViews(*m);
+      // All light fields in the model's frame, so that the depth statistics below see
+      // the mesh the silhouettes were rendered from.
+      auto norm = lfd::internal::NormalizedForViews(*m, lfd::ViewFrame::kModel);
       if (!norm.ok()) return;
       auto images = lfd::internal::RenderViews(*norm, *r, 0);
       if (!images.ok()) return;

@@ -14,9 +14,17 @@
 // the distances query-original / query-winner / original-winner (clean), whether N =
 // max-n repairs it, and for similarity the rotation error of the drawn rotation to the
 // nearest alignment tried (query_orientations.h AlignmentErrorDegrees).
+// --perturb similarity+P (P noise, noise-axis or decimate): P, then a random similarity as
+// for --perturb similarity, so the query is both altered and in an arbitrary pose.
+// --frame model|pca|pca0: the frame the light fields are rendered in (descriptor.h ViewFrame;
+// default: ExtractOptions' default), for catalogue and queries alike. Besides "original
+// first", it prints "original or an identical duplicate first": every model that beats
+// the original has a clean descriptor identical to the original's (distance 0) or the
+// same file bytes, so no ranking could tell them apart.
 // Usage: lightbone-lfd-robust --tsv furniture-dev.tsv --root data/furniture
-//        --perturb similarity|noise|noise-axis|decimate|none [--seed 1] [--max-n 8]
+//        --perturb similarity|noise|noise-axis|decimate|none|similarity+P [--seed 1] [--max-n 8]
 //        [--threads 2] [--cache FILE] [--diagnose] [--variants erode1,erode2,...]
+//        [--frame model|pca|pca0]
 #include <algorithm>
 #include <array>
 #include <atomic>
@@ -38,6 +46,7 @@
 #include "common/eval/psb.h"
 #include "common/lfd/descriptor.h"
 #include "common/lfd/match.h"
+#include "common/lfd/principal_frame.h"
 #include "common/lfd/query_orientations.h"
 #include "common/mesh/mesh_io.h"
 #include "common/mesh/perturb.h"
@@ -122,6 +131,7 @@ int main(int argc, char** argv) {
   int threads = 2, max_n = 8;
   uint64_t seed = 1;
   bool diagnose = false;
+  lfd::ExtractOptions options;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&]() -> std::string { return i + 1 < argc ? argv[++i] : ""; };
@@ -133,6 +143,14 @@ int main(int argc, char** argv) {
     else if (a == "--max-n") max_n = std::clamp(std::atoi(next().c_str()), 1, lfd::kMaxQueryOrientations);
     else if (a == "--threads") threads = std::max(1, std::atoi(next().c_str()));
     else if (a == "--diagnose") diagnose = true;
+    else if (a == "--frame") {
+      auto f = lfd::ParseViewFrame(next());
+      if (!f.ok()) {
+        std::fprintf(stderr, "%s\n", std::string(f.status().message()).c_str());
+        return 2;
+      }
+      options.frame = *f;
+    }
     else if (a == "--variants") {
       for (const std::string& s : Split(next(), ',')) {
         Variant v = ParseVariant(s);
@@ -145,15 +163,21 @@ int main(int argc, char** argv) {
     } else {
       std::fprintf(stderr,
                    "usage: %s --tsv FILE --root DIR --perturb P|none [--seed S] [--max-n N] "
-                   "[--threads T] [--cache FILE] [--diagnose] [--variants erode1,open2,...]\n",
+                   "[--threads T] [--cache FILE] [--diagnose] [--variants erode1,open2,...] "
+                   "[--frame model|pca|pca0]\n",
                    argv[0]);
       return 2;
     }
   }
   const bool perturbed = perturb_name != "none";
+  // "similarity+P": perturbation P, then a random similarity (as --perturb similarity)
+  // of the perturbed mesh: a noisy or decimated query in an arbitrary pose.
+  const std::string kThenRotate = "similarity+";
+  const bool then_rotate = perturb_name.rfind(kThenRotate, 0) == 0;
   mesh::Perturbation perturbation = mesh::Perturbation::kSimilarity;
   if (perturbed) {
-    auto p = mesh::ParsePerturbation(perturb_name);
+    auto p = mesh::ParsePerturbation(
+        then_rotate ? perturb_name.substr(kThenRotate.size()) : perturb_name);
     if (!p.ok()) {
       std::fprintf(stderr, "%s\n", std::string(p.status().message()).c_str());
       return 2;
@@ -181,12 +205,25 @@ int main(int argc, char** argv) {
   }
   const size_t n = rows.size();
 
-  // 1. Catalogue descriptors (cached: n records of kDescriptorBytes + 1 ok byte).
+  // 1. Catalogue descriptors (cached: a header naming the descriptor version, the frame
+  // and the row count, then n records of kDescriptorBytes + 1 ok byte). A cache with
+  // another header (an older version, the other frame, another catalogue size, or the
+  // header-less format before version 2) is rebuilt, never reused.
+  const std::string cache_header =
+      "lightbone-lfd-robust cache v" + std::to_string(lfd::kDescriptorVersion) + " frame " +
+      std::to_string(static_cast<int>(options.frame)) + " rows " + std::to_string(n) + "\n";
   std::vector<lfd::DescriptorBytes> desc(n);
   std::vector<uint8_t> ok(n, 0);
   bool cached = false;
   if (!cache.empty()) {
     std::ifstream c(cache, std::ios::binary);
+    std::string got(cache_header.size(), '\0');
+    if (c) c.read(got.data(), static_cast<std::streamsize>(got.size()));
+    if (c && got != cache_header) {
+      std::fprintf(stderr, "cache %s was written for another descriptor version, frame or "
+                   "catalogue; rebuilding it\n", cache.c_str());
+      c.setstate(std::ios::failbit);
+    }
     if (c) {
       for (size_t i = 0; i < n; ++i) {
         desc[i].resize(lfd::kDescriptorBytes);
@@ -201,13 +238,14 @@ int main(int argc, char** argv) {
       auto r = render::ThreadRenderer();
       auto m = mesh::LoadMeshFile(root + "/" + rows[i].model);
       if (!r.ok() || !m.ok()) return;
-      auto d = lfd::ExtractDescriptor(*m, *r);
+      auto d = lfd::ExtractDescriptor(*m, *r, options);
       if (!d.ok()) return;
       desc[i] = std::move(*d);
       ok[i] = 1;
     });
     if (!cache.empty()) {
       std::ofstream c(cache, std::ios::binary);
+      c.write(cache_header.data(), static_cast<std::streamsize>(cache_header.size()));
       for (size_t i = 0; i < n; ++i) {
         desc[i].resize(lfd::kDescriptorBytes);
         c.write(reinterpret_cast<const char*>(desc[i].data()), lfd::kDescriptorBytes);
@@ -215,6 +253,17 @@ int main(int argc, char** argv) {
       }
     }
   }
+  // Identical duplicates: same file bytes, or a clean descriptor identical to another's.
+  std::vector<size_t> file_hash(n, 0);
+  for (size_t i = 0; i < n; ++i) {
+    std::ifstream f(root + "/" + rows[i].model, std::ios::binary);
+    std::stringstream bytes;
+    bytes << f.rdbuf();
+    file_hash[i] = std::hash<std::string>{}(bytes.str());
+  }
+  auto identical = [&](size_t a, size_t b) {
+    return file_hash[a] == file_hash[b] || lfd::ModelDistance(desc[a].data(), desc[b].data()) == 0;
+  };
   std::map<std::string, size_t> class_size;
   for (size_t i = 0; i < n; ++i)
     if (ok[i]) ++class_size[rows[i].cls];
@@ -229,6 +278,7 @@ int main(int argc, char** argv) {
   std::vector<uint32_t> dist(queries.size() * n * cols, UINT32_MAX);
   std::vector<double> rot_err1(queries.size(), -1), rot_errn(queries.size(), -1);
   std::vector<double> cpu_per_orientation(queries.size(), 0);
+  std::vector<double> gap(queries.size(), -1);  // SmallestRelativeGap of the clean model
   std::atomic<int> failed{0};
   const auto t0 = std::chrono::steady_clock::now();
   ParallelFor(queries.size(), threads, [&](size_t qi) {
@@ -241,9 +291,17 @@ int main(int argc, char** argv) {
     }
     mesh::TriangleMesh query = *m;
     if (perturbed) {
-      if (perturbation == mesh::Perturbation::kSimilarity) {
+      if (then_rotate && perturbation != mesh::Perturbation::kSimilarity) {
+        auto p = mesh::ApplyPerturbation(perturbation, *m, seed + row);
+        if (!p.ok()) {
+          ++failed;
+          return;
+        }
+        query = std::move(*p);
+      }
+      if (then_rotate || perturbation == mesh::Perturbation::kSimilarity) {
         mesh::SimilarityParams drawn;
-        auto p = mesh::RandomSimilarity(*m, seed + row, {}, &drawn);
+        auto p = mesh::RandomSimilarity(query, seed + row, {}, &drawn);
         if (!p.ok()) {
           ++failed;
           return;
@@ -262,16 +320,15 @@ int main(int argc, char** argv) {
         query = std::move(*p);
       }
     }
-    auto normalized = lfd::internal::NormalizedForViews(query);
-    if (!normalized.ok()) {
-      ++failed;
-      return;
+    {
+      auto frame = lfd::SurfacePrincipalFrame(*m);  // of the clean model, either frame
+      if (frame.ok()) gap[qi] = lfd::SmallestRelativeGap(*frame);
     }
     std::vector<lfd::DescriptorBytes> qd;
     const double c0 = ThreadCpuSeconds();
     std::vector<uint8_t> images0;
     for (int o = 0; o < max_n; ++o) {
-      auto images = lfd::internal::RenderViews(*normalized, *r, o);
+      auto images = lfd::internal::RenderModelViews(query, *r, o, options);
       if (!images.ok()) {
         ++failed;
         return;
@@ -303,11 +360,15 @@ int main(int argc, char** argv) {
   // 3. Scoring of a distance function d(qi, b).
   struct Score {
     eval::Measures m;
-    double rank1 = 0, mean_rank = 0;
+    double rank1 = 0, rank1_dup = 0, mean_rank = 0;
+    // Original first (ties count) among queries whose clean model's SmallestRelativeGap
+    // is < 0.05, in [0.05, 0.2), >= 0.2: {first, queries}.
+    std::array<std::array<int, 2>, 3> by_gap{};
   };
   auto score = [&](auto&& d) {
     std::vector<eval::Measures> all;
-    size_t first = 0;
+    size_t first = 0, first_dup = 0;
+    std::array<std::array<int, 2>, 3> by_gap{};
     double rank_sum = 0;
     for (size_t qi = 0; qi < queries.size(); ++qi) {
       const size_t row = queries[qi];
@@ -320,21 +381,36 @@ int main(int argc, char** argv) {
       for (size_t b : order) rel.push_back(rows[b].cls == rows[row].cls);
       all.push_back(eval::ScoreRanking(rel, class_size[rows[row].cls] - 1));
       size_t rank = 1;
+      bool only_duplicates = true;
       const uint32_t self = d(qi, row);
-      for (size_t b = 0; b < n; ++b)
-        if (ok[b] && b != row && d(qi, b) < self) ++rank;
+      for (size_t b = 0; b < n; ++b) {
+        if (ok[b] && b != row && d(qi, b) < self) {
+          ++rank;
+          only_duplicates = only_duplicates && identical(row, b);
+        }
+      }
       first += rank == 1;
+      first_dup += only_duplicates;
+      const int bucket = gap[qi] < 0.05 ? 0 : (gap[qi] < 0.2 ? 1 : 2);
+      by_gap[bucket][0] += rank == 1;
+      ++by_gap[bucket][1];
       rank_sum += static_cast<double>(rank);
     }
     Score s;
     s.m = eval::Mean(all);
     s.rank1 = static_cast<double>(first) / queries.size();
+    s.rank1_dup = static_cast<double>(first_dup) / queries.size();
+    s.by_gap = by_gap;
     s.mean_rank = rank_sum / queries.size();
     return s;
   };
   auto print = [&](const std::string& name, const Score& s) {
-    std::printf("  %-14s NN %.3f FT %.3f ST %.3f E %.3f DCG %.3f  original first %.1f%% mean rank %.2f\n",
-                name.c_str(), s.m.nn, s.m.ft, s.m.st, s.m.e, s.m.dcg, 100 * s.rank1, s.mean_rank);
+    std::printf("  %-14s NN %.3f FT %.3f ST %.3f E %.3f DCG %.3f  original first %.1f%% "
+                "(or an identical duplicate %.1f%%) mean rank %.2f; by axis gap <0.05 %d/%d, "
+                "0.05-0.2 %d/%d, >=0.2 %d/%d\n",
+                name.c_str(), s.m.nn, s.m.ft, s.m.st, s.m.e, s.m.dcg, 100 * s.rank1,
+                100 * s.rank1_dup, s.mean_rank, s.by_gap[0][0], s.by_gap[0][1], s.by_gap[1][0],
+                s.by_gap[1][1], s.by_gap[2][0], s.by_gap[2][1]);
   };
   auto min_over = [&](int count) {
     return [&, count](size_t qi, size_t b) {
@@ -395,6 +471,7 @@ int main(int argc, char** argv) {
                   d1(qi, winner), clean, fixed ? "fixed-by-N" : (dup ? "near-duplicate" : "other"),
                   rows[winner].cls == rows[row].cls ? " same-class" : " other-class");
       if (rot_err1[qi] >= 0) std::printf(" rot-err %.1f->%.1f deg", rot_err1[qi], rot_errn[qi]);
+      std::printf(" axis-gap %.3f%s", gap[qi], identical(row, winner) ? " identical" : "");
       std::printf("\n");
     }
     std::printf("diagnosis (N=1 failures %d of %zu): repaired by N=%d: %d; near-duplicate "

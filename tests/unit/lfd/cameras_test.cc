@@ -157,5 +157,36 @@ TEST(AllViewDirections, LightFieldMajorAndSpreadEvenly) {
   EXPECT_GT(degrees, 9.75);
 }
 
+// The principal-axes frame (descriptor.h ViewFrame::kPrincipalAxes) puts the axes on x, y
+// and z and relies on the half-turns about them being among the 60 rotations matched:
+// each maps the views onto themselves (up to sign) as one row of the permutations.
+TEST(RotationPermutations, HalfTurnsAboutTheCoordinateAxesAreAmongThem) {
+  const auto& views = DodecahedronViews();
+  const auto& perms = RotationPermutations();
+  for (int axis = 0; axis < 3; ++axis) {
+    std::array<uint8_t, kViews> perm{};
+    for (int k = 0; k < kViews; ++k) {
+      mesh::Vec3 turned = views[k];
+      for (int i = 0; i < 3; ++i) {
+        if (i != axis) turned[i] = -turned[i];
+      }
+      int found = -1;
+      for (int j = 0; j < kViews; ++j) {
+        float same = 0, opposite = 0;
+        for (int i = 0; i < 3; ++i) {
+          same += std::abs(turned[i] - views[j][i]);
+          opposite += std::abs(turned[i] + views[j][i]);
+        }
+        if (std::min(same, opposite) < 1e-5f) found = j;
+      }
+      ASSERT_GE(found, 0) << "axis " << axis << " view " << k;
+      perm[k] = static_cast<uint8_t>(found);
+    }
+    bool listed = false;
+    for (const auto& p : perms) listed = listed || p == perm;
+    EXPECT_TRUE(listed) << "axis " << axis;
+  }
+}
+
 }  // namespace
 }  // namespace lightbone::lfd

@@ -14,6 +14,7 @@
 
 #include "common/lfd/cameras.h"
 #include "common/lfd/match.h"
+#include "common/lfd/principal_frame.h"
 #include "common/lfd/query_orientations.h"
 #include "common/mesh/mesh_io.h"
 #include "gtest/gtest.h"
@@ -126,6 +127,58 @@ TEST(ExtractDescriptor, PoseInvariantAndDiscriminative) {
       EXPECT_EQ(best_j, i);
     }
   }
+}
+
+// The principal frame (the default): a rotated, scaled and moved copy of a real mesh is
+// far closer to its original than in the model's own frame, where it is only as close as
+// the nearest of the 6,000 alignments allows; and no worse for a mesh whose variances are
+// nearly equal (cube.off: all three), where the frame is arbitrary.
+TEST(ExtractDescriptor, PrincipalFrameMatchesPosedCopiesCloser) {
+  ExtractOptions own;
+  own.frame = ViewFrame::kModel;
+  ExtractOptions all_principal;
+  all_principal.frame = ViewFrame::kPrincipalAxes;
+  EXPECT_NE(ExtractOptions{}.frame, ViewFrame::kModel);
+  uint64_t sum_own = 0, sum_default = 0, sum_principal = 0;
+  for (const std::string name : {"pig.off", "camel.off", "elephant.off", "man.off", "cube.off"}) {
+    const mesh::TriangleMesh m = Load(name);
+    auto gap = SurfacePrincipalFrame(m);
+    ASSERT_TRUE(gap.ok()) << gap.status();
+    const bool stable = SmallestRelativeGap(*gap) > 0.01;
+    for (uint32_t seed : {21u, 22u}) {
+      const mesh::TriangleMesh posed = RandomPose(m, seed);
+      const ExtractOptions frames[3] = {own, ExtractOptions{}, all_principal};
+      uint32_t d[3];
+      for (int k = 0; k < 3; ++k) {
+        auto a = ExtractDescriptor(m, R(), frames[k]);
+        auto b = ExtractDescriptor(posed, R(), frames[k]);
+        ASSERT_TRUE(a.ok() && b.ok());
+        d[k] = ModelDistance(a->data(), b->data());
+      }
+      std::printf("%s seed %u (gap %.3f): posed copy in the model's frame %u, default %u, "
+                  "all light fields principal %u\n",
+                  name.c_str(), seed, SmallestRelativeGap(*gap), d[0], d[1], d[2]);
+      // Light field 0 sees the same views; only the pixel grid differs.
+      if (stable) {
+        EXPECT_LT(d[1] * 2, d[0]) << name << " seed " << seed;
+        EXPECT_LT(d[2] * 2, d[0]) << name << " seed " << seed;
+      } else {
+        // The other alignments still search: at most a little worse than the model frame.
+        EXPECT_LT(d[1], d[0] * 1.5 + 100) << name << " seed " << seed;
+      }
+      sum_own += d[0];
+      sum_default += d[1];
+      sum_principal += d[2];
+    }
+  }
+  std::printf("sum over posed copies: model frame %llu, default %llu, all principal %llu\n",
+              static_cast<unsigned long long>(sum_own), static_cast<unsigned long long>(sum_default),
+              static_cast<unsigned long long>(sum_principal));
+  EXPECT_LT(sum_default * 3, sum_own);
+  EXPECT_EQ(*ParseViewFrame("model"), ViewFrame::kModel);
+  EXPECT_EQ(*ParseViewFrame("pca"), ViewFrame::kPrincipalAxes);
+  EXPECT_EQ(*ParseViewFrame("pca0"), ViewFrame::kPrincipalFirst);
+  EXPECT_EQ(ParseViewFrame("up").status().code(), absl::StatusCode::kInvalidArgument);
 }
 
 // The OSMesa route (the paper's OpenGL rendering) and Lightbone's scan converter draw the
@@ -241,14 +294,22 @@ TEST(ExtractQueryDescriptors, FirstIsTheStoredDescriptorOthersAreTurned) {
               ModelDistance((*all)[o].data(), cow.data()) / 2)
         << o;
   }
-  // Turning the cameras by Q_o equals turning the model by Q_o^T.
+  // Turning the cameras by Q_o equals turning the model by Q_o^T, in the model's frame
+  // (in the principal frame turning the model changes nothing).
+  ExtractOptions own;
+  own.frame = ViewFrame::kModel;
+  auto own_all = ExtractQueryDescriptors(pig, R(), 2, own);
+  ASSERT_TRUE(own_all.ok()) << own_all.status();
   const std::array<float, 9> q = QueryOrientation(1);
   const std::array<float, 9> qt = {q[0], q[3], q[6], q[1], q[4], q[7], q[2], q[5], q[8]};
   mesh::TriangleMesh turned = pig;
   mesh::Transform(qt, {0, 0, 0}, &turned);
-  const DescriptorBytes turned_d = Extract(turned);
-  const uint32_t same = ModelDistance(turned_d.data(), (*all)[1].data());
-  const uint32_t posed = ModelDistance((*all)[0].data(), Extract(RandomPose(pig, 5)).data());
+  auto turned_d = ExtractDescriptor(turned, R(), own);
+  ASSERT_TRUE(turned_d.ok()) << turned_d.status();
+  const uint32_t same = ModelDistance(turned_d->data(), (*own_all)[1].data());
+  auto posed_d = ExtractDescriptor(RandomPose(pig, 5), R(), own);
+  ASSERT_TRUE(posed_d.ok()) << posed_d.status();
+  const uint32_t posed = ModelDistance((*own_all)[0].data(), posed_d->data());
   std::printf("turned model vs turned cameras %u; a posed copy %u\n", same, posed);
   EXPECT_LT(same * 4, posed);
   EXPECT_EQ(ExtractQueryDescriptors(pig, R(), 0).status().code(), absl::StatusCode::kInvalidArgument);
@@ -262,13 +323,18 @@ TEST(ExtractQueryDescriptors, FirstIsTheStoredDescriptorOthersAreTurned) {
 
 // The point of query orientations: rotated copies of real meshes are matched closer to
 // their originals (the smallest distance over 8 orientations vs the stored one alone).
+// In the model's frame: in the principal frame light field 0 already aligns them.
 TEST(ExtractQueryDescriptors, RotatedCopiesMatchCloserWithMoreOrientations) {
   uint64_t one = 0, eight = 0;
+  ExtractOptions own;
+  own.frame = ViewFrame::kModel;
   for (const std::string name : {"pig.off", "camel.off", "elephant.off"}) {
     const mesh::TriangleMesh m = Load(name);
-    const DescriptorBytes original = Extract(m);
+    auto original_d = ExtractDescriptor(m, R(), own);
+    ASSERT_TRUE(original_d.ok()) << original_d.status();
+    const DescriptorBytes& original = *original_d;
     for (uint32_t seed : {11u, 12u, 13u}) {
-      auto all = ExtractQueryDescriptors(RandomPose(m, seed), R(), 8);
+      auto all = ExtractQueryDescriptors(RandomPose(m, seed), R(), 8, own);
       ASSERT_TRUE(all.ok()) << all.status();
       uint32_t best = ~0u;
       for (const DescriptorBytes& d : *all) best = std::min(best, ModelDistance(d.data(), original.data()));
@@ -308,12 +374,21 @@ cv::Mat AsDrawing(const std::vector<uint8_t>& silhouette, bool outline_only) {
   return page;
 }
 
+// In the model's frame: this side view is 3.7 degrees from a view of light field 0 there
+// (in the default frame that light field follows the principal axes, and the cow's side
+// view is nearer the elephant's; the random views below cover the default).
 TEST(Sketch, RenderedSilhouetteFindsItsModel) {
   const std::vector<std::string> names = {"pig.off", "cow.off", "camel.off", "elephant.off",
                                           "man.off", "dino.off"};
+  ExtractOptions own;
+  own.frame = ViewFrame::kModel;
   std::vector<DescriptorBytes> d;
-  for (const auto& n : names) d.push_back(Extract(Load(n)));
-  // A side view of the cow that is none of the descriptor's camera directions.
+  for (const auto& n : names) {
+    auto m = ExtractDescriptor(Load(n), R(), own);
+    ASSERT_TRUE(m.ok()) << m.status();
+    d.push_back(*m);
+  }
+  // A side view of the cow.
   mesh::TriangleMesh cow = Load("cow.off");
   ASSERT_TRUE(mesh::NormalizeToUnitSphere(&cow).ok());
   std::vector<uint8_t> view;
@@ -334,6 +409,58 @@ TEST(Sketch, RenderedSilhouetteFindsItsModel) {
     }
     EXPECT_EQ(names[best], "cow.off") << (outline ? "outline" : "filled");
   }
+}
+
+// Sketches from random directions (none a camera direction) find their model about as
+// often with the default frame as with every light field in the model's own frame.
+TEST(Sketch, RandomViewsFindTheirModelAsInTheModelFrame) {
+  const std::vector<std::string> names = {"pig.off", "cow.off", "camel.off", "elephant.off",
+                                          "man.off", "dino.off"};
+  ExtractOptions own;
+  own.frame = ViewFrame::kModel;
+  std::vector<DescriptorBytes> def, mod;
+  std::vector<mesh::TriangleMesh> meshes;
+  for (const auto& n : names) {
+    meshes.push_back(Load(n));
+    def.push_back(Extract(meshes.back()));
+    auto m = ExtractDescriptor(meshes.back(), R(), own);
+    ASSERT_TRUE(m.ok()) << m.status();
+    mod.push_back(*m);
+    ASSERT_TRUE(mesh::NormalizeToUnitSphere(&meshes.back()).ok());
+  }
+  std::mt19937 rng(17);
+  std::normal_distribution<float> g(0, 1);
+  int found_default = 0, found_model = 0, total = 0;
+  for (size_t i = 0; i < names.size(); ++i) {
+    for (int k = 0; k < 8; ++k) {
+      mesh::Vec3 dir = {g(rng), g(rng), g(rng)};
+      const float len = std::sqrt(dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]);
+      for (float& x : dir) x /= len;
+      std::vector<uint8_t> view;
+      ASSERT_TRUE(R()->RenderSilhouettes(meshes[i], {dir}, kImageSize, &view).ok());
+      auto sketch = ExtractSketch({Png(AsDrawing(view, false))});
+      ASSERT_TRUE(sketch.ok()) << sketch.status();
+      auto nearest = [&](const std::vector<DescriptorBytes>& set) {
+        size_t best = 0;
+        uint32_t best_d = ~0u;
+        for (size_t j = 0; j < set.size(); ++j) {
+          const uint32_t dist = SketchDistance(sketch->data(), 1, set[j].data());
+          if (dist < best_d) {
+            best_d = dist;
+            best = j;
+          }
+        }
+        return best;
+      };
+      found_default += nearest(def) == i;
+      found_model += nearest(mod) == i;
+      ++total;
+    }
+  }
+  std::printf("random-view sketches finding their model: default frame %d, model frame %d of %d\n",
+              found_default, found_model, total);
+  EXPECT_GE(found_default, found_model - total / 10);
+  EXPECT_GE(found_default * 2, total);
 }
 
 TEST(Sketch, OutlineIsFilledAndCentered) {
