@@ -4,6 +4,8 @@
 // the paper's dense solve and the partition-of-unity solver (see rbf.h).
 #include "common/implicit/rbf.h"
 
+#include <immintrin.h>
+
 #include <algorithm>
 #include <array>
 #include <atomic>
@@ -52,6 +54,79 @@ Kernel MakeKernel(RbfBasis basis, double c) {
   return k;
 }
 
+// The IMQ sums with AVX2 + FMA, four centres per step (exact sqrt and division, so the
+// results differ from the scalar loop only by summation order). The scalar loops below
+// cannot vectorize their reductions without -ffast-math, and the IMQ sum is the hot loop
+// of the skeleton's ascent and snakes. Chosen at run time (__builtin_cpu_supports).
+bool HaveAvx2Fma() {
+  static const bool have = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  return have;
+}
+
+__attribute__((target("avx2,fma"))) inline double HorizontalSum(__m256d v) {
+  const __m128d lo = _mm_add_pd(_mm256_castpd256_pd128(v), _mm256_extractf128_pd(v, 1));
+  return _mm_cvtsd_f64(_mm_add_sd(lo, _mm_unpackhi_pd(lo, lo)));
+}
+
+__attribute__((target("avx2,fma"))) double SumImqAvx2(double c2, const double* cx,
+                                                      const double* cy, const double* cz,
+                                                      const double* d, size_t n,
+                                                      const Vector3d& x, Vector3d* grad) {
+  const __m256d px = _mm256_set1_pd(x.x()), py = _mm256_set1_pd(x.y()), pz = _mm256_set1_pd(x.z());
+  const __m256d vc2 = _mm256_set1_pd(c2), one = _mm256_set1_pd(1.0);
+  __m256d f = _mm256_setzero_pd(), gx = f, gy = f, gz = f;
+  size_t j = 0;
+  for (; j + 4 <= n; j += 4) {
+    const __m256d dx = _mm256_sub_pd(px, _mm256_loadu_pd(cx + j));
+    const __m256d dy = _mm256_sub_pd(py, _mm256_loadu_pd(cy + j));
+    const __m256d dz = _mm256_sub_pd(pz, _mm256_loadu_pd(cz + j));
+    const __m256d s = _mm256_fmadd_pd(dx, dx, _mm256_fmadd_pd(dy, dy, _mm256_fmadd_pd(dz, dz, vc2)));
+    const __m256d inv = _mm256_div_pd(one, _mm256_sqrt_pd(s));
+    const __m256d w = _mm256_mul_pd(_mm256_loadu_pd(d + j), inv);
+    f = _mm256_add_pd(f, w);
+    if (grad != nullptr) {
+      const __m256d g = _mm256_mul_pd(w, _mm256_mul_pd(inv, inv));  // -dw/dx / (x - c)
+      gx = _mm256_fnmadd_pd(g, dx, gx);
+      gy = _mm256_fnmadd_pd(g, dy, gy);
+      gz = _mm256_fnmadd_pd(g, dz, gz);
+    }
+  }
+  double fs = HorizontalSum(f), gxs = HorizontalSum(gx), gys = HorizontalSum(gy),
+         gzs = HorizontalSum(gz);
+  for (; j < n; ++j) {
+    const double dx = x.x() - cx[j], dy = x.y() - cy[j], dz = x.z() - cz[j];
+    const double inv = 1.0 / std::sqrt(dx * dx + dy * dy + dz * dz + c2);
+    const double w = d[j] * inv;
+    const double g = -w * inv * inv;
+    fs += w;
+    gxs += g * dx;
+    gys += g * dy;
+    gzs += g * dz;
+  }
+  if (grad != nullptr) *grad = Vector3d(gxs, gys, gzs);
+  return fs;
+}
+
+// out[j] = w(|x - c_j|) for j < n (one column of the RBF matrix).
+__attribute__((target("avx2,fma"))) void ImqColumnAvx2(double c2, const double* cx,
+                                                       const double* cy, const double* cz,
+                                                       size_t n, const Vector3d& x, double* out) {
+  const __m256d px = _mm256_set1_pd(x.x()), py = _mm256_set1_pd(x.y()), pz = _mm256_set1_pd(x.z());
+  const __m256d vc2 = _mm256_set1_pd(c2), one = _mm256_set1_pd(1.0);
+  size_t j = 0;
+  for (; j + 4 <= n; j += 4) {
+    const __m256d dx = _mm256_sub_pd(px, _mm256_loadu_pd(cx + j));
+    const __m256d dy = _mm256_sub_pd(py, _mm256_loadu_pd(cy + j));
+    const __m256d dz = _mm256_sub_pd(pz, _mm256_loadu_pd(cz + j));
+    const __m256d s = _mm256_fmadd_pd(dx, dx, _mm256_fmadd_pd(dy, dy, _mm256_fmadd_pd(dz, dz, vc2)));
+    _mm256_storeu_pd(out + j, _mm256_div_pd(one, _mm256_sqrt_pd(s)));
+  }
+  for (; j < n; ++j) {
+    const double dx = x.x() - cx[j], dy = x.y() - cy[j], dz = x.z() - cz[j];
+    out[j] = 1.0 / std::sqrt(dx * dx + dy * dy + dz * dz + c2);
+  }
+}
+
 // Sum of d_j w(|x - c_j|) and its gradient over one set of centres (SoA, frame units).
 // Written per basis so that the inner loops vectorize.
 double SumKernels(const Kernel& k, const double* cx, const double* cy, const double* cz,
@@ -61,6 +136,7 @@ double SumKernels(const Kernel& k, const double* cx, const double* cy, const dou
   switch (k.basis) {
     case RbfBasis::kInverseMultiquadric: {
       const double c2 = k.c2;
+      if (HaveAvx2Fma()) return SumImqAvx2(c2, cx, cy, cz, d, n, x, grad);
       if (grad == nullptr) {
         for (size_t j = 0; j < n; ++j) {
           const double dx = px - cx[j], dy = py - cy[j], dz = pz - cz[j];
@@ -232,9 +308,60 @@ namespace {
 
 // Solves the (n + 4) RBF system for `cons` with `kernel`; the polynomial is in
 // (x - origin) * pscale. Writes weights into d[offset ..].
-absl::Status SolveDense(const std::vector<Constraint>& cons, const Kernel& kernel,
-                        const Vector3d& origin, double pscale, int threads, bool lu,
-                        RbfImplicit::Impl* impl, LocalFit* fit, bool with_poly = true) {
+//
+// With a positive definite basis (IMQ, Gaussian; W + Lambda is then positive definite):
+// Cholesky of W and the 4x4 Schur complement of the polynomial block (half the flops of
+// LU on the whole system): s = (P^T W^-1 P)^-1 P^T W^-1 h, d = W^-1 (h - P s). Only W's
+// lower triangle is filled, and it is factored in place: one n x n buffer (page faults on
+// fresh buffers cost as much as the fill here). False when W is not numerically positive
+// definite (the caller then falls back to LU on the whole system).
+bool SolveCholeskySchur(const std::vector<Constraint>& cons, const Kernel& kernel,
+                        const Vector3d& origin, double pscale, int threads, Eigen::VectorXd* x) {
+  const size_t n = cons.size();
+  std::vector<double> px(n), py(n), pz(n);
+  for (size_t i = 0; i < n; ++i) {
+    px[i] = cons[i].p.x();
+    py[i] = cons[i].p.y();
+    pz[i] = cons[i].p.z();
+  }
+  Eigen::MatrixXd W(n, n);
+  const bool imq_avx2 = kernel.basis == RbfBasis::kInverseMultiquadric && HaveAvx2Fma();
+  ParallelFor(n, threads, 64, [&](size_t begin, size_t end) {
+    for (size_t i = begin; i < end; ++i) {
+      double* col = W.data() + i * n;  // rows i..n-1 of column i
+      if (imq_avx2) {
+        ImqColumnAvx2(kernel.c2, px.data() + i, py.data() + i, pz.data() + i, n - i, cons[i].p,
+                      col + i);
+      } else {
+        for (size_t j = i; j < n; ++j) col[j] = kernel.Phi((cons[i].p - cons[j].p).squaredNorm());
+      }
+      col[i] += cons[i].lambda;
+    }
+  });
+  Eigen::MatrixXd P(n, 4);
+  Eigen::VectorXd h(n);
+  for (size_t i = 0; i < n; ++i) {
+    const Vector3d q = (cons[i].p - origin) * pscale;
+    P.row(i) << 1, q.x(), q.y(), q.z();
+    h(i) = cons[i].h;
+  }
+  Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>, Eigen::Lower> llt(W);
+  if (llt.info() != Eigen::Success) return false;
+  const Eigen::MatrixXd Y = llt.solve(P);
+  const Eigen::VectorXd z = llt.solve(h);
+  const Eigen::Matrix4d S = P.transpose() * Y;
+  const Eigen::Vector4d sp = S.fullPivLu().solve(P.transpose() * z);
+  x->resize(n + 4);
+  x->head(n) = z - Y * sp;
+  x->tail<4>() = sp;
+  return true;
+}
+
+// The whole (n + 4) system (n without the polynomial): LU, Cholesky without the
+// polynomial, or QR when `lu` is false.
+Eigen::VectorXd SolveFull(const std::vector<Constraint>& cons, const Kernel& kernel,
+                          const Vector3d& origin, double pscale, int threads, bool lu,
+                          bool with_poly) {
   const size_t n = cons.size();
   const size_t m = with_poly ? n + 4 : n;
   Eigen::MatrixXd A(m, m);
@@ -262,35 +389,25 @@ absl::Status SolveDense(const std::vector<Constraint>& cons, const Kernel& kerne
     A.bottomRightCorner<4, 4>().setZero();
     b.tail<4>().setZero();
   }
-  Eigen::VectorXd x;
-  const bool positive_definite = kernel.basis != RbfBasis::kThinPlate;
-  if (with_poly && lu && positive_definite) {
-    // W + Lambda is positive definite for IMQ and Gaussian bases: Cholesky of W and the
-    // 4x4 Schur complement of the polynomial block (half the flops of LU on the whole
-    // system): s = (P^T W^-1 P)^-1 P^T W^-1 h, d = W^-1 (h - P s).
-    Eigen::LLT<Eigen::MatrixXd, Eigen::Lower> llt(A.topLeftCorner(n, n));
-    if (llt.info() == Eigen::Success) {
-      const Eigen::MatrixXd P = A.topRightCorner(n, 4);
-      const Eigen::MatrixXd Y = llt.solve(P);
-      const Eigen::VectorXd z = llt.solve(b.head(n));
-      const Eigen::Matrix4d S = P.transpose() * Y;
-      const Eigen::Vector4d sp = S.fullPivLu().solve(P.transpose() * z);
-      x.resize(m);
-      x.head(n) = z - Y * sp;
-      x.tail<4>() = sp;
-    }
-  }
-  if (x.size() == static_cast<Eigen::Index>(m)) {
-    // solved above
-  } else if (!with_poly && lu) {
+  if (!with_poly && lu) {
     // Positive definite kernels (IMQ, Gaussian) + lambda: Cholesky, LU if that fails.
     Eigen::LLT<Eigen::MatrixXd> llt(A);
-    if (llt.info() == Eigen::Success) x = llt.solve(b);
-    else x = A.partialPivLu().solve(b);
-  } else if (lu) {
-    x = A.partialPivLu().solve(b);
-  } else {
-    x = A.fullPivHouseholderQr().solve(b);
+    if (llt.info() == Eigen::Success) return llt.solve(b);
+    return A.partialPivLu().solve(b);
+  }
+  if (lu) return A.partialPivLu().solve(b);
+  return A.fullPivHouseholderQr().solve(b);
+}
+
+absl::Status SolveDense(const std::vector<Constraint>& cons, const Kernel& kernel,
+                        const Vector3d& origin, double pscale, int threads, bool lu,
+                        RbfImplicit::Impl* impl, LocalFit* fit, bool with_poly = true) {
+  const size_t n = cons.size();
+  Eigen::VectorXd x;
+  const bool positive_definite = kernel.basis != RbfBasis::kThinPlate;
+  if (!(with_poly && lu && positive_definite &&
+        SolveCholeskySchur(cons, kernel, origin, pscale, threads, &x))) {
+    x = SolveFull(cons, kernel, origin, pscale, threads, lu, with_poly);
   }
   if (!x.allFinite()) return absl::InternalError("RBF system is singular");
   fit->offset = impl->cx.size();
