@@ -1,6 +1,6 @@
 # lightbone_implicit: RBF implicit surfaces (dense and partition-of-unity solvers), grid
 # sampling, cross-section images and marching tetrahedra. Eigen + OpenCV (PNG only).
-set(LIGHTBONE_IMPLICIT_SRCS rbf.cc)
+set(LIGHTBONE_IMPLICIT_SRCS rbf.cc cholesky_avx2.cc)
 foreach(src marching_cubes.cc sampling.cc)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${src})
     list(APPEND LIGHTBONE_IMPLICIT_SRCS ${src})
@@ -13,3 +13,5 @@ target_link_libraries(lightbone_implicit
   PRIVATE absl::strings opencv_imgcodecs opencv_imgproc opencv_core)
 # The kernel sums are the hot loops: let sqrt vectorize.
 target_compile_options(lightbone_implicit PRIVATE -O3 -fno-math-errno)
+# The dense RBF solve's Cholesky in AVX2 + FMA (called only after a CPU check; see the file).
+set_source_files_properties(cholesky_avx2.cc PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")

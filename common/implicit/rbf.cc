@@ -21,9 +21,16 @@
 
 #include "absl/strings/ascii.h"
 #include "absl/strings/str_cat.h"
+#include "common/implicit/cholesky_avx2.h"
 #include "common/implicit/parallel.h"
 
 namespace lightbone::implicit {
+
+bool CpuHasAvx2Fma() {
+  static const bool have = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  return have;
+}
+
 namespace {
 
 using Eigen::Vector3d;
@@ -58,11 +65,6 @@ Kernel MakeKernel(RbfBasis basis, double c) {
 // results differ from the scalar loop only by summation order). The scalar loops below
 // cannot vectorize their reductions without -ffast-math, and the IMQ sum is the hot loop
 // of the skeleton's ascent and snakes. Chosen at run time (__builtin_cpu_supports).
-bool HaveAvx2Fma() {
-  static const bool have = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
-  return have;
-}
-
 __attribute__((target("avx2,fma"))) inline double HorizontalSum(__m256d v) {
   const __m128d lo = _mm_add_pd(_mm256_castpd256_pd128(v), _mm256_extractf128_pd(v, 1));
   return _mm_cvtsd_f64(_mm_add_sd(lo, _mm_unpackhi_pd(lo, lo)));
@@ -136,7 +138,7 @@ double SumKernels(const Kernel& k, const double* cx, const double* cy, const dou
   switch (k.basis) {
     case RbfBasis::kInverseMultiquadric: {
       const double c2 = k.c2;
-      if (HaveAvx2Fma()) return SumImqAvx2(c2, cx, cy, cz, d, n, x, grad);
+      if (CpuHasAvx2Fma()) return SumImqAvx2(c2, cx, cy, cz, d, n, x, grad);
       if (grad == nullptr) {
         for (size_t j = 0; j < n; ++j) {
           const double dx = px - cx[j], dy = py - cy[j], dz = pz - cz[j];
@@ -325,7 +327,7 @@ bool SolveCholeskySchur(const std::vector<Constraint>& cons, const Kernel& kerne
     pz[i] = cons[i].p.z();
   }
   Eigen::MatrixXd W(n, n);
-  const bool imq_avx2 = kernel.basis == RbfBasis::kInverseMultiquadric && HaveAvx2Fma();
+  const bool imq_avx2 = kernel.basis == RbfBasis::kInverseMultiquadric && CpuHasAvx2Fma();
   ParallelFor(n, threads, 64, [&](size_t begin, size_t end) {
     for (size_t i = begin; i < end; ++i) {
       double* col = W.data() + i * n;  // rows i..n-1 of column i
@@ -345,10 +347,19 @@ bool SolveCholeskySchur(const std::vector<Constraint>& cons, const Kernel& kerne
     P.row(i) << 1, q.x(), q.y(), q.z();
     h(i) = cons[i].h;
   }
-  Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>, Eigen::Lower> llt(W);
-  if (llt.info() != Eigen::Success) return false;
-  const Eigen::MatrixXd Y = llt.solve(P);
-  const Eigen::VectorXd z = llt.solve(h);
+  // [Y z] = W^-1 [P h].
+  Eigen::MatrixXd Yz(n, 5);
+  Yz.leftCols<4>() = P;
+  Yz.col(4) = h;
+  if (CpuHasAvx2Fma()) {
+    if (!CholeskySolveAvx2(W.data(), static_cast<long>(n), Yz.data(), 5)) return false;
+  } else {
+    Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>, Eigen::Lower> llt(W);
+    if (llt.info() != Eigen::Success) return false;
+    llt.solveInPlace(Yz);
+  }
+  const auto Y = Yz.leftCols<4>();
+  const auto z = Yz.col(4);
   const Eigen::Matrix4d S = P.transpose() * Y;
   const Eigen::Vector4d sp = S.fullPivLu().solve(P.transpose() * z);
   x->resize(n + 4);
