@@ -308,11 +308,8 @@ struct RbfImplicit::Impl {
 
 namespace {
 
-// Solves the (n + 4) RBF system for `cons` with `kernel`; the polynomial is in
-// (x - origin) * pscale. Writes weights into d[offset ..].
-//
-// With a positive definite basis (IMQ, Gaussian; W + Lambda is then positive definite):
-// Cholesky of W and the 4x4 Schur complement of the polynomial block (half the flops of
+// The (n + 4) system with a positive definite basis (IMQ, Gaussian; W + Lambda is then
+// positive definite): Cholesky of W and the 4x4 Schur complement of the polynomial block (half the flops of
 // LU on the whole system): s = (P^T W^-1 P)^-1 P^T W^-1 h, d = W^-1 (h - P s). Only W's
 // lower triangle is filled, and it is factored in place: one n x n buffer (page faults on
 // fresh buffers cost as much as the fill here). False when W is not numerically positive
@@ -410,6 +407,8 @@ Eigen::VectorXd SolveFull(const std::vector<Constraint>& cons, const Kernel& ker
   return A.fullPivHouseholderQr().solve(b);
 }
 
+// Solves the (n + 4) RBF system for `cons` with `kernel`; the polynomial is in
+// (x - origin) * pscale. Writes weights into d[offset ..].
 absl::Status SolveDense(const std::vector<Constraint>& cons, const Kernel& kernel,
                         const Vector3d& origin, double pscale, int threads, bool lu,
                         RbfImplicit::Impl* impl, LocalFit* fit, bool with_poly = true) {

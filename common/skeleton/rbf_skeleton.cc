@@ -192,6 +192,9 @@ absl::Status ValidateOptions(const RbfSkeletonOptions& o) {
   if (!(o.paper_cluster_radius >= 0 && o.paper_cluster_radius <= 1)) return bad("paper_cluster_radius");
   if (!(o.limb_extrusion >= 0 && o.limb_extrusion < 100)) return bad("limb_extrusion");
   if (o.contraction_steps < 0 || o.contraction_steps > 100) return bad("contraction_steps");
+  if (!(o.centres_per_sqrt_vertex >= 0 && o.centres_per_sqrt_vertex <= 1e4))
+    return bad("centres_per_sqrt_vertex [0, 1e4]");
+  if (!(o.seeds_per_centre >= 0 && o.seeds_per_centre <= 1e4)) return bad("seeds_per_centre [0, 1e4]");
   if (!(o.node_spacing > 0 && o.node_spacing <= 10)) return bad("node_spacing");
   if (!(o.w1 >= 0 && o.w1 < 1e6) || !(o.w2 >= 0 && o.w2 < 1e6)) return bad("w1/w2");
   if (o.snake_iterations < 0 || o.snake_iterations > 100000) return bad("snake_iterations");
@@ -454,7 +457,13 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
   if (!query_or.ok()) return query_or.status();
   const MeshQuery& query = **query_or;
 
-  const std::vector<int> seeds = ChooseSeeds(w, o.max_seeds);
+  size_t max_seeds = o.max_seeds;
+  if (o.seeds_per_centre > 0) {
+    max_seeds = std::min<size_t>(
+        max_seeds, std::max<size_t>(16, static_cast<size_t>(std::ceil(
+                                            o.seeds_per_centre * f.stats().vertices_used))));
+  }
+  const std::vector<int> seeds = ChooseSeeds(w, max_seeds);
   st.seeds = static_cast<int>(seeds.size());
   const bool ridge = o.stop == RbfAscentStop::kRidge;
   const double cos_ridge = std::cos(o.ridge_angle_deg * M_PI / 180);
@@ -902,7 +911,17 @@ absl::StatusOr<Skeleton> ExtractRbfSkeleton(const mesh::TriangleMesh& mesh,
   const double wall0 = Wall();
   const double cpu0 = ThreadCpu();
   const double pcpu0 = ProcessCpu();
-  absl::StatusOr<implicit::RbfImplicit> f = implicit::FitRbf(mesh, options.rbf);
+  implicit::RbfOptions rbf = options.rbf;
+  if (options.centres_per_sqrt_vertex > 0) {
+    std::vector<char> used(mesh.vertices.size(), 0);
+    for (const mesh::Face& face : mesh.faces)
+      for (uint32_t v : face) used[v] = 1;
+    const double v = static_cast<double>(std::count(used.begin(), used.end(), 1));
+    const size_t budget = std::max<size_t>(
+        16, static_cast<size_t>(std::ceil(options.centres_per_sqrt_vertex * std::sqrt(v))));
+    rbf.max_vertices = rbf.max_vertices > 0 ? std::min(rbf.max_vertices, budget) : budget;
+  }
+  absl::StatusOr<implicit::RbfImplicit> f = implicit::FitRbf(mesh, rbf);
   if (!f.ok()) return f.status();
   RbfSkeletonStats local;
   RbfSkeletonStats& st = stats_out != nullptr ? *stats_out : local;

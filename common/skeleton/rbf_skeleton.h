@@ -67,8 +67,19 @@ inline implicit::RbfOptions DefaultSkeletonRbfOptions() {
 
 struct RbfSkeletonOptions {
   implicit::RbfOptions rbf = DefaultSkeletonRbfOptions();
+  // Centre budget of ExtractRbfSkeleton's fit: if > 0, at most this x sqrt(V) centres
+  // (V: the vertices the faces use; and at most rbf.max_vertices). The dense fit costs
+  // O(centres^3) and the ascent O(seeds x centres), so centres ~ sqrt(V) balances the
+  // two. Off by default: at 10 (hand 2.4x, pig 1.9x faster) the voxel-decimated centres'
+  // uneven pattern puts bumps in f that become spurious ridges (a regular cylinder grows
+  // 5 end points instead of 2) and cow.off's skeleton enters its self-intersecting neck
+  // (99.66 % inside by ray parity); see BENCHMARKS.md. 0 = rbf.max_vertices alone.
+  double centres_per_sqrt_vertex = 0;
   RbfAscentStop stop = RbfAscentStop::kRidge;
   size_t max_seeds = 3000;        // surface points ascended, in [16, 1,000,000]
+  // If > 0, at most this x (the implicit's centres) seeds as well (off by default, as
+  // above: with 2, seeds much denser than the centres are not ascended).
+  double seeds_per_centre = 0;
   int max_ascent_steps = 300;     // per point
   double ascent_step = 0.01;      // initial step, x diagonal
   double ridge_angle_deg = 60;    // kRidge

@@ -65,6 +65,8 @@ void ApplyOverrides(RbfSkeletonOptions* o) {
     else if (k == "w2") o->w2 = v;
     else if (k == "ascent_step") o->ascent_step = v;
     else if (k == "paper_cluster_radius") o->paper_cluster_radius = v;
+    else if (k == "centres_per_sqrt_vertex") o->centres_per_sqrt_vertex = v;
+    else if (k == "seeds_per_centre") o->seeds_per_centre = v;
     else if (k == "rbf_max_vertices") o->rbf.max_vertices = static_cast<size_t>(v);
     else if (k == "rbf_control_radius") o->rbf.control_radius = v;
     else if (k == "rbf_lambda") o->rbf.lambda = v;

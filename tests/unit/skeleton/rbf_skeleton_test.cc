@@ -101,6 +101,32 @@ TEST(RbfSkeleton, OneEndPointPerLimb) {
   }
 }
 
+TEST(RbfSkeleton, CentreAndSeedBudgetsBoundTheFitAndTheAscent) {
+  const mesh::TriangleMesh hand = testing::LoadCgal("hand.off");
+  RbfSkeletonStats full;
+  auto base = ExtractRbfSkeleton(hand, RbfSkeletonOptions{}, {}, &full);
+  ASSERT_TRUE(base.ok()) << base.status();
+  // Off by default: the fit keeps DefaultSkeletonRbfOptions' 1,000 centres.
+  EXPECT_EQ(full.rbf.vertices_used, std::min<size_t>(1000, full.welded_vertices));
+  RbfSkeletonOptions o;
+  o.centres_per_sqrt_vertex = 10;
+  o.seeds_per_centre = 2;
+  RbfSkeletonStats st;
+  auto s = ExtractRbfSkeleton(hand, o, {}, &st);
+  ASSERT_TRUE(s.ok()) << s.status();
+  ASSERT_TRUE(ValidateSkeleton(*s).ok());
+  EXPECT_LE(st.rbf.vertices_used, std::ceil(10 * std::sqrt(double(hand.vertices.size()))));
+  EXPECT_LT(st.rbf.vertices_used, full.rbf.vertices_used);
+  EXPECT_LE(st.seeds, 2 * static_cast<int>(st.rbf.vertices_used));
+  EXPECT_LT(st.ascent_evaluations, full.ascent_evaluations);
+  const SkeletonQuality q = Evaluate(hand, *s);
+  EXPECT_GE(q.end_points, 5);  // the fingers and the wrist still get their branches
+  EXPECT_EQ(q.cycles, 0);
+  EXPECT_DOUBLE_EQ(q.inside_fraction, 1.0);
+  o.seeds_per_centre = -1;
+  EXPECT_EQ(ExtractRbfSkeleton(hand, o).status().code(), absl::StatusCode::kInvalidArgument);
+}
+
 TEST(RbfSkeleton, InvariantUnderRandomSimilarity) {
   const mesh::TriangleMesh eight = testing::LoadCgal("eight.off");
   auto base = ExtractRbfSkeleton(eight, RbfSkeletonOptions{});
