@@ -5,6 +5,10 @@
 #include "common/implicit/rbf.h"
 
 #include <immintrin.h>
+#include <stdlib.h>
+#ifdef __linux__
+#include <sys/mman.h>
+#endif
 
 #include <algorithm>
 #include <array>
@@ -14,6 +18,7 @@
 #include <cstring>
 #include <ctime>
 #include <limits>
+#include <new>
 #include <thread>
 #include <unordered_map>
 
@@ -308,6 +313,38 @@ struct RbfImplicit::Impl {
 
 namespace {
 
+// Storage for a dense matrix of `count` doubles. Large ones are asked for in transparent
+// huge pages (Linux, madvise mode): a fresh 7-32 MB matrix otherwise takes 2,000-8,000
+// page faults, and in this virtual machine those cost as much as the whole factorization
+// of a 1,000-constraint system.
+class MatrixBuffer {
+ public:
+  explicit MatrixBuffer(size_t count) {
+    const size_t bytes = std::max<size_t>(count, 1) * sizeof(double);
+#ifdef __linux__
+    constexpr size_t kHuge = size_t{2} << 20;
+    if (bytes >= 2 * kHuge) {
+      const size_t rounded = (bytes + kHuge - 1) / kHuge * kHuge;
+      void* p = nullptr;
+      if (posix_memalign(&p, kHuge, rounded) == 0) {
+        madvise(p, rounded, MADV_HUGEPAGE);  // a hint: ignored where THP is off
+        data_ = static_cast<double*>(p);
+        return;
+      }
+    }
+#endif
+    data_ = static_cast<double*>(std::malloc(bytes));
+    if (data_ == nullptr) throw std::bad_alloc();
+  }
+  ~MatrixBuffer() { std::free(data_); }
+  MatrixBuffer(const MatrixBuffer&) = delete;
+  MatrixBuffer& operator=(const MatrixBuffer&) = delete;
+  double* data() { return data_; }
+
+ private:
+  double* data_ = nullptr;
+};
+
 // The (n + 4) system with a positive definite basis (IMQ, Gaussian; W + Lambda is then
 // positive definite): Cholesky of W and the 4x4 Schur complement of the polynomial block (half the flops of
 // LU on the whole system): s = (P^T W^-1 P)^-1 P^T W^-1 h, d = W^-1 (h - P s). Only W's
@@ -323,7 +360,8 @@ bool SolveCholeskySchur(const std::vector<Constraint>& cons, const Kernel& kerne
     py[i] = cons[i].p.y();
     pz[i] = cons[i].p.z();
   }
-  Eigen::MatrixXd W(n, n);
+  MatrixBuffer buffer(n * n);
+  Eigen::Map<Eigen::MatrixXd> W(buffer.data(), n, n);
   const bool imq_avx2 = kernel.basis == RbfBasis::kInverseMultiquadric && CpuHasAvx2Fma();
   ParallelFor(n, threads, 64, [&](size_t begin, size_t end) {
     for (size_t i = begin; i < end; ++i) {

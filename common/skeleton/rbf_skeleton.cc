@@ -603,6 +603,11 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
     for (int i : accepted) sorted_r.push_back(radius[i]);
     std::nth_element(sorted_r.begin(), sorted_r.begin() + sorted_r.size() / 2, sorted_r.end());
     const double cell = std::max(sorted_r[sorted_r.size() / 2], 1e-6 * diag);
+    // A lower bound on each point's distance to the surface: a move shorter than it stays
+    // inside (the open ball of that radius holds no surface point), so only longer moves
+    // need the ray-cast inside test.
+    std::vector<double> clearance(pts.size());
+    for (size_t k = 0; k < pts.size(); ++k) clearance[k] = radius[accepted[k]];
     for (int iter = 0; iter < (ridge ? o.contraction_steps : 0); ++iter) {
       PointGrid grid(&pts, cell);
       std::vector<Eigen::Vector3d> next(pts.size());
@@ -617,7 +622,15 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
         next[k] = count > 0 ? Eigen::Vector3d(sum / count) : pts[k];
       }
       for (size_t k = 0; k < pts.size(); ++k) {
-        if ((next[k] - pts[k]).squaredNorm() > 0 && query.Inside(next[k])) pts[k] = next[k];
+        const double move = (next[k] - pts[k]).norm();
+        if (!(move > 0)) continue;
+        if (move < clearance[k]) {
+          clearance[k] -= move;
+          pts[k] = next[k];
+        } else if (query.Inside(next[k])) {
+          clearance[k] = 0;
+          pts[k] = next[k];
+        }
       }
     }
     for (size_t k = 0; k < pts.size(); ++k) radius[accepted[k]] = query.Distance(pts[k]);
