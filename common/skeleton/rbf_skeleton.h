@@ -72,8 +72,9 @@ struct RbfSkeletonOptions {
   // O(centres^3) and the ascent O(seeds x centres), so centres ~ sqrt(V) balances the
   // two. Off by default: at 10 (hand 2.4x, pig 1.9x faster) the voxel-decimated centres'
   // uneven pattern puts bumps in f that become spurious ridges (a regular cylinder grows
-  // 5 end points instead of 2) and cow.off's skeleton enters its self-intersecting neck
-  // (99.66 % inside by ray parity); see BENCHMARKS.md. 0 = rbf.max_vertices alone.
+  // 5 end points instead of 2), cow.off's skeleton enters its self-intersecting neck
+  // (99.6 % inside by ray parity) and hand.off keeps 3 of its 6 limbs under the
+  // limb_extrusion pruning; see BENCHMARKS.md. 0 = rbf.max_vertices alone.
   double centres_per_sqrt_vertex = 0;
   RbfAscentStop stop = RbfAscentStop::kRidge;
   size_t max_seeds = 3000;        // surface points ascended, in [16, 1,000,000]
