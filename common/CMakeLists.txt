@@ -1,3 +1,4 @@
+add_subdirectory(base)
 add_subdirectory(service)
 add_subdirectory(mesh)
 add_subdirectory(render)

@@ -9,7 +9,7 @@ endforeach()
 add_library(lightbone_implicit ${LIGHTBONE_IMPLICIT_SRCS})
 target_include_directories(lightbone_implicit PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(lightbone_implicit
-  PUBLIC lightbone_mesh Eigen3::Eigen absl::status absl::statusor Threads::Threads
+  PUBLIC lightbone_mesh lightbone_base Eigen3::Eigen absl::status absl::statusor Threads::Threads
   PRIVATE absl::strings opencv_imgcodecs opencv_imgproc opencv_core)
 # The kernel sums are the hot loops: let sqrt vectorize.
 target_compile_options(lightbone_implicit PRIVATE -O3 -fno-math-errno)

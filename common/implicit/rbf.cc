@@ -6,9 +6,6 @@
 
 #include <immintrin.h>
 #include <stdlib.h>
-#ifdef __linux__
-#include <sys/mman.h>
-#endif
 
 #include <algorithm>
 #include <array>
@@ -26,6 +23,7 @@
 
 #include "absl/strings/ascii.h"
 #include "absl/strings/str_cat.h"
+#include "common/base/huge_pages.h"
 #include "common/implicit/cholesky_avx2.h"
 #include "common/implicit/parallel.h"
 
@@ -313,30 +311,15 @@ struct RbfImplicit::Impl {
 
 namespace {
 
-// Storage for a dense matrix of `count` doubles. Large ones are asked for in transparent
-// huge pages (Linux, madvise mode): a fresh 7-32 MB matrix otherwise takes 2,000-8,000
-// page faults, and in this virtual machine those cost as much as the whole factorization
-// of a 1,000-constraint system.
+// Storage for a dense matrix of `count` doubles, in huge pages when large
+// (common/base/huge_pages.h: a fresh 7-32 MB matrix otherwise takes 2,000-8,000 page
+// faults, and in this virtual machine those cost as much as the whole factorization of a
+// 1,000-constraint system).
 class MatrixBuffer {
  public:
-  explicit MatrixBuffer(size_t count) {
-    const size_t bytes = std::max<size_t>(count, 1) * sizeof(double);
-#ifdef __linux__
-    constexpr size_t kHuge = size_t{2} << 20;
-    if (bytes >= 2 * kHuge) {
-      const size_t rounded = (bytes + kHuge - 1) / kHuge * kHuge;
-      void* p = nullptr;
-      if (posix_memalign(&p, kHuge, rounded) == 0) {
-        madvise(p, rounded, MADV_HUGEPAGE);  // a hint: ignored where THP is off
-        data_ = static_cast<double*>(p);
-        return;
-      }
-    }
-#endif
-    data_ = static_cast<double*>(std::malloc(bytes));
-    if (data_ == nullptr) throw std::bad_alloc();
-  }
-  ~MatrixBuffer() { std::free(data_); }
+  explicit MatrixBuffer(size_t count)
+      : data_(static_cast<double*>(AllocateLarge(std::max<size_t>(count, 1) * sizeof(double)))) {}
+  ~MatrixBuffer() { FreeLarge(data_); }
   MatrixBuffer(const MatrixBuffer&) = delete;
   MatrixBuffer& operator=(const MatrixBuffer&) = delete;
   double* data() { return data_; }

@@ -6,6 +6,6 @@ target_include_directories(lightbone_topk PUBLIC ${PROJECT_SOURCE_DIR})
 add_library(lightbone_index STATIC flat_index.cc cascade_index.cc store.cc rebuild.cc)
 target_include_directories(lightbone_index PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(lightbone_index
-  PUBLIC lightbone_topk lightbone_lfd_match absl::flat_hash_map absl::flat_hash_set absl::synchronization
+  PUBLIC lightbone_base lightbone_topk lightbone_lfd_match absl::flat_hash_map absl::flat_hash_set absl::synchronization
          absl::status absl::statusor Threads::Threads
   PRIVATE RocksDB::rocksdb-shared absl::strings)

@@ -14,8 +14,6 @@
 
 #include "common/index/id_table.h"
 
-#include <sys/mman.h>
-
 #include <algorithm>
 #include <cstdint>
 #include <cstring>
@@ -23,6 +21,7 @@
 #include <thread>
 #include <utility>
 
+#include "common/base/huge_pages.h"
 #include "common/lfd/match.h"
 
 namespace lightbone::index {
@@ -38,17 +37,9 @@ constexpr size_t kMinModelsPerThreadModel = 32;
 constexpr size_t kMinRecordsPerThreadSketch = 4096;
 
 // The descriptor array is the bulk of a shard's memory and is read front to back on
-// every search: ask for transparent huge pages on it (where the kernel is in madvise
-// mode), which cuts the page faults of filling it and the TLB misses of scanning it.
-void AdviseHugePages(std::vector<uint8_t>* v) {
-#ifdef MADV_HUGEPAGE
-  constexpr uintptr_t kHuge = uintptr_t{2} << 20;
-  const auto begin = reinterpret_cast<uintptr_t>(v->data());
-  const uintptr_t lo = (begin + kHuge - 1) & ~(kHuge - 1);
-  const uintptr_t hi = (begin + v->capacity()) & ~(kHuge - 1);
-  if (hi > lo) madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_HUGEPAGE);
-#endif
-}
+// every search: ask for transparent huge pages on it (common/base/huge_pages.h), which
+// cuts the page faults of filling it and the TLB misses of scanning it.
+void AdviseHugePages(std::vector<uint8_t>* v) { lightbone::AdviseHugePages(v->data(), v->capacity()); }
 
 struct Scored {
   uint32_t distance;

@@ -33,7 +33,7 @@
 #include "absl/status/status.h"
 #include "common/mesh/mesh.h"
 #include "common/mesh/progress.h"
-#include "common/meshopt/huge_pages.h"
+#include "common/base/huge_pages.h"
 #include "common/meshopt/quadric.h"
 
 namespace lightbone::meshopt::internal {
@@ -140,7 +140,7 @@ class EdgeCollapser {
 
   CollapseOptions options_;
   template <class T>
-  using BigVector = std::vector<T, HugePageAllocator<T>>;
+  using BigVector = HugePageVector<T>;
   BigVector<Vertex> vert_;
   std::vector<uint32_t> stamp_;
   BigVector<FaceRec> faces_;

@@ -8,9 +8,9 @@ target_link_libraries(lightbone_meshopt_cgal
   PUBLIC lightbone_mesh absl::status absl::statusor
   PRIVATE CGAL::CGAL absl::strings)
 
-add_library(lightbone_meshopt STATIC edge_collapse.cc huge_pages.cc simplify.cc topology.cc progressive.cc
+add_library(lightbone_meshopt STATIC edge_collapse.cc simplify.cc topology.cc progressive.cc
   mesh_write.cc)
 target_include_directories(lightbone_meshopt PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(lightbone_meshopt
-  PUBLIC lightbone_meshopt_cgal lightbone_mesh absl::status absl::statusor
+  PUBLIC lightbone_meshopt_cgal lightbone_mesh lightbone_base absl::status absl::statusor
   PRIVATE absl::strings)
