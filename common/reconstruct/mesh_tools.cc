@@ -147,12 +147,16 @@ MeshCheck CheckMesh(const mesh::TriangleMesh& m, bool check_self_intersections) 
     }
   }
   if (check_self_intersections && c.manifold && !m.faces.empty()) {
-    int skipped = 0;
-    const SurfaceMesh sm = ToSurfaceMesh(m, &skipped);
-    c.self_intersects = skipped > 0 || PMP::does_self_intersect(sm);
+    c.self_intersects = HasSelfIntersections(m);
     c.self_intersection_checked = true;
   }
   return c;
+}
+
+bool HasSelfIntersections(const mesh::TriangleMesh& m) {
+  int skipped = 0;
+  const SurfaceMesh sm = ToSurfaceMesh(m, &skipped);
+  return skipped > 0 || PMP::does_self_intersect(sm);
 }
 
 absl::StatusOr<int> FillHoles(mesh::TriangleMesh* m) {

@@ -18,6 +18,11 @@ namespace lightbone::reconstruct {
 // largest one's faces, and unreferenced vertices. Returns the number of components dropped.
 int KeepLargeComponents(mesh::TriangleMesh* mesh, double min_fraction);
 
+// CGAL's self-intersection test (box intersection, then exact predicates on the candidate
+// face pairs) on a manifold mesh; faces that cannot be added to a halfedge mesh (degenerate
+// or non-manifold) count as intersecting.
+bool HasSelfIntersections(const mesh::TriangleMesh& mesh);
+
 // Fills every hole (boundary cycle) with CGAL's triangulate_refine_and_fair_hole; returns
 // the number of holes filled.
 absl::StatusOr<int> FillHoles(mesh::TriangleMesh* mesh);

@@ -213,6 +213,10 @@ absl::StatusOr<ReconstructResult> Reconstruct(const std::vector<Scan>& scans,
   }
   const double fvoxel = opt.feature_voxel > 0 ? opt.feature_voxel : 3.5 * spacing;
   const double icp_voxel = 1.2 * spacing;
+  // ICP stops once an update moves the source by less than 1 % of the point spacing: far
+  // below what the pose graph and the integration can resolve (the residual error after
+  // such a step is a fraction of it, as point-to-plane ICP converges linearly or faster).
+  const double icp_tolerance = 0.01 * spacing;
   for (int i = 0; i < n; ++i) {
     Work& w = work[i];
     VoxelDownsample(w.points, w.normals, fvoxel, &w.ds_points, &w.ds_normals);
@@ -255,14 +259,22 @@ absl::StatusOr<ReconstructResult> Reconstruct(const std::vector<Scan>& scans,
         pr.b = b;
         if (c.inliers >= 3 && c.inlier_fraction >= 0.5 * opt.min_overlap) {
           IcpResult icp = PointToPlaneIcp(wb.ds_points, wb.ds_normals, wa.ds_points, wa.ds_normals,
-                                          wa.ds_tree, c.transform, 1.5 * fvoxel, 20);
-          icp = PointToPlaneIcp(wb.icp_points, wb.icp_normals, wa.icp_points, wa.icp_normals,
-                                wa.icp_tree, icp.transform, 2.5 * spacing, 20);
+                                          wa.ds_tree, c.transform, 1.5 * fvoxel, 20, icp_tolerance);
+          // The fine ICP only pays off when the coarse one found the pair: a true alignment
+          // leaves the voxel-averaged points within about half a spacing of the other
+          // scan's planes, a wrong one several spacings. Twice the acceptance bound below
+          // (and half its overlap) leaves a wide margin on both sides.
+          if (icp.rmse <= std::max(spacing, 0.3 * fvoxel) && icp.overlap >= 0.5 * std::max(opt.min_overlap, 0.2)) {
+            icp = PointToPlaneIcp(wb.icp_points, wb.icp_normals, wa.icp_points, wa.icp_normals,
+                                  wa.icp_tree, icp.transform, 2.5 * spacing, 20, icp_tolerance);
+            pr.overlap = double(icp.correspondences) /
+                         double(std::min(wa.icp_points.size(), wb.icp_points.size()));
+          } else {
+            pr.overlap = icp.overlap;
+          }
           pr.relative = icp.transform;
           pr.rmse = icp.rmse;
           pr.correspondences = icp.correspondences;
-          pr.overlap = double(icp.correspondences) /
-                       double(std::min(wa.icp_points.size(), wb.icp_points.size()));
         }
         coarse_pairs.push_back(pr);
         LB_RETURN_IF_ERROR(ReportProgress(progress, 0.05 + 0.35 * (++done) / total, "coarse alignment"));
@@ -354,7 +366,8 @@ absl::StatusOr<ReconstructResult> Reconstruct(const std::vector<Scan>& scans,
           const Cloud& dstn = last ? wa.normals : wa.icp_normals;
           const KdTree& tree = last ? wa.tree : wa.icp_tree;
           const IcpResult icp =
-              PointToPlaneIcp(src, srcn, dst, dstn, tree, guess, max_dist, opt.icp_iterations);
+              PointToPlaneIcp(src, srcn, dst, dstn, tree, guess, max_dist, opt.icp_iterations,
+                              icp_tolerance);
           PairReport pr;
           pr.a = a;
           pr.b = b;
@@ -516,11 +529,14 @@ absl::StatusOr<ReconstructResult> Reconstruct(const std::vector<Scan>& scans,
     if (filled.ok() && *filled > 0) {
       result.warnings.push_back(absl::StrCat(*filled, " holes filled"));
     }
+    // The mesh was rebuilt: check its topology again.
+    if (filled.ok()) result.check = CheckMesh(result.mesh, false);
   }
-  result.check = CheckMesh(result.mesh, false);
   timer.Lap("topology");
   if (opt.check_self_intersections && result.check.closed && result.check.manifold) {
-    result.check = CheckMesh(result.mesh, true);
+    // Only the self-intersection test: the topology above is current.
+    result.check.self_intersects = HasSelfIntersections(result.mesh);
+    result.check.self_intersection_checked = true;
     timer.Lap("self-intersection check");
   }
   if (!result.check.closed || !result.check.manifold || result.check.self_intersects) {

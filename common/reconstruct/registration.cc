@@ -352,8 +352,17 @@ CoarseResult CoarseAlign(const Cloud& source, const std::vector<Eigen::Matrix<fl
 
 IcpResult PointToPlaneIcp(const Cloud& source, const Cloud& source_normals, const Cloud& target,
                           const Cloud& target_normals, const KdTree& target_tree,
-                          const Eigen::Matrix4d& initial, double max_dist, int iterations) {
+                          const Eigen::Matrix4d& initial, double max_dist, int iterations,
+                          double tolerance) {
   IcpResult res;
+  // Centroid and radius of the source: an update (omega, v) moves a source point p by
+  // |omega x p + v| <= |omega x c + v| + |omega| radius.
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  for (const auto& p : source) centroid += p.cast<double>();
+  if (!source.empty()) centroid /= double(source.size());
+  double radius2 = 0;
+  for (const auto& p : source) radius2 = std::max(radius2, (p.cast<double>() - centroid).squaredNorm());
+  const double radius = std::sqrt(radius2);
   Eigen::Matrix4d t = initial;
   const float md2 = float(max_dist * max_dist);
   const float cos_limit = 0.5f;  // 60 degrees
@@ -392,8 +401,11 @@ IcpResult PointToPlaneIcp(const Cloud& source, const Cloud& source_normals, cons
     if (count < 6 || it == iterations) break;
     const Vec6 xi = h.ldlt().solve(-g);
     if (!xi.allFinite()) break;
+    const Eigen::Vector3d c = t.topLeftCorner<3, 3>() * centroid + t.topRightCorner<3, 1>();
+    const double moved = (xi.head<3>().cross(c) + xi.tail<3>()).norm() + xi.head<3>().norm() * radius;
     t = ExpTwist(xi) * t;
-    if (xi.head<3>().norm() < 1e-7 && xi.tail<3>().norm() < 1e-7 * (1 + max_dist)) {
+    if (moved < tolerance ||
+        (xi.head<3>().norm() < 1e-7 && xi.tail<3>().norm() < 1e-7 * (1 + max_dist))) {
       res.converged = true;
       // One more pass to report the statistics at the final transform.
       iterations = it + 1;

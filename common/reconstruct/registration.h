@@ -59,9 +59,13 @@ struct IcpResult {
 // Point-to-plane ICP of source onto target (target normals), from `initial`; pairs farther
 // than `max_dist` (or with normals more than 60 degrees apart) are rejected. The information
 // matrix is sum J^T J of the final inliers (in the target frame, twist = [omega, v]).
+// Stops early once an update moves no source point by more than `tolerance` (a bound from
+// the source's centroid and radius; 0 = only when the update is numerically nil), then
+// makes one more pass for the statistics at the final transform.
 IcpResult PointToPlaneIcp(const Cloud& source, const Cloud& source_normals, const Cloud& target,
                           const Cloud& target_normals, const KdTree& target_tree,
-                          const Eigen::Matrix4d& initial, double max_dist, int iterations);
+                          const Eigen::Matrix4d& initial, double max_dist, int iterations,
+                          double tolerance = 0);
 
 struct PoseGraphEdge {
   int a = 0, b = 0;                                  // T_a_from_b measured

@@ -83,6 +83,30 @@ TEST(IcpTest, RecoversTheKnownRelativePoseOfTwoRealScans) {
   EXPECT_LT(r.rmse, 0.0015);  // ~ sqrt(2) x the noise sigma plus sampling
 }
 
+// The convergence tolerance (1 % of the point spacing, as Reconstruct uses) stops ICP
+// well before its iteration cap and at the same pose as running every iteration.
+TEST(IcpTest, ToleranceStopsEarlyAtTheSamePose) {
+  if (!HaveArmadillo()) GTEST_SKIP() << "no shared scans";
+  const auto gt = GroundTruthPoses();
+  const Scan a = LoadPly(0), b = LoadPly(1);
+  const Eigen::Matrix4d truth = Inverse(gt[0]) * gt[1];
+  const Eigen::Matrix4d start = Rigid({3, -1, 2}, 1.0, {0.003, 0.002, -0.004}) * truth;
+  KdTree tree(a.points);
+  const double spacing = MedianSpacing(a.points);
+  const IcpResult full =
+      PointToPlaneIcp(b.points, b.normals, a.points, a.normals, tree, start, 3 * spacing, 30);
+  const IcpResult early = PointToPlaneIcp(b.points, b.normals, a.points, a.normals, tree, start,
+                                          3 * spacing, 30, 0.01 * spacing);
+  EXPECT_TRUE(early.converged);
+  EXPECT_LT(RotationErrorDeg(early.transform, truth), 0.05);
+  EXPECT_LT(TranslationError(early.transform, truth), 0.001);
+  // Within a few percent of the spacing of the fully iterated pose.
+  EXPECT_LT(RotationErrorDeg(early.transform, full.transform), 0.005);
+  EXPECT_LT(TranslationError(early.transform, full.transform), 0.05 * spacing);
+  EXPECT_NEAR(early.rmse, full.rmse, 0.05 * full.rmse);
+  EXPECT_NEAR(early.correspondences, full.correspondences, 0.02 * full.correspondences);
+}
+
 // No initial guess: scan 1 rotated by large random rotations is found on scan 0.
 TEST(CoarseAlignTest, FindsLargeRandomRotationsWithoutAGuess) {
   if (!HaveArmadillo()) GTEST_SKIP() << "no shared scans";
