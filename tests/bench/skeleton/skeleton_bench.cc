@@ -9,12 +9,14 @@
 //   lightbone-bench-skeleton [--json] [--meshes pig,hand,...] [--methods rbf,cgal_mcf,...]
 //                            [--out DIR] [--samples 20000] [--threads 1]
 //                            [--set key=value ...]   (RbfSkeletonOptions overrides)
-//                            [--invariance]
+//                            [--invariance [--quarter_turn]]
 // --invariance also extracts each skeleton from a copy of the mesh under a random proper
 // similarity (uniform rotation, scale 0.5-2, translation up to one diagonal per axis;
 // seed fixed per mesh), maps it back by the inverse similarity and reports its distance
 // to the original's (quality.h SkeletonDistance: symmetric mean and Hausdorff, relative
-// to the diagonal).
+// to the diagonal). --quarter_turn uses a quarter turn about z instead of a random
+// rotation (the bounding box turns into itself: separates what the box-relative
+// parameters contribute from the rest).
 //   LIGHTBONE_SKELETON_DEBUG_OUTSIDE=1 prints every skeleton sample found outside the mesh.
 // The paper's Table 1 (Pentium 4, 1.5 GHz, MATLAB): ~2,000 constraints, 39-75 s RBF fit,
 // 21-80 s shrinking (descent), 110-345 s snakes; DCG (Wu et al.) 1-15 min per model.
@@ -127,7 +129,7 @@ double Wall() {
 
 int Main(int argc, char** argv) {
   bool json = false;
-  bool invariance = false;
+  bool invariance = false, quarter_turn = false;
   std::string out_dir;
   int samples = 20000;
   int threads = 1;
@@ -145,6 +147,7 @@ int Main(int argc, char** argv) {
     };
     if (a == "--json") json = true;
     else if (a == "--invariance") invariance = true;
+    else if (a == "--quarter_turn") quarter_turn = true;
     else if (a == "--out") out_dir = next();
     else if (a == "--samples") samples = std::atoi(next().c_str());
     else if (a == "--threads") threads = std::atoi(next().c_str());
@@ -162,7 +165,7 @@ int Main(int argc, char** argv) {
     else {
       std::cerr << "usage: lightbone-bench-skeleton [--json] [--meshes a,b] [--methods "
                    "rbf,rbf_paper,cgal_mcf,...] [--out DIR] [--samples N] [--threads N] [--set k=v] "
-                   "[--invariance]\n";
+                   "[--invariance [--quarter_turn]]\n";
       return 2;
     }
   }
@@ -252,6 +255,16 @@ int Main(int argc, char** argv) {
         uint64_t seed = 7;
         for (char c : name) seed = seed * 131 + static_cast<unsigned char>(c);
         absl::StatusOr<mesh::TriangleMesh> moved = mesh::RandomSimilarity(*m, seed, so, &sp);
+        if (moved.ok() && quarter_turn) {
+          sp.rotation = {0, -1, 0, 1, 0, 0, 0, 0, 1};
+          for (size_t i = 0; i < m->vertices.size(); ++i) {
+            const mesh::Vec3& p = m->vertices[i];
+            moved->vertices[i] = {sp.scale * -p[1] + sp.translation[0],
+                                  sp.scale * p[0] + sp.translation[1],
+                                  sp.scale * p[2] + sp.translation[2]};
+          }
+          moved->faces = m->faces;
+        }
         MethodRun again;
         absl::Status s2 = moved.ok() ? fn->run(*moved, &again) : moved.status();
         if (s2.ok()) {
