@@ -5,7 +5,7 @@
 // in the paper) until a face count or an error bound is reached. Topology is kept: the link condition, no valence-3 folds, no
 // pinches, no face turning over (see edge_collapse.h), so a closed 2-manifold stays a
 // closed 2-manifold of the same genus. Boundaries are kept exactly (locked) by default or
-// constrained by Garland-Heckbert boundary planes. Single-threaded; about 1 M input faces
+// constrained by Garland-Heckbert boundary planes. Single-threaded; about 0.8 M input faces
 // per second on one core (tests/bench/meshopt).
 #ifndef LIGHTBONE_COMMON_MESHOPT_SIMPLIFY_H_
 #define LIGHTBONE_COMMON_MESHOPT_SIMPLIFY_H_
