@@ -16,7 +16,7 @@
 #include "absl/strings/str_cat.h"
 #include "common/lfd/cameras.h"
 #include "common/lfd/features.h"
-#include "common/lfd/principal_frame.h"
+#include "common/mesh/principal_frame.h"
 
 namespace lightbone::lfd {
 namespace {
@@ -113,7 +113,7 @@ absl::StatusOr<mesh::TriangleMesh> NormalizedForViews(const mesh::TriangleMesh& 
   if (frame != ViewFrame::kModel) {
     // A surface without area (only degenerate faces) keeps its own frame; the unit-sphere
     // step below still refuses one without extent.
-    absl::StatusOr<PrincipalFrame> axes = SurfacePrincipalFrame(mesh);
+    absl::StatusOr<mesh::PrincipalFrame> axes = mesh::SurfacePrincipalFrame(mesh);
     if (axes.ok()) {
       const std::array<double, 9>& r = axes->rotation;
       const std::array<double, 3>& c = axes->centroid;

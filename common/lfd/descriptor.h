@@ -34,7 +34,7 @@ enum class ViewFrame {
   // of the 6,000 alignments matched.
   kModel,
   // All 10 light fields in the area-weighted principal axes of the surface
-  // (principal_frame.h), largest variance on x, then y, z: three 2-fold axes of the
+  // (common/mesh/principal_frame.h), largest variance on x, then y, z: three 2-fold axes of the
   // dodecahedron of cameras.cc, so the sign ambiguities of the axes are half-turns among
   // the 60 rotations matched, and light field 0 of a rotated copy sees the model from the
   // same directions as the original's. Where two variances are nearly equal the frame

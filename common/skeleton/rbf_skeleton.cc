@@ -23,6 +23,7 @@
 #include <Eigen/Geometry>
 
 #include "absl/strings/str_cat.h"
+#include "common/mesh/principal_frame.h"
 #include "common/skeleton/mesh_query.h"
 #include "common/skeleton/point_grid.h"
 #include "common/skeleton/quality.h"
@@ -924,17 +925,42 @@ absl::StatusOr<Skeleton> ExtractRbfSkeleton(const mesh::TriangleMesh& mesh,
   const double wall0 = Wall();
   const double cpu0 = ThreadCpu();
   const double pcpu0 = ProcessCpu();
+  // The whole extraction runs on the mesh turned into its principal axes (skewness signs)
+  // and the skeleton is turned back: the fit's 2x2x2 frame, the voxel thinning of centres
+  // and seeds and every spacing relative to the bounding box then turn with the model.
+  mesh::TriangleMesh turned;
+  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  const mesh::TriangleMesh* work = &mesh;
+  if (options.principal_frame) {
+    absl::StatusOr<mesh::PrincipalFrame> frame =
+        mesh::SurfacePrincipalFrame(mesh, mesh::AxisSigns::kSkewness);
+    if (frame.ok()) {
+      for (int i = 0; i < 3; ++i) {
+        centroid[i] = frame->centroid[i];
+        for (int j = 0; j < 3; ++j) rotation(i, j) = frame->rotation[3 * i + j];
+      }
+      turned = mesh;
+      for (mesh::Vec3& v : turned.vertices) {
+        const Eigen::Vector3d q =
+            rotation * (Eigen::Vector3d(v[0], v[1], v[2]) - centroid) + centroid;
+        v = {static_cast<float>(q[0]), static_cast<float>(q[1]), static_cast<float>(q[2])};
+      }
+      work = &turned;
+    }
+  }
+  const mesh::TriangleMesh& m = *work;
   implicit::RbfOptions rbf = options.rbf;
   if (options.centres_per_sqrt_vertex > 0) {
-    std::vector<char> used(mesh.vertices.size(), 0);
-    for (const mesh::Face& face : mesh.faces)
+    std::vector<char> used(m.vertices.size(), 0);
+    for (const mesh::Face& face : m.faces)
       for (uint32_t v : face) used[v] = 1;
     const double v = static_cast<double>(std::count(used.begin(), used.end(), 1));
     const size_t budget = std::max<size_t>(
         16, static_cast<size_t>(std::ceil(options.centres_per_sqrt_vertex * std::sqrt(v))));
     rbf.max_vertices = rbf.max_vertices > 0 ? std::min(rbf.max_vertices, budget) : budget;
   }
-  absl::StatusOr<implicit::RbfImplicit> f = implicit::FitRbf(mesh, rbf);
+  absl::StatusOr<implicit::RbfImplicit> f = implicit::FitRbf(m, rbf);
   if (!f.ok()) return f.status();
   RbfSkeletonStats local;
   RbfSkeletonStats& st = stats_out != nullptr ? *stats_out : local;
@@ -942,7 +968,13 @@ absl::StatusOr<Skeleton> ExtractRbfSkeleton(const mesh::TriangleMesh& mesh,
   const double fit_cpu = ResolveThreads(options.rbf.threads) > 1 ? ProcessCpu() - pcpu0 : ThreadCpu() - cpu0;
   absl::Status p1 = ReportProgress(progress, 0.2, "rbf skeleton: fit");
   if (!p1.ok()) return p1;
-  absl::StatusOr<Skeleton> sk = ExtractRbfSkeletonWithImplicit(mesh, *f, options, progress, &st);
+  absl::StatusOr<Skeleton> sk = ExtractRbfSkeletonWithImplicit(m, *f, options, progress, &st);
+  if (sk.ok() && work != &mesh) {
+    const Eigen::Matrix3d back = rotation.transpose();
+    for (SkeletonNode& n : sk->nodes) n.position = back * (n.position - centroid) + centroid;
+    for (SkeletonEdge& e : sk->edges)
+      for (Eigen::Vector3d& p : e.polyline) p = back * (p - centroid) + centroid;
+  }
   st.fit_seconds = fit_wall;
   st.fit_cpu = fit_cpu;
   st.total_seconds += fit_wall;

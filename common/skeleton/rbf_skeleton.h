@@ -106,6 +106,15 @@ struct RbfSkeletonOptions {
   double snake_spacing = 0.01;    // rest spacing of snake candidates, x diagonal
   double inside_spacing = 0.002;  // polylines checked inside the mesh at this step, x diag
   int threads = 1;                // ascent and snakes; 0 = hardware concurrency
+  // ExtractRbfSkeleton works on the mesh turned into its area-weighted principal axes
+  // (common/mesh/principal_frame.h, signs by skewness) and turns the skeleton back, so
+  // that the box-relative parts (the fit's 2x2x2 frame, the voxel thinning of centres and
+  // seeds, spacings as fractions of the diagonal) turn with the model: a rotated copy
+  // gets the rotated skeleton (mean distance to the original's 0-1 % of the diagonal on
+  // the nine CGAL meshes, against 0.5-3 % in the world frame). Off by default: on those
+  // meshes, modelled upright, it costs quality (cow 99.75 % inside, camel 4 ends for 6,
+  // armadillo's Appendix B median above CGAL MCF's; BENCHMARKS.md).
+  bool principal_frame = false;
 };
 
 struct RbfSkeletonStats {

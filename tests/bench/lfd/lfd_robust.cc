@@ -46,7 +46,7 @@
 #include "common/eval/psb.h"
 #include "common/lfd/descriptor.h"
 #include "common/lfd/match.h"
-#include "common/lfd/principal_frame.h"
+#include "common/mesh/principal_frame.h"
 #include "common/lfd/query_orientations.h"
 #include "common/mesh/mesh_io.h"
 #include "common/mesh/perturb.h"
@@ -321,8 +321,8 @@ int main(int argc, char** argv) {
       }
     }
     {
-      auto frame = lfd::SurfacePrincipalFrame(*m);  // of the clean model, either frame
-      if (frame.ok()) gap[qi] = lfd::SmallestRelativeGap(*frame);
+      auto frame = mesh::SurfacePrincipalFrame(*m);  // of the clean model, either frame
+      if (frame.ok()) gap[qi] = mesh::SmallestRelativeGap(*frame);
     }
     std::vector<lfd::DescriptorBytes> qd;
     const double c0 = ThreadCpuSeconds();

@@ -14,7 +14,7 @@
 
 #include "common/lfd/cameras.h"
 #include "common/lfd/match.h"
-#include "common/lfd/principal_frame.h"
+#include "common/mesh/principal_frame.h"
 #include "common/lfd/query_orientations.h"
 #include "common/mesh/mesh_io.h"
 #include "gtest/gtest.h"
@@ -142,9 +142,9 @@ TEST(ExtractDescriptor, PrincipalFrameMatchesPosedCopiesCloser) {
   uint64_t sum_own = 0, sum_default = 0, sum_principal = 0;
   for (const std::string name : {"pig.off", "camel.off", "elephant.off", "man.off", "cube.off"}) {
     const mesh::TriangleMesh m = Load(name);
-    auto gap = SurfacePrincipalFrame(m);
+    auto gap = mesh::SurfacePrincipalFrame(m);
     ASSERT_TRUE(gap.ok()) << gap.status();
-    const bool stable = SmallestRelativeGap(*gap) > 0.01;
+    const bool stable = mesh::SmallestRelativeGap(*gap) > 0.01;
     for (uint32_t seed : {21u, 22u}) {
       const mesh::TriangleMesh posed = RandomPose(m, seed);
       const ExtractOptions frames[3] = {own, ExtractOptions{}, all_principal};
@@ -157,7 +157,7 @@ TEST(ExtractDescriptor, PrincipalFrameMatchesPosedCopiesCloser) {
       }
       std::printf("%s seed %u (gap %.3f): posed copy in the model's frame %u, default %u, "
                   "all light fields principal %u\n",
-                  name.c_str(), seed, SmallestRelativeGap(*gap), d[0], d[1], d[2]);
+                  name.c_str(), seed, mesh::SmallestRelativeGap(*gap), d[0], d[1], d[2]);
       // Light field 0 sees the same views; only the pixel grid differs.
       if (stable) {
         EXPECT_LT(d[1] * 2, d[0]) << name << " seed " << seed;

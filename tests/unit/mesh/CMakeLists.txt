@@ -3,3 +3,5 @@ lightbone_add_test(NAME mesh_io_test SRCS mesh_io_test.cc
   DEPS lightbone_mesh lightbone_test_util absl::strings)
 lightbone_add_test(NAME perturb_test SRCS perturb_test.cc
   DEPS lightbone_mesh lightbone_test_util)
+lightbone_add_test(NAME mesh_principal_frame_test SRCS principal_frame_test.cc
+  DEPS lightbone_mesh lightbone_test_util)

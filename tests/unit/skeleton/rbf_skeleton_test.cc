@@ -157,6 +157,44 @@ TEST(RbfSkeleton, InvariantUnderRandomSimilarity) {
   }
 }
 
+// With principal_frame the extraction runs in the hand's own principal axes, so a rotated,
+// scaled, moved copy gives the same skeleton mapped (in the world frame the hand's
+// skeleton moves by 3 % of the diagonal on average under such a copy: its box changes).
+TEST(RbfSkeleton, PrincipalFrameMakesItRotationInvariant) {
+  const mesh::TriangleMesh hand = testing::LoadCgal("hand.off");
+  RbfSkeletonOptions o;
+  o.principal_frame = true;
+  auto base = ExtractRbfSkeleton(hand, o);
+  ASSERT_TRUE(base.ok()) << base.status();
+  const mesh::Bounds b = mesh::ComputeBounds(hand);
+  const double diag = std::hypot(b.max[0] - b.min[0], b.max[1] - b.min[1], b.max[2] - b.min[2]);
+  mesh::SimilarityOptions so;
+  so.max_translation = 1;
+  so.min_scale = 0.5f;
+  so.max_scale = 2;
+  so.allow_mirror = false;
+  for (uint64_t seed : {5u, 23u}) {
+    mesh::SimilarityParams p;
+    auto moved = mesh::RandomSimilarity(hand, seed, so, &p);
+    ASSERT_TRUE(moved.ok());
+    auto s = ExtractRbfSkeleton(*moved, o);
+    ASSERT_TRUE(s.ok()) << s.status();
+    Eigen::Matrix3d r;
+    for (int i = 0; i < 9; ++i) r(i / 3, i % 3) = p.rotation[i];
+    const Eigen::Vector3d t(p.translation[0], p.translation[1], p.translation[2]);
+    auto back = [&](const Eigen::Vector3d& x) { return Eigen::Vector3d(r.transpose() * (x - t) / p.scale); };
+    Skeleton mapped = *s;
+    for (SkeletonNode& n : mapped.nodes) n.position = back(n.position);
+    for (SkeletonEdge& e : mapped.edges)
+      for (Eigen::Vector3d& x : e.polyline) x = back(x);
+    double worst = 0;
+    const double mean = SkeletonDistance(*base, mapped, diag, 0.002, &worst);
+    EXPECT_LT(mean, 0.003) << "seed " << seed;
+    EXPECT_LT(worst, 0.03) << "seed " << seed;
+    EXPECT_EQ(Evaluate(hand, mapped).end_points, Evaluate(hand, *base).end_points);
+  }
+}
+
 TEST(RbfSkeleton, BadInputAndCancellation) {
   RbfSkeletonOptions o;
   EXPECT_EQ(ExtractRbfSkeleton(mesh::TriangleMesh{}, o).status().code(),

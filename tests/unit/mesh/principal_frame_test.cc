@@ -1,6 +1,6 @@
 // Tests of the area-weighted principal frame on real meshes (CGAL samples): a proper
 // rotation, covariant under similarity transforms, independent of the tessellation.
-#include "common/lfd/principal_frame.h"
+#include "common/mesh/principal_frame.h"
 
 #include <cmath>
 #include <random>
@@ -10,7 +10,7 @@
 #include "gtest/gtest.h"
 #include "tests/util/test_data.h"
 
-namespace lightbone::lfd {
+namespace lightbone::mesh {
 namespace {
 
 mesh::TriangleMesh Load(const std::string& name) {
@@ -129,6 +129,36 @@ TEST(SurfacePrincipalFrame, CovariantUnderSimilarity) {
   }
 }
 
+// With skewness signs the axes turn with the model, signs included (asymmetric models).
+TEST(SurfacePrincipalFrame, SkewnessSignsTurnWithTheModel) {
+  for (const std::string name : {"pig.off", "elephant.off", "camel.off"}) {
+    const mesh::TriangleMesh m = Load(name);
+    auto f = SurfacePrincipalFrame(m, AxisSigns::kSkewness);
+    ASSERT_TRUE(f.ok()) << f.status();
+    for (uint32_t seed : {4u, 5u, 6u}) {
+      const std::array<double, 9> q = RandomRotation(seed);
+      std::array<float, 9> lin;
+      for (int i = 0; i < 9; ++i) lin[i] = static_cast<float>(q[i]);
+      mesh::TriangleMesh posed = m;
+      mesh::Transform(lin, {1.0f, 2.0f, 3.0f}, &posed);
+      auto g = SurfacePrincipalFrame(posed, AxisSigns::kSkewness);
+      ASSERT_TRUE(g.ok()) << g.status();
+      for (int i = 0; i < 3; ++i) {
+        const double lo = i > 0 ? (f->variances[i - 1] - f->variances[i]) / f->variances[i - 1] : 1;
+        const double hi = i < 2 ? (f->variances[i] - f->variances[i + 1]) / f->variances[i] : 1;
+        if (std::min(lo, hi) < 0.05) continue;
+        double dot = 0;
+        for (int r = 0; r < 3; ++r) {
+          double qa = 0;
+          for (int k = 0; k < 3; ++k) qa += q[3 * r + k] * f->rotation[3 * i + k];
+          dot += qa * g->rotation[3 * i + r];
+        }
+        EXPECT_GT(dot, 0.999) << name << " seed " << seed << " axis " << i;  // same sign
+      }
+    }
+  }
+}
+
 // The moments are those of the continuous surface, so splitting every triangle in four
 // (which quadruples the vertex density unevenly across the model) changes nothing.
 TEST(SurfacePrincipalFrame, IndependentOfTessellation) {
@@ -146,4 +176,4 @@ TEST(SurfacePrincipalFrame, IndependentOfTessellation) {
 }
 
 }  // namespace
-}  // namespace lightbone::lfd
+}  // namespace lightbone::mesh

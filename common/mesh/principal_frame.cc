@@ -5,19 +5,19 @@
 // distribution on it is  integral x x^T dA = A / 12 (a a^T + b b^T + c c^T + s s^T),
 // s = a + b + c; its first moment is A s / 3. Both are summed in double, about the
 // surface centroid (a second pass), so that a model far from the origin loses no digits.
-#include "common/lfd/principal_frame.h"
+#include "common/mesh/principal_frame.h"
 
 #include <algorithm>
 #include <cmath>
 
 #include <Eigen/Dense>
 
-namespace lightbone::lfd {
+namespace lightbone::mesh {
 namespace {
 
 using V3 = Eigen::Vector3d;
 
-V3 Corner(const mesh::TriangleMesh& m, uint32_t v) {
+V3 Corner(const TriangleMesh& m, uint32_t v) {
   return V3(m.vertices[v][0], m.vertices[v][1], m.vertices[v][2]);
 }
 
@@ -32,10 +32,10 @@ void MakeDeterministic(V3* axis) {
 
 }  // namespace
 
-absl::StatusOr<PrincipalFrame> SurfacePrincipalFrame(const mesh::TriangleMesh& mesh) {
+absl::StatusOr<PrincipalFrame> SurfacePrincipalFrame(const TriangleMesh& mesh, AxisSigns signs) {
   double area = 0;
   V3 first = V3::Zero();
-  for (const mesh::Face& f : mesh.faces) {
+  for (const Face& f : mesh.faces) {
     const V3 a = Corner(mesh, f[0]), b = Corner(mesh, f[1]), c = Corner(mesh, f[2]);
     const double t = 0.5 * (b - a).cross(c - a).norm();
     area += t;
@@ -46,7 +46,7 @@ absl::StatusOr<PrincipalFrame> SurfacePrincipalFrame(const mesh::TriangleMesh& m
   }
   const V3 centroid = first / area;
   Eigen::Matrix3d second = Eigen::Matrix3d::Zero();
-  for (const mesh::Face& f : mesh.faces) {
+  for (const Face& f : mesh.faces) {
     const V3 a = Corner(mesh, f[0]) - centroid, b = Corner(mesh, f[1]) - centroid,
              c = Corner(mesh, f[2]) - centroid;
     const double t = 0.5 * (b - a).cross(c - a).norm();
@@ -63,6 +63,30 @@ absl::StatusOr<PrincipalFrame> SurfacePrincipalFrame(const mesh::TriangleMesh& m
   V3 e1 = eig.eigenvectors().col(2), e2 = eig.eigenvectors().col(1);
   MakeDeterministic(&e1);
   MakeDeterministic(&e2);
+  if (signs == AxisSigns::kSkewness) {
+    // Third moments along e1, e2 (exact for a triangle would need cubic terms; the
+    // area-weighted corners and centre are enough to pick a sign): flip an axis whose
+    // skewness is clearly negative.
+    double m3[2] = {0, 0}, m2[2] = {0, 0};
+    for (const Face& f : mesh.faces) {
+      const V3 a = Corner(mesh, f[0]) - centroid, b = Corner(mesh, f[1]) - centroid,
+               c = Corner(mesh, f[2]) - centroid;
+      const double t = 0.5 * (b - a).cross(c - a).norm();
+      const V3 s = (a + b + c) / 3.0;
+      for (const V3* p : {&a, &b, &c, &s}) {
+        const double x[2] = {p->dot(e1), p->dot(e2)};
+        for (int k = 0; k < 2; ++k) {
+          m3[k] += t * x[k] * x[k] * x[k];
+          m2[k] += t * x[k] * x[k];
+        }
+      }
+    }
+    V3* axis[2] = {&e1, &e2};
+    for (int k = 0; k < 2; ++k) {
+      const double scale = m2[k] > 0 ? std::pow(m2[k] / (4 * area), 1.5) * (4 * area) : 0.0;
+      if (m3[k] < -1e-3 * scale) *axis[k] = -*axis[k];
+    }
+  }
   const V3 e3 = e1.cross(e2).normalized();  // right-handed, so a rotation
   PrincipalFrame out;
   for (int j = 0; j < 3; ++j) {
@@ -84,4 +108,4 @@ double SmallestRelativeGap(const PrincipalFrame& frame) {
   return gap;
 }
 
-}  // namespace lightbone::lfd
+}  // namespace lightbone::mesh
