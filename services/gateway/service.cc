@@ -8,6 +8,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "absl/time/clock.h"
+#include "common/lfd/layout.h"
 #include "common/service/grpc_status.h"
 #include "common/service/server.h"
 #include "common/service/status_macros.h"
@@ -87,18 +88,28 @@ absl::Status GatewayServiceImpl::DoIngest(absl::Time deadline, const v1::IngestR
   const uint32_t owner = Owner(id);
   ShardClient* shard = shards_[owner].get();
 
-  // Refuse a duplicate before paying for its extraction (the shard's Put re-checks).
+  // Refuse a duplicate before paying for its extraction (the shard's Put re-checks). A
+  // stored model whose descriptor is of another version is no duplicate: no shard can
+  // index it (they skip it at start-up), so it is described again and replaced; this is
+  // how a catalogue moves to a new descriptor version.
+  bool replace_stale = false;
   if (!request.overwrite()) {
     v1::GetRequest get;
     get.set_id(id);
+    get.set_want_descriptor(true);
     auto existing = CallOne<v1::GetResponse>([&](Done<v1::GetResponse> done) {
       shard->Get(get, ShardDeadline(deadline, options_.shard_timeout), std::move(done));
     });
     if (existing.ok()) {
-      return absl::AlreadyExistsError(absl::StrCat(
-          "model '", id, "' already exists on ", ShardName(owner), "; set overwrite to replace it"));
+      if (existing->lfd().version() == lfd::kDescriptorVersion) {
+        return absl::AlreadyExistsError(absl::StrCat("model '", id, "' already exists on ",
+                                                     ShardName(owner),
+                                                     "; set overwrite to replace it"));
+      }
+      replace_stale = true;
+    } else if (!absl::IsNotFound(existing.status())) {
+      return AboutShard(owner, existing.status());
     }
-    if (!absl::IsNotFound(existing.status())) return AboutShard(owner, existing.status());
   }
 
   v1::ExtractRequest extract;
@@ -125,7 +136,7 @@ absl::Status GatewayServiceImpl::DoIngest(absl::Time deadline, const v1::IngestR
   put.set_original(request.mesh().data());
   *put.mutable_lfd() = std::move(*described.mutable_lfd());
   put.set_thumbnail_png(std::move(*described.mutable_thumbnail_png()));
-  put.set_overwrite(request.overwrite());
+  put.set_overwrite(request.overwrite() || replace_stale);
 
   const absl::Time store_start = absl::Now();
   auto stored = CallOne<v1::PutResponse>([&](Done<v1::PutResponse> done) {

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "common/lfd/layout.h"
 #include "common/mesh/mesh.h"
 #include "common/mesh/mesh_io.h"
 #include "common/service/server.h"
@@ -387,6 +388,52 @@ TEST_F(ClusterTest, DuplicateOverwriteAndDelete) {
   v1::SearchResponse found;
   ASSERT_TRUE(Search(search, &found).ok());
   for (const v1::Hit& hit : found.hits()) EXPECT_NE(hit.id(), "cube-copy");
+}
+
+// A model stored with a descriptor of an older version (as a catalogue written before a
+// descriptor change): no shard indexes it, so ingesting it again without overwrite is no
+// duplicate: it is described anew, replaced, and found; then it is a duplicate again.
+TEST_F(ClusterTest, StaleDescriptorVersionIsReplacedWithoutOverwrite) {
+  const std::string id = "stale-cube";
+  const uint32_t owner = ShardForId(id, kShards);
+  index::ModelRecord stale;
+  stale.id = id;
+  v1::ModelMeta meta;
+  meta.set_id(id);
+  stale.meta = meta.SerializeAsString();
+  stale.descriptor.assign(lfd::kDescriptorBytes, '\0');
+  stale.descriptor_version = lfd::kDescriptorVersion - 1;
+  ASSERT_TRUE(cluster->shards[owner].state->store->Put(stale, false, nullptr).ok());
+
+  v1::IngestRequest request;
+  request.mutable_mesh()->set_data(ReadFile(testing::CgalMesh("cube.off")));
+  request.mutable_mesh()->set_filename("cube.off");
+  request.set_id(id);
+  v1::IngestResponse response;
+  {
+    grpc::ClientContext ctx;
+    const grpc::Status status = cluster->stub->Ingest(&ctx, request, &response);
+    ASSERT_TRUE(status.ok()) << status.error_message();
+    EXPECT_TRUE(response.replaced());
+  }
+  v1::SearchRequest search;
+  search.set_model_id("cube");
+  search.set_k(50);
+  v1::SearchResponse found;
+  ASSERT_TRUE(Search(search, &found).ok());
+  bool hit = false;
+  for (const v1::Hit& h : found.hits()) hit = hit || h.id() == id;
+  EXPECT_TRUE(hit) << "the re-described model is indexed";
+  {
+    grpc::ClientContext ctx;
+    EXPECT_EQ(cluster->stub->Ingest(&ctx, request, &response).error_code(),
+              grpc::StatusCode::ALREADY_EXISTS);
+  }
+  v1::DeleteModelRequest del;
+  del.set_id(id);
+  v1::DeleteModelResponse deleted;
+  grpc::ClientContext ctx;
+  EXPECT_TRUE(cluster->stub->Delete(&ctx, del, &deleted).ok());
 }
 
 TEST_F(ClusterTest, BadInputsNameTheProblem) {
