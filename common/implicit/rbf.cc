@@ -64,6 +64,31 @@ Kernel MakeKernel(RbfBasis basis, double c) {
   return k;
 }
 
+// The IMQ sum of d_j (|x - c_j|^2 + c^2)^-1/2 over n centres and its gradient (when
+// `grad`), scalar; it adds to *f and *g. Also the tail of the AVX2 loop below.
+void AddImqScalar(double c2, const double* cx, const double* cy, const double* cz,
+                  const double* d, size_t n, const Vector3d& x, bool grad, double* f,
+                  double g[3]) {
+  const double px = x.x(), py = x.y(), pz = x.z();
+  if (!grad) {
+    for (size_t j = 0; j < n; ++j) {
+      const double dx = px - cx[j], dy = py - cy[j], dz = pz - cz[j];
+      *f += d[j] / std::sqrt(dx * dx + dy * dy + dz * dz + c2);
+    }
+    return;
+  }
+  for (size_t j = 0; j < n; ++j) {
+    const double dx = px - cx[j], dy = py - cy[j], dz = pz - cz[j];
+    const double inv = 1.0 / std::sqrt(dx * dx + dy * dy + dz * dz + c2);
+    const double w = d[j] * inv;
+    const double gw = -w * inv * inv;
+    *f += w;
+    g[0] += gw * dx;
+    g[1] += gw * dy;
+    g[2] += gw * dz;
+  }
+}
+
 // The IMQ sums with AVX2 + FMA, four centres per step (exact sqrt and division, so the
 // results differ from the scalar loop only by summation order). The scalar loops below
 // cannot vectorize their reductions without -ffast-math, and the IMQ sum is the hot loop
@@ -96,19 +121,10 @@ __attribute__((target("avx2,fma"))) double SumImqAvx2(double c2, const double* c
       gz = _mm256_fnmadd_pd(g, dz, gz);
     }
   }
-  double fs = HorizontalSum(f), gxs = HorizontalSum(gx), gys = HorizontalSum(gy),
-         gzs = HorizontalSum(gz);
-  for (; j < n; ++j) {
-    const double dx = x.x() - cx[j], dy = x.y() - cy[j], dz = x.z() - cz[j];
-    const double inv = 1.0 / std::sqrt(dx * dx + dy * dy + dz * dz + c2);
-    const double w = d[j] * inv;
-    const double g = -w * inv * inv;
-    fs += w;
-    gxs += g * dx;
-    gys += g * dy;
-    gzs += g * dz;
-  }
-  if (grad != nullptr) *grad = Vector3d(gxs, gys, gzs);
+  double fs = HorizontalSum(f);
+  double gs[3] = {HorizontalSum(gx), HorizontalSum(gy), HorizontalSum(gz)};
+  AddImqScalar(c2, cx + j, cy + j, cz + j, d + j, n - j, x, grad != nullptr, &fs, gs);
+  if (grad != nullptr) *grad = Vector3d(gs[0], gs[1], gs[2]);
   return fs;
 }
 
@@ -142,23 +158,9 @@ double SumKernels(const Kernel& k, const double* cx, const double* cy, const dou
     case RbfBasis::kInverseMultiquadric: {
       const double c2 = k.c2;
       if (CpuHasAvx2Fma()) return SumImqAvx2(c2, cx, cy, cz, d, n, x, grad);
-      if (grad == nullptr) {
-        for (size_t j = 0; j < n; ++j) {
-          const double dx = px - cx[j], dy = py - cy[j], dz = pz - cz[j];
-          f += d[j] / std::sqrt(dx * dx + dy * dy + dz * dz + c2);
-        }
-      } else {
-        for (size_t j = 0; j < n; ++j) {
-          const double dx = px - cx[j], dy = py - cy[j], dz = pz - cz[j];
-          const double inv = 1.0 / std::sqrt(dx * dx + dy * dy + dz * dz + c2);
-          const double w = d[j] * inv;
-          const double g = -w * inv * inv;
-          f += w;
-          gx += g * dx;
-          gy += g * dy;
-          gz += g * dz;
-        }
-      }
+      double g[3] = {0, 0, 0};
+      AddImqScalar(c2, cx, cy, cz, d, n, x, grad != nullptr, &f, g);
+      gx = g[0], gy = g[1], gz = g[2];
       break;
     }
     case RbfBasis::kGaussian: {

@@ -2,6 +2,8 @@
 // rotation, covariant under similarity transforms, independent of the tessellation.
 #include "common/mesh/principal_frame.h"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <random>
 #include <string>
@@ -60,6 +62,25 @@ mesh::TriangleMesh Subdivided(const mesh::TriangleMesh& m) {
   return out;
 }
 
+// Whether variance i is at least 5 % from its neighbours (its axis is then well defined).
+bool Separated(const PrincipalFrame& f, int i) {
+  const double lo = i > 0 ? (f.variances[i - 1] - f.variances[i]) / f.variances[i - 1] : 1;
+  const double hi = i < 2 ? (f.variances[i] - f.variances[i + 1]) / f.variances[i] : 1;
+  return std::min(lo, hi) >= 0.05;
+}
+
+// Axis i of `f` turned by the row-major rotation q, dotted with axis i of `g`.
+double RotatedAxisDot(const PrincipalFrame& f, const PrincipalFrame& g,
+                      const std::array<double, 9>& q, int i) {
+  double dot = 0;
+  for (int r = 0; r < 3; ++r) {
+    double qa = 0;
+    for (int k = 0; k < 3; ++k) qa += q[3 * r + k] * f.rotation[3 * i + k];
+    dot += qa * g.rotation[3 * i + r];
+  }
+  return dot;
+}
+
 TEST(SurfacePrincipalFrame, ProperRotationSortedVariances) {
   for (const std::string name : {"pig.off", "elephant.off", "cube.off", "bunny00.off"}) {
     auto f = SurfacePrincipalFrame(Load(name));
@@ -113,17 +134,9 @@ TEST(SurfacePrincipalFrame, CovariantUnderSimilarity) {
         EXPECT_NEAR(g->centroid[i], moved, 1e-4 * (std::abs(moved) + s)) << name;
       }
       for (int i = 0; i < 3; ++i) {
-        const double lo = i > 0 ? (f->variances[i - 1] - f->variances[i]) / f->variances[i - 1] : 1;
-        const double hi = i < 2 ? (f->variances[i] - f->variances[i + 1]) / f->variances[i] : 1;
-        if (std::min(lo, hi) < 0.05) continue;
-        // Axis i of the original, rotated by q, against axis i of the posed copy.
-        double dot = 0;
-        for (int r = 0; r < 3; ++r) {
-          double qa = 0;
-          for (int k = 0; k < 3; ++k) qa += q[3 * r + k] * f->rotation[3 * i + k];
-          dot += qa * g->rotation[3 * i + r];
-        }
-        EXPECT_GT(std::abs(dot), 0.999) << name << " seed " << seed << " axis " << i;
+        if (!Separated(*f, i)) continue;
+        EXPECT_GT(std::abs(RotatedAxisDot(*f, *g, q, i)), 0.999)
+            << name << " seed " << seed << " axis " << i;
       }
     }
   }
@@ -144,16 +157,9 @@ TEST(SurfacePrincipalFrame, SkewnessSignsTurnWithTheModel) {
       auto g = SurfacePrincipalFrame(posed, AxisSigns::kSkewness);
       ASSERT_TRUE(g.ok()) << g.status();
       for (int i = 0; i < 3; ++i) {
-        const double lo = i > 0 ? (f->variances[i - 1] - f->variances[i]) / f->variances[i - 1] : 1;
-        const double hi = i < 2 ? (f->variances[i] - f->variances[i + 1]) / f->variances[i] : 1;
-        if (std::min(lo, hi) < 0.05) continue;
-        double dot = 0;
-        for (int r = 0; r < 3; ++r) {
-          double qa = 0;
-          for (int k = 0; k < 3; ++k) qa += q[3 * r + k] * f->rotation[3 * i + k];
-          dot += qa * g->rotation[3 * i + r];
-        }
-        EXPECT_GT(dot, 0.999) << name << " seed " << seed << " axis " << i;  // same sign
+        if (!Separated(*f, i)) continue;
+        EXPECT_GT(RotatedAxisDot(*f, *g, q, i), 0.999)  // same sign
+            << name << " seed " << seed << " axis " << i;
       }
     }
   }

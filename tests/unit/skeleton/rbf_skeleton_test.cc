@@ -19,6 +19,19 @@ SkeletonQuality Evaluate(const mesh::TriangleMesh& m, const Skeleton& s) {
   return q.ok() ? *q : SkeletonQuality{};
 }
 
+// A skeleton of a RandomSimilarity copy in the original's frame: p = R^T (p' - t) / scale.
+Skeleton MapBack(const Skeleton& in, const mesh::SimilarityParams& p) {
+  Eigen::Matrix3d r;
+  for (int i = 0; i < 9; ++i) r(i / 3, i % 3) = p.rotation[i];
+  const Eigen::Vector3d t(p.translation[0], p.translation[1], p.translation[2]);
+  auto back = [&](const Eigen::Vector3d& x) { return Eigen::Vector3d(r.transpose() * (x - t) / p.scale); };
+  Skeleton out = in;
+  for (SkeletonNode& n : out.nodes) n.position = back(n.position);
+  for (SkeletonEdge& e : out.edges)
+    for (Eigen::Vector3d& x : e.polyline) x = back(x);
+  return out;
+}
+
 TEST(RbfSkeleton, CylinderSkeletonIsItsAxis) {
   const mesh::TriangleMesh cyl = testing::Cylinder(0.2f, 2.0f);
   RbfSkeletonStats st;
@@ -140,15 +153,7 @@ TEST(RbfSkeleton, InvariantUnderRandomSimilarity) {
     ASSERT_TRUE(moved.ok());
     auto s = ExtractRbfSkeleton(*moved, RbfSkeletonOptions{});
     ASSERT_TRUE(s.ok()) << s.status();
-    // Map back: p = R^T (p' - t) / scale.
-    Eigen::Matrix3d r;
-    for (int i = 0; i < 9; ++i) r(i / 3, i % 3) = p.rotation[i];
-    const Eigen::Vector3d t(p.translation[0], p.translation[1], p.translation[2]);
-    auto back = [&](const Eigen::Vector3d& x) { return Eigen::Vector3d(r.transpose() * (x - t) / p.scale); };
-    Skeleton mapped = *s;
-    for (SkeletonNode& n : mapped.nodes) n.position = back(n.position);
-    for (SkeletonEdge& e : mapped.edges)
-      for (Eigen::Vector3d& x : e.polyline) x = back(x);
+    const Skeleton mapped = MapBack(*s, p);
     double worst = 0;
     const double mean = SkeletonDistance(*base, mapped, diag, 0.002, &worst);
     EXPECT_LT(mean, 0.01) << "seed " << seed;
@@ -179,14 +184,7 @@ TEST(RbfSkeleton, PrincipalFrameMakesItRotationInvariant) {
     ASSERT_TRUE(moved.ok());
     auto s = ExtractRbfSkeleton(*moved, o);
     ASSERT_TRUE(s.ok()) << s.status();
-    Eigen::Matrix3d r;
-    for (int i = 0; i < 9; ++i) r(i / 3, i % 3) = p.rotation[i];
-    const Eigen::Vector3d t(p.translation[0], p.translation[1], p.translation[2]);
-    auto back = [&](const Eigen::Vector3d& x) { return Eigen::Vector3d(r.transpose() * (x - t) / p.scale); };
-    Skeleton mapped = *s;
-    for (SkeletonNode& n : mapped.nodes) n.position = back(n.position);
-    for (SkeletonEdge& e : mapped.edges)
-      for (Eigen::Vector3d& x : e.polyline) x = back(x);
+    const Skeleton mapped = MapBack(*s, p);
     double worst = 0;
     const double mean = SkeletonDistance(*base, mapped, diag, 0.002, &worst);
     EXPECT_LT(mean, 0.003) << "seed " << seed;
