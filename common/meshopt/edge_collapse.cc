@@ -1,10 +1,13 @@
 #include "common/meshopt/edge_collapse.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <memory>
 #include <string>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -137,7 +140,8 @@ absl::Status EdgeCollapser::Init(const mesh::TriangleMesh& mesh, const CollapseO
   // Edges: counted per vertex from its faces. Boundary edge = 1 face, non-manifold = 3+.
   std::vector<uint32_t> slot(n, 0);
   std::vector<std::pair<uint32_t, uint32_t>> local;  // (neighbour, faces on the edge)
-  BigVector<std::pair<uint32_t, uint32_t>> edges;
+  BigVector<std::pair<uint32_t, uint32_t>>& edges = edges_;
+  edges.clear();
   edges.reserve(faces_.size() * 3 / 2 + 16);
   for (uint32_t v = 0; v < n; ++v) {
     if (!vert_[v].alive) continue;
@@ -197,32 +201,56 @@ absl::Status EdgeCollapser::Init(const mesh::TriangleMesh& mesh, const CollapseO
     }
   }
 
-  buckets_.assign(size_t{1} << (32 - kBucketShift), {});
-  current_bucket_ = 0;
+  return absl::OkStatus();
+}
+
+template <class Keep>
+void EdgeCollapser::Fill(Worker* w, const BigVector<std::pair<uint32_t, uint32_t>>& edges,
+                         Keep keep) {
+  w->buckets.assign(kBuckets, {});
+  w->current = 0;
   // The first entries, placed bucket by bucket (sized once, no regrowth).
   BigVector<Entry> first;
   first.reserve(edges.size());
-  std::vector<uint32_t> count(buckets_.size(), 0);
+  std::vector<uint32_t> count(kBuckets, 0);
   for (const auto& [a, b] : edges) {
+    if (!keep(a, b)) continue;
     uint32_t u, v;
     Vec3d p;
     double cost;
     if (!Plan(a, b, &u, &v, &p, &cost)) continue;
     const Entry e{static_cast<float>(std::max(cost, 0.0)), a, b, stamp_[a] + stamp_[b]};
-    ++count[BucketOf(e)];
+    ++count[BucketOf(*w, e)];
     first.push_back(e);
   }
-  for (size_t i = 0; i < buckets_.size(); ++i) {
-    if (count[i] > 0) buckets_[i].reserve(count[i] + count[i] / 2);
+  for (size_t i = 0; i < kBuckets; ++i) {
+    if (count[i] > 0) w->buckets[i].reserve(count[i] + count[i] / 2);
   }
-  for (const Entry& e : first) buckets_[BucketOf(e)].push_back(e);
-  return absl::OkStatus();
+  for (const Entry& e : first) Enqueue(w, e);
+}
+
+EdgeCollapser::BigVector<std::pair<uint32_t, uint32_t>> EdgeCollapser::LiveEdges() {
+  BigVector<std::pair<uint32_t, uint32_t>> edges;
+  edges.reserve(live_faces_ * 3 / 2 + 16);
+  for (uint32_t v = 0; v < vert_.size(); ++v) {
+    if (!vert_[v].alive) continue;
+    ++tag_;
+    for (uint32_t c = vert_[v].head; c != kNone; c = faces_[c / 3].next[c % 3]) {
+      for (uint32_t w : faces_[c / 3].v) {
+        if (w <= v || mark_[w] == tag_) continue;
+        mark_[w] = tag_;
+        edges.push_back({v, w});
+      }
+    }
+  }
+  return edges;
 }
 
 bool EdgeCollapser::Plan(uint32_t a, uint32_t b, uint32_t* removed, uint32_t* kept,
                          Vec3d* position, double* cost) const {
   const Vertex& va = vert_[a];
   const Vertex& vb = vert_[b];
+  if (va.frozen | vb.frozen) return false;
   const bool la = va.locked, lb = vb.locked;
   if (la && lb) return false;
   const Quadric q = va.q + vb.q;
@@ -270,52 +298,64 @@ bool EdgeCollapser::Plan(uint32_t a, uint32_t b, uint32_t* removed, uint32_t* ke
   return true;
 }
 
-size_t EdgeCollapser::BucketOf(const Entry& e) const {
+size_t EdgeCollapser::BucketOf(const Worker& w, const Entry& e) {
   uint32_t bits;
   std::memcpy(&bits, &e.cost, 4);
-  return std::max<size_t>(bits >> kBucketShift, current_bucket_);
+  return std::max<size_t>(bits >> kBucketShift, w.current);
 }
 
-void EdgeCollapser::Enqueue(const Entry& e) { buckets_[BucketOf(e)].push_back(e); }
-
-bool EdgeCollapser::Dequeue(Entry* e) {
-  while (current_bucket_ < buckets_.size() && buckets_[current_bucket_].empty()) {
-    std::vector<Entry>().swap(buckets_[current_bucket_]);  // drained for good: free it
-    ++current_bucket_;
+bool EdgeCollapser::Dequeue(Worker* w, Entry* e) {
+  while (w->current < kBuckets && w->buckets[w->current].empty()) {
+    std::vector<Entry>().swap(w->buckets[w->current]);  // drained for good: free it
+    ++w->current;
   }
-  if (current_bucket_ == buckets_.size()) return false;
-  std::vector<Entry>& bucket = buckets_[current_bucket_];
+  if (w->current == kBuckets) return false;
+  PopBack(&w->buckets[w->current], e);
+  return true;
+}
+
+void EdgeCollapser::PopBack(std::vector<Entry>* bucket_ptr, Entry* e) const {
+  std::vector<Entry>& bucket = *bucket_ptr;
   *e = bucket.back();
   bucket.pop_back();
   // Entries leave a bucket from its back: warm the caches for those a few pops ahead (the
   // collapses jump across the mesh in cost order, so most of their time is memory
-  // latency): first the two vertex records, later, once those have arrived, the first
-  // face of each.
+  // latency). Nine in ten entries are stale by the time they leave (an endpoint changed
+  // since), so first the stamps that tell them apart, then, for current entries only, the
+  // two vertex records, and last, once those have arrived, the first face of each.
   const size_t size = bucket.size();
+  if (size >= kPrefetchStamp) {
+    const Entry& ahead = bucket[size - kPrefetchStamp];
+    __builtin_prefetch(&stamp_[ahead.a]);
+    __builtin_prefetch(&stamp_[ahead.b]);
+  }
   if (size >= kPrefetchFar) {
     const Entry& far = bucket[size - kPrefetchFar];
-    for (uint32_t w : {far.a, far.b}) {
-      const char* line = reinterpret_cast<const char*>(&vert_[w]);
-      __builtin_prefetch(line);
-      __builtin_prefetch(line + 64);
+    if (Current(far)) {
+      for (uint32_t w : {far.a, far.b}) {
+        const char* line = reinterpret_cast<const char*>(&vert_[w]);
+        __builtin_prefetch(line);
+        __builtin_prefetch(line + 64);
+      }
     }
   }
   if (size >= kPrefetchNear) {
     const Entry& near = bucket[size - kPrefetchNear];
-    for (uint32_t w : {near.a, near.b}) {
-      const uint32_t c = vert_[w].head;
-      if (c != kNone) __builtin_prefetch(&faces_[c / 3]);
+    if (Current(near)) {
+      for (uint32_t w : {near.a, near.b}) {
+        const uint32_t c = vert_[w].head;
+        if (c != kNone) __builtin_prefetch(&faces_[c / 3]);
+      }
     }
   }
-  return true;
 }
 
-void EdgeCollapser::Push(uint32_t a, uint32_t b) {
+void EdgeCollapser::Push(Worker* w, uint32_t a, uint32_t b) {
   uint32_t u, v;
   Vec3d p;
   double cost;
   if (!Plan(a, b, &u, &v, &p, &cost)) return;
-  Enqueue({static_cast<float>(std::max(cost, 0.0)), a, b, stamp_[a] + stamp_[b]});
+  Enqueue(w, {static_cast<float>(std::max(cost, 0.0)), a, b, stamp_[a] + stamp_[b]});
 }
 
 void EdgeCollapser::Unlink(uint32_t w, uint32_t f) {
@@ -331,8 +371,9 @@ void EdgeCollapser::Unlink(uint32_t w, uint32_t f) {
   }
 }
 
-bool EdgeCollapser::Collapse(uint32_t u, uint32_t v, const Vec3d& p, const Hook& hook,
-                             CollapseStats* stats) {
+bool EdgeCollapser::Collapse(Worker* wk, uint32_t u, uint32_t v, const Vec3d& p,
+                             const Hook& hook) {
+  CollapseStats* stats = &wk->stats;
   // Apexes of the faces on edge u-v.
   uint32_t opp[2], gone[2];
   int nopp = 0;
@@ -368,10 +409,10 @@ bool EdgeCollapser::Collapse(uint32_t u, uint32_t v, const Vec3d& p, const Hook&
   }
   // Link condition. (The ring's vertex records are fetched here: the flip test reads
   // their positions and the re-queueing their quadrics.)
-  ++tag_;
+  ++wk->tag;
   for (uint32_t c = vv.head; c != kNone; c = faces_[c / 3].next[c % 3]) {
     for (uint32_t w : faces_[c / 3].v) {
-      mark_[w] = tag_;
+      mark_[w] = wk->tag;
       const char* line = reinterpret_cast<const char*>(&vert_[w]);
       __builtin_prefetch(line);
       __builtin_prefetch(line + 64);
@@ -381,7 +422,7 @@ bool EdgeCollapser::Collapse(uint32_t u, uint32_t v, const Vec3d& p, const Hook&
     const mesh::Face& f = faces_[c / 3].v;
     if (Has(f, v)) continue;
     for (uint32_t w : f) {
-      if (w == u || mark_[w] != tag_) continue;
+      if (w == u || mark_[w] != wk->tag) continue;
       if (w == opp[0] || (nopp == 2 && w == opp[1])) continue;
       ++stats->rejected_topology;
       return false;
@@ -412,7 +453,7 @@ bool EdgeCollapser::Collapse(uint32_t u, uint32_t v, const Vec3d& p, const Hook&
   // whole), u's other corners move to v.
   for (int i = 0; i < nopp; ++i) {
     dead_[gone[i]] = 1;
-    --live_faces_;
+    ++wk->removed;
     Unlink(v, gone[i]);
     Unlink(opp[i], gone[i]);
   }
@@ -438,43 +479,236 @@ bool EdgeCollapser::Collapse(uint32_t u, uint32_t v, const Vec3d& p, const Hook&
   ++stamp_[v];
   ++stats->collapses;
   // Every edge around v has a new cost: queue them again (older entries are now stale).
-  ++tag_;
-  mark_[v] = tag_;
+  ++wk->tag;
+  mark_[v] = wk->tag;
   for (uint32_t c = vv.head; c != kNone; c = faces_[c / 3].next[c % 3]) {
     for (uint32_t w : faces_[c / 3].v) {
-      if (mark_[w] == tag_) continue;
-      mark_[w] = tag_;
-      Push(v, w);
+      if (mark_[w] == wk->tag) continue;
+      mark_[w] = wk->tag;
+      Push(wk, v, w);
     }
   }
   return true;
 }
 
+void EdgeCollapser::Process(Worker* w, const Entry& e, double max_error, const Hook& hook) {
+  if (!Current(e)) return;  // an endpoint went or changed since: a newer entry exists
+  uint32_t u, v;
+  Vec3d p;
+  double cost;
+  if (!Plan(e.a, e.b, &u, &v, &p, &cost)) return;
+  const Quadric q = vert_[u].q + vert_[v].q;
+  const double err = q.weight > 0 ? std::sqrt(std::max(cost, 0.0) / q.weight) : 0.0;
+  if (max_error > 0 && err > max_error) return;
+  if (Collapse(w, u, v, p, hook)) w->stats.max_error = std::max(w->stats.max_error, err);
+}
+
+namespace {
+
+void Merge(const CollapseStats& from, CollapseStats* into) {
+  into->collapses += from.collapses;
+  into->rejected_topology += from.rejected_topology;
+  into->rejected_flip += from.rejected_flip;
+  into->max_error = std::max(into->max_error, from.max_error);
+}
+
+}  // namespace
+
 absl::Status EdgeCollapser::Run(size_t target_faces, double max_error, const ProgressFn& progress,
                                 const Hook& hook, CollapseStats* stats, const char* stage) {
   const size_t start = live_faces_;
+  const int threads = static_cast<int>(std::min<size_t>(
+      {static_cast<size_t>(std::max(options_.threads, 1)), size_t{255},
+       std::max<size_t>(1, live_faces_ / std::max<size_t>(1, options_.min_faces_per_thread))}));
+  bool fresh = true;  // no collapse done yet: Init()'s edge list is current
+  if (!hook && threads > 1 && live_faces_ > target_faces) {
+    absl::Status s = RunSlabs(threads, start, target_faces, max_error, progress, stage, stats);
+    if (!s.ok()) return s;
+    stats->threads = threads;
+    fresh = live_faces_ == start;
+  }
+  Worker w;
+  w.tag = tag_;
+  if (fresh) {
+    Fill(&w, edges_, [](uint32_t, uint32_t) { return true; });
+  } else {
+    Fill(&w, LiveEdges(), [](uint32_t, uint32_t) { return true; });
+  }
+  BigVector<std::pair<uint32_t, uint32_t>>().swap(edges_);
+  absl::Status s = RunSerial(&w, start, target_faces, max_error, progress, hook, stage);
+  tag_ = w.tag;
+  live_faces_ -= w.removed;
+  Merge(w.stats, stats);
+  stats->reached_target = live_faces_ <= target_faces;
+  return s;
+}
+
+absl::Status EdgeCollapser::RunSerial(Worker* w, size_t start, size_t target_faces,
+                                      double max_error, const ProgressFn& progress,
+                                      const Hook& hook, const char* stage) {
   size_t steps = 0;
   Entry e;
-  while (live_faces_ > target_faces) {
+  while (live_faces_ - w->removed > target_faces) {
     if ((++steps & 8191) == 0 && progress) {
       const double total = static_cast<double>(start - std::min(start, target_faces));
-      const double frac = total > 0 ? static_cast<double>(start - live_faces_) / total : 1.0;
-      absl::Status s = ReportProgress(progress, std::min(1.0, frac), stage);
+      const double done = static_cast<double>(start - (live_faces_ - w->removed));
+      absl::Status s = ReportProgress(progress, total > 0 ? std::min(1.0, done / total) : 1.0,
+                                      stage);
       if (!s.ok()) return s;
     }
-    if (!Dequeue(&e)) break;
-    if (!Current(e)) continue;  // an endpoint went or changed since: a newer entry exists
-    uint32_t u, v;
-    Vec3d p;
-    double cost;
-    if (!Plan(e.a, e.b, &u, &v, &p, &cost)) continue;
-    const Quadric q = vert_[u].q + vert_[v].q;
-    const double err = q.weight > 0 ? std::sqrt(std::max(cost, 0.0) / q.weight) : 0.0;
-    if (max_error > 0 && err > max_error) continue;
-    if (Collapse(u, v, p, hook, stats)) stats->max_error = std::max(stats->max_error, err);
+    if (!Dequeue(w, &e)) break;
+    Process(w, e, max_error, hook);
   }
-  stats->reached_target = live_faces_ <= target_faces;
   return absl::OkStatus();
+}
+
+absl::Status EdgeCollapser::RunSlabs(int threads, size_t start, size_t target_faces,
+                                     double max_error, const ProgressFn& progress,
+                                     const char* stage, CollapseStats* stats) {
+  const uint32_t n = static_cast<uint32_t>(vert_.size());
+  // Slabs across the longest axis of the box, with equal numbers of vertices: flat cuts,
+  // so the strip along them is short.
+  double lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
+  bool any = false;
+  for (uint32_t v = 0; v < n; ++v) {
+    if (!vert_[v].alive) continue;
+    for (int d = 0; d < 3; ++d) {
+      const double x = vert_[v].p[d];
+      if (!any || x < lo[d]) lo[d] = x;
+      if (!any || x > hi[d]) hi[d] = x;
+    }
+    any = true;
+  }
+  int axis = 0;
+  for (int d = 1; d < 3; ++d) {
+    if (hi[d] - lo[d] > hi[axis] - lo[axis]) axis = d;
+  }
+  std::vector<double> coord;
+  coord.reserve(n);
+  for (uint32_t v = 0; v < n; ++v) {
+    if (vert_[v].alive) coord.push_back(vert_[v].p[axis]);
+  }
+  std::vector<double> cuts;
+  for (int t = 1; t < threads; ++t) {
+    auto at = coord.begin() + static_cast<std::ptrdiff_t>(coord.size() * t / threads);
+    std::nth_element(coord.begin(), at, coord.end());
+    cuts.push_back(*at);
+  }
+  std::vector<uint8_t> owner(n, 0);
+  for (uint32_t v = 0; v < n; ++v) {
+    owner[v] = static_cast<uint8_t>(std::upper_bound(cuts.begin(), cuts.end(), vert_[v].p[axis]) -
+                                    cuts.begin());
+  }
+  // A vertex sharing a face with another slab's vertex is frozen: then a collapse on a
+  // slab (both endpoints unfrozen) reads and writes vertices and faces of that slab only.
+  for (uint32_t f = 0; f < faces_.size(); ++f) {
+    if (dead_[f]) continue;
+    const mesh::Face& t = faces_[f].v;
+    if (owner[t[0]] != owner[t[1]] || owner[t[0]] != owner[t[2]]) {
+      for (uint32_t v : t) vert_[v].frozen = 1;
+    }
+  }
+  size_t strip = 0;  // faces touching a frozen vertex
+  for (uint32_t f = 0; f < faces_.size(); ++f) {
+    if (dead_[f]) continue;
+    const mesh::Face& t = faces_[f].v;
+    if (vert_[t[0]].frozen | vert_[t[1]].frozen | vert_[t[2]].frozen) ++strip;
+  }
+  auto thaw = [&] {
+    for (Vertex& v : vert_) v.frozen = 0;
+  };
+  // The slabs stop once they have removed their share of the faces: the strip's share
+  // (twice it, for the collapses its frozen vertices delay around it) is left to the
+  // serial phase.
+  size_t budget = std::numeric_limits<size_t>::max();
+  if (target_faces > 0) {
+    const size_t remove = live_faces_ - target_faces;
+    const double ratio = static_cast<double>(remove) / static_cast<double>(live_faces_);
+    const size_t reserve = static_cast<size_t>(2.0 * ratio * static_cast<double>(strip));
+    if (reserve >= remove) {
+      thaw();
+      return absl::OkStatus();
+    }
+    budget = remove - reserve;
+  }
+  // The threads advance bucket by bucket in lockstep (each drains its own part of the
+  // lowest non-empty bucket of any thread, then all meet), so every slab is simplified to
+  // the same error level, as by one greedy queue, and the result does not depend on how
+  // the threads are scheduled. Per round each thread publishes its next bucket, the faces
+  // it removed and (thread 0) whether progress asked to stop; double-buffered, so a thread
+  // entering the next round does not overwrite what a slower one still reads.
+  struct alignas(64) Slot {
+    size_t next = 0;
+    size_t removed = 0;
+    bool cancel = false;
+  };
+  std::vector<Slot> slots(2 * static_cast<size_t>(threads));
+  std::atomic<int> arrived{0};
+  std::atomic<uint64_t> generation{0};
+  auto meet = [&] {
+    const uint64_t gen = generation.load(std::memory_order_acquire);
+    if (arrived.fetch_add(1, std::memory_order_acq_rel) + 1 == threads) {
+      arrived.store(0, std::memory_order_relaxed);
+      generation.store(gen + 1, std::memory_order_release);
+      return;
+    }
+    for (int spin = 0; generation.load(std::memory_order_acquire) == gen; ++spin) {
+      if (spin > 256) std::this_thread::yield();
+    }
+  };
+  absl::Status status;  // written by thread 0 only
+  std::vector<Worker> workers(threads);
+  auto work = [&](int t) {
+    Worker& w = workers[t];
+    w.tag = tag_;
+    Fill(&w, edges_, [&](uint32_t a, uint32_t b) {
+      return owner[a] == t && !vert_[a].frozen && !vert_[b].frozen;
+    });
+    for (size_t round = 0;; ++round) {
+      while (w.current < kBuckets && w.buckets[w.current].empty()) {
+        std::vector<Entry>().swap(w.buckets[w.current]);
+        ++w.current;
+      }
+      Slot& mine = slots[(round & 1) * threads + t];
+      mine.next = w.current;
+      mine.removed = w.removed;
+      meet();
+      size_t bucket = kBuckets, removed = 0;
+      bool cancel = false;
+      for (int o = 0; o < threads; ++o) {
+        const Slot& s = slots[(round & 1) * threads + o];
+        bucket = std::min(bucket, s.next);
+        removed += s.removed;
+        cancel |= s.cancel;
+      }
+      if (bucket == kBuckets || removed >= budget || cancel) break;
+      if (t == 0 && progress && (round & 63) == 0) {
+        const double total = static_cast<double>(start - std::min(start, target_faces));
+        const double done = static_cast<double>(removed + start - live_faces_);
+        status = ReportProgress(progress, total > 0 ? std::min(1.0, done / total) : 1.0, stage);
+        slots[((round + 1) & 1) * threads].cancel = !status.ok();
+      }
+      if (w.current != bucket) continue;  // nothing of this thread's in that bucket
+      std::vector<Entry>* entries = &w.buckets[bucket];
+      while (!entries->empty()) {
+        Entry e;
+        PopBack(entries, &e);
+        Process(&w, e, max_error, {});
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  pool.reserve(threads - 1);
+  for (int t = 1; t < threads; ++t) pool.emplace_back(work, t);
+  work(0);
+  for (std::thread& th : pool) th.join();
+  for (Worker& w : workers) {
+    live_faces_ -= w.removed;
+    tag_ = std::max(tag_, w.tag);
+    Merge(w.stats, stats);
+  }
+  thaw();
+  return status;
 }
 
 mesh::TriangleMesh EdgeCollapser::Extract(std::vector<uint32_t>* old_to_new) const {

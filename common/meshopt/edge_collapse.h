@@ -49,6 +49,16 @@ struct CollapseOptions {
   bool keep_boundary = true;
   // Weight of each boundary constraint plane (a face's plane has weight 1).
   double boundary_weight = 10.0;
+  // Threads for Run() without a hook. With more than one, the mesh is cut into slabs of
+  // equal vertex counts; each thread collapses its slab's interior in cost order, the
+  // threads kept within a few percent of each other's current cost, and the strip along
+  // the cuts (frozen meanwhile) is simplified last, on one thread, with everything else.
+  // Collapses on the slabs never touch a common vertex, so the result is a valid greedy
+  // simplification; it differs from the one-thread result only near the cuts.
+  int threads = 1;
+  // Fewer threads when a thread would get fewer faces than this: below it the strip along
+  // the cuts and the start-up cost more than the threads save.
+  size_t min_faces_per_thread = 100000;
 };
 
 struct CollapseStats {
@@ -57,6 +67,7 @@ struct CollapseStats {
   size_t rejected_flip = 0;      // a face would turn over or degenerate
   double max_error = 0;          // largest sqrt(Q/weight) of a collapse done (absolute)
   bool reached_target = false;
+  int threads = 1;               // threads the slabs phase ran on (1: none)
 };
 
 class EdgeCollapser {
@@ -111,6 +122,16 @@ class EdgeCollapser {
     uint32_t head = kNone;  // first corner (3 * face + k) of the vertex's list
     uint32_t valence = 0;   // live faces around it
     uint8_t alive = 0, locked = 0, boundary = 0;
+    uint8_t frozen = 0;  // on a cut between threads' slabs: no collapse may touch it
+  };
+  // A bucket queue of candidate collapses (65536 buckets on the float bit pattern of the
+  // cost) and the state of the one thread working on it.
+  struct Worker {
+    std::vector<std::vector<Entry>> buckets;
+    size_t current = 0;  // no entry lies below this bucket
+    uint32_t tag = 0;    // for mark_; a worker marks only vertices of its own slab
+    size_t removed = 0;  // faces removed by this worker's collapses
+    CollapseStats stats;
   };
   // Per vertex, bumped whenever its quadric or position change; kDeadStamp once it has
   // been removed. Apart from the vertices so that stale queue entries are told apart
@@ -132,11 +153,25 @@ class EdgeCollapser {
   // may go.
   bool Plan(uint32_t a, uint32_t b, uint32_t* removed, uint32_t* kept, Vec3d* position,
             double* cost) const;
-  void Push(uint32_t a, uint32_t b);
+  void Push(Worker* w, uint32_t a, uint32_t b);
+  // Queues every edge of `edges` that `keep(a, b)` accepts (buckets sized once).
+  template <class Keep>
+  void Fill(Worker* w, const HugePageVector<std::pair<uint32_t, uint32_t>>& edges, Keep keep);
+  // Every edge between live vertices, once (a < b).
+  HugePageVector<std::pair<uint32_t, uint32_t>> LiveEdges();
   // Checks and, if valid, applies the collapse. Returns false (nothing changed) otherwise.
-  bool Collapse(uint32_t u, uint32_t v, const Vec3d& p, const Hook& hook, CollapseStats* stats);
+  bool Collapse(Worker* w, uint32_t u, uint32_t v, const Vec3d& p, const Hook& hook);
+  // Collapses the edge of a popped entry if it is still current, valid and within bound.
+  void Process(Worker* w, const Entry& e, double max_error, const Hook& hook);
   // Removes face f from w's corner list.
   void Unlink(uint32_t w, uint32_t f);
+  // One thread, one queue: collapses until `target_faces` faces are left.
+  absl::Status RunSerial(Worker* w, size_t start, size_t target_faces, double max_error,
+                         const ProgressFn& progress, const Hook& hook, const char* stage);
+  // The slabs' phase on `threads` threads (see CollapseOptions::threads); stops with room
+  // left for the cuts' strip, which RunSerial then simplifies with the rest.
+  absl::Status RunSlabs(int threads, size_t start, size_t target_faces, double max_error,
+                        const ProgressFn& progress, const char* stage, CollapseStats* stats);
 
   CollapseOptions options_;
   template <class T>
@@ -150,13 +185,17 @@ class EdgeCollapser {
   std::vector<uint8_t> dead_;
   std::vector<uint32_t> mark_;
   uint32_t tag_ = 0;
-  static constexpr size_t kPrefetchFar = 16, kPrefetchNear = 6;
+  static constexpr size_t kPrefetchStamp = 32, kPrefetchFar = 16, kPrefetchNear = 6;
   static constexpr int kBucketShift = 15;  // 2^17 float bit patterns >> 15: 65536 buckets
-  size_t BucketOf(const Entry& e) const;
-  void Enqueue(const Entry& e);
-  bool Dequeue(Entry* e);
-  std::vector<std::vector<Entry>> buckets_;
-  size_t current_bucket_ = 0;
+  static constexpr size_t kBuckets = size_t{1} << (32 - kBucketShift);
+  static size_t BucketOf(const Worker& w, const Entry& e);
+  static void Enqueue(Worker* w, const Entry& e) { w->buckets[BucketOf(*w, e)].push_back(e); }
+  // Pops the next entry of the lowest non-empty bucket; false when the queue is empty.
+  bool Dequeue(Worker* w, Entry* e);
+  // Pops the back of `bucket`, prefetching for the entries a few pops ahead.
+  void PopBack(std::vector<Entry>* bucket, Entry* e) const;
+  // Edges of the input (a < b), kept from Init() for the first queue.
+  BigVector<std::pair<uint32_t, uint32_t>> edges_;
   size_t live_faces_ = 0;
 };
 

@@ -1,7 +1,9 @@
 #include "common/meshopt/simplify.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <thread>
 
 #include "absl/strings/str_cat.h"
 #include "common/meshopt/edge_collapse.h"
@@ -29,6 +31,9 @@ absl::StatusOr<mesh::TriangleMesh> Simplify(const mesh::TriangleMesh& mesh,
   internal::EdgeCollapser engine;
   internal::CollapseOptions copts;
   copts.keep_boundary = options.keep_boundary;
+  copts.threads = options.threads > 0
+                      ? options.threads
+                      : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   if (absl::Status s = engine.Init(mesh, copts); !s.ok()) return s;
   internal::CollapseStats stats;
   const double bound = options.max_error > 0 ? options.max_error * diagonal : 0.0;
@@ -45,6 +50,7 @@ absl::StatusOr<mesh::TriangleMesh> Simplify(const mesh::TriangleMesh& mesh,
     report->rejected_flip = stats.rejected_flip;
     report->max_error = diagonal > 0 ? stats.max_error / diagonal : 0.0;
     report->reached_target = options.target_faces > 0 && stats.reached_target;
+    report->threads = stats.threads;
     report->seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   }

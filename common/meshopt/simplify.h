@@ -5,8 +5,8 @@
 // in the paper) until a face count or an error bound is reached. Topology is kept: the link condition, no valence-3 folds, no
 // pinches, no face turning over (see edge_collapse.h), so a closed 2-manifold stays a
 // closed 2-manifold of the same genus. Boundaries are kept exactly (locked) by default or
-// constrained by Garland-Heckbert boundary planes. Single-threaded; about 0.8 M input faces
-// per second on one core (tests/bench/meshopt).
+// constrained by Garland-Heckbert boundary planes. About 0.8 M input faces per second on
+// one core, and 2 threads take large meshes about 1.x times faster (tests/bench/meshopt).
 #ifndef LIGHTBONE_COMMON_MESHOPT_SIMPLIFY_H_
 #define LIGHTBONE_COMMON_MESHOPT_SIMPLIFY_H_
 
@@ -27,6 +27,10 @@ struct SimplifyOptions {
   double max_error = 0;
   // Boundary vertices never move (true) or are held by boundary planes (false).
   bool keep_boundary = true;
+  // Threads (0: one per hardware thread). Meshes of 200 k faces and more are cut into
+  // slabs simplified side by side, then the strip along the cuts; the result is a valid
+  // greedy simplification of the same quality, not the one-thread result bit for bit.
+  int threads = 0;
 };
 
 struct SimplifyReport {
@@ -38,6 +42,7 @@ struct SimplifyReport {
   size_t rejected_flip = 0;      // refused because a face would turn over
   double max_error = 0;          // largest collapse error, relative to the diagonal
   bool reached_target = false;   // false: no valid collapse was left (or the bound stopped it)
+  int threads = 1;               // threads used
   double seconds = 0;
 };
 

@@ -7,10 +7,11 @@
 //
 // Usage: lightbone-bench-meshopt [--mesh=armadillo.off] [--subdivide=2] [--cgal]
 //                                [--samples=200000] [--no_quality] [--no_progressive]
-//                                [--order=input|morton|random] [--repeat=1]
+//                                [--order=input|morton|random] [--repeat=1] [--threads=1]
 // --order renumbers the input's vertices first (a Morton curve: coherent, as scanners and
 // marching cubes write them; random: the worst case for caches); --repeat reports the
-// fastest of N simplifications.
+// fastest of N simplifications; --threads is SimplifyOptions::threads (cpu figures are
+// then the process's, summed over its threads).
 #include <time.h>
 
 #include <chrono>
@@ -37,6 +38,11 @@ using namespace lightbone;
 double ThreadCpu() {
   timespec ts;
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+double ProcessCpu() {
+  timespec ts;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
   return ts.tv_sec + 1e-9 * ts.tv_nsec;
 }
 double Wall() {
@@ -111,6 +117,7 @@ int main(int argc, char** argv) {
   bool quality = true, progressive = true;
   std::string order = "input";
   int repeat = 1;
+  int threads = 1;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a.rfind("--mesh=", 0) == 0) name = a.substr(7);
@@ -121,8 +128,9 @@ int main(int argc, char** argv) {
     else if (a == "--no_progressive") progressive = false;
     else if (a.rfind("--order=", 0) == 0) order = a.substr(8);
     else if (a.rfind("--repeat=", 0) == 0) repeat = std::max(1, std::stoi(a.substr(9)));
+    else if (a.rfind("--threads=", 0) == 0) threads = std::max(0, std::stoi(a.substr(10)));
     else {
-      std::fprintf(stderr, "usage: %s [--mesh=NAME.off] [--subdivide=N] [--cgal] [--samples=N] [--no_quality] [--no_progressive] [--order=input|morton|random] [--repeat=N]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--mesh=NAME.off] [--subdivide=N] [--cgal] [--samples=N] [--no_quality] [--no_progressive] [--order=input|morton|random] [--repeat=N] [--threads=N]\n", argv[0]);
       return 2;
     }
   }
@@ -150,15 +158,16 @@ int main(int argc, char** argv) {
   for (double fraction : {0.1, 0.01}) {
     meshopt::SimplifyOptions opt;
     opt.target_faces = static_cast<size_t>(input.faces.size() * fraction);
+    opt.threads = threads;
     // The best of `repeat` runs: on a shared machine the fastest run is the one least
     // disturbed by other work.
     double wall = 0, cpu = 0;
     meshopt::SimplifyReport report;
     absl::StatusOr<mesh::TriangleMesh> out;
     for (int r = 0; r < repeat; ++r) {
-      const double w0 = Wall(), c0 = ThreadCpu();
+      const double w0 = Wall(), c0 = ProcessCpu();
       out = meshopt::Simplify(input, opt, {}, &report);
-      const double w = Wall() - w0, c = ThreadCpu() - c0;
+      const double w = Wall() - w0, c = ProcessCpu() - c0;
       if (r == 0 || c < cpu) cpu = c;
       if (r == 0 || w < wall) wall = w;
     }

@@ -9,6 +9,7 @@
 #include "common/meshopt/hausdorff.h"
 #include "common/meshopt/topology.h"
 #include "gtest/gtest.h"
+#include "tests/bench/meshopt/subdivide.h"
 #include "tests/unit/meshopt/test_meshes.h"
 
 namespace lightbone::meshopt {
@@ -85,6 +86,52 @@ TEST(MeshoptSimplify, HausdorffDistanceComparableToCgalGarlandHeckbert) {
     EXPECT_GT(dist->Relative(), 0.0);
     // The mean is far below the max: the error is spread, not one fold.
     EXPECT_LT(dist->RelativeMean(), bound / 5);
+  }
+}
+
+// Threads: the armadillo subdivided once (208 k faces) is cut into two or three slabs.
+// The result is a closed manifold of the same genus at the target, as close to the input
+// as the one-thread result (sampled Hausdorff and mean distance), and the same on every
+// run whatever the scheduling.
+TEST(MeshoptSimplify, SlabsOnThreadsKeepQualityAndAreDeterministic) {
+  const mesh::TriangleMesh in = bench::LoopSubdivide(Load("armadillo.off"));
+  ASSERT_EQ(in.faces.size(), 208000u);
+  const TopologyReport before = AnalyzeTopology(in);
+  DistanceOptions d;
+  d.samples = 30000;
+  for (double fraction : {0.1, 0.01}) {
+    SimplifyOptions options;
+    options.target_faces = static_cast<size_t>(in.faces.size() * fraction);
+    options.threads = 1;
+    SimplifyReport serial_report;
+    auto serial = Simplify(in, options, {}, &serial_report);
+    ASSERT_TRUE(serial.ok()) << serial.status();
+    EXPECT_EQ(serial_report.threads, 1);
+    auto serial_dist = MeasureDistance(in, *serial, d);
+    ASSERT_TRUE(serial_dist.ok()) << serial_dist.status();
+    for (int threads : {2, 3}) {
+      options.threads = threads;
+      SimplifyReport report;
+      auto out = Simplify(in, options, {}, &report);
+      ASSERT_TRUE(out.ok()) << out.status();
+      EXPECT_EQ(report.threads, 2) << "100 k faces per thread at least";
+      EXPECT_LE(out->faces.size(), options.target_faces);
+      EXPECT_GE(out->faces.size() + 2, options.target_faces);
+      const TopologyReport after = AnalyzeTopology(*out);
+      EXPECT_TRUE(after.IsClosedManifold()) << after.Summary();
+      EXPECT_EQ(after.euler, before.euler);
+      EXPECT_EQ(after.components, before.components);
+      if (threads == 2) {
+        auto dist = MeasureDistance(in, *out, d);
+        ASSERT_TRUE(dist.ok()) << dist.status();
+        EXPECT_LT(dist->Relative(), 1.25 * serial_dist->Relative()) << fraction;
+        EXPECT_LT(dist->RelativeMean(), 1.05 * serial_dist->RelativeMean()) << fraction;
+      }
+      auto again = Simplify(in, options);
+      ASSERT_TRUE(again.ok()) << again.status();
+      EXPECT_EQ(again->vertices, out->vertices);
+      EXPECT_EQ(again->faces, out->faces);
+    }
   }
 }
 
