@@ -120,59 +120,88 @@ absl::Status EdgeCollapser::Init(const mesh::TriangleMesh& mesh, const CollapseO
   mark_.assign(n, 0);
   tag_ = 0;
 
+  // Per vertex: the quadric of its faces' planes, its edges, and whether it is on a
+  // boundary or non-manifold. Vertex by vertex, so that ranges of vertices go to threads;
+  // each face's plane is computed alike by its three vertices, and a vertex's list runs in
+  // face order, so every quadric is the same sum, in the same order, whatever the threads.
+  //
   // Face planes, each with weight 1 as in Garland-Heckbert (and CGAL's GH plane policies):
   // measured on an 832 k-face mesh this gives a lower Hausdorff error at 10 % and 1 % than
   // area weighting (0.018 % vs 0.027 %, 0.218 % vs 0.237 % of the diagonal), which
   // favours large flat triangles over small detailed ones.
-  for (const FaceRec& fr : faces_) {
-    const mesh::Face& f = fr.v;
-    const Vec3d& p0 = vert_[f[0]].p;
-    const Vec3d nrm = Cross(Sub(vert_[f[1]].p, p0), Sub(vert_[f[2]].p, p0));
-    const double len = std::sqrt(Dot(nrm, nrm));
-    if (!(len > 0)) continue;
-    const Vec3d u = {nrm[0] / len, nrm[1] / len, nrm[2] / len};
-    const double d = -Dot(u, p0);
-    Quadric q;
-    q.AddPlane(u[0], u[1], u[2], d, 1.0);
-    for (uint32_t v : f) vert_[v].q += q;
-  }
-
-  // Edges: counted per vertex from its faces. Boundary edge = 1 face, non-manifold = 3+.
-  std::vector<uint32_t> slot(n, 0);
-  std::vector<std::pair<uint32_t, uint32_t>> local;  // (neighbour, faces on the edge)
-  BigVector<std::pair<uint32_t, uint32_t>>& edges = edges_;
-  edges.clear();
-  edges.reserve(faces_.size() * 3 / 2 + 16);
-  for (uint32_t v = 0; v < n; ++v) {
-    if (!vert_[v].alive) continue;
-    ++tag_;
-    local.clear();
-    for (uint32_t c = vert_[v].head; c != kNone; c = faces_[c / 3].next[c % 3]) {
-      for (uint32_t w : faces_[c / 3].v) {
-        if (w == v) continue;
-        if (mark_[w] != tag_) {
-          mark_[w] = tag_;
-          slot[w] = static_cast<uint32_t>(local.size());
-          local.push_back({w, 0});
+  // Edges are counted from the faces around each vertex: boundary edge = 1 face,
+  // non-manifold = 3+.
+  auto per_vertex = [&](uint32_t begin, uint32_t end,
+                        BigVector<std::pair<uint32_t, uint32_t>>* edges) {
+    std::vector<uint32_t> mark(n, 0), slot(n, 0);
+    std::vector<std::pair<uint32_t, uint32_t>> local;  // (neighbour, faces on the edge)
+    uint32_t tag = 0;
+    for (uint32_t v = begin; v < end; ++v) {
+      Vertex& vv = vert_[v];
+      if (!vv.alive) continue;
+      ++tag;
+      local.clear();
+      for (uint32_t c = vv.head; c != kNone; c = faces_[c / 3].next[c % 3]) {
+        const mesh::Face& f = faces_[c / 3].v;
+        const Vec3d& p0 = vert_[f[0]].p;
+        const Vec3d nrm = Cross(Sub(vert_[f[1]].p, p0), Sub(vert_[f[2]].p, p0));
+        const double len = std::sqrt(Dot(nrm, nrm));
+        if (len > 0) {
+          const Vec3d u = {nrm[0] / len, nrm[1] / len, nrm[2] / len};
+          Quadric q;
+          q.AddPlane(u[0], u[1], u[2], -Dot(u, p0), 1.0);
+          vv.q += q;
         }
-        ++local[slot[w]].second;
+        for (uint32_t w : f) {
+          if (w == v) continue;
+          if (mark[w] != tag) {
+            mark[w] = tag;
+            slot[w] = static_cast<uint32_t>(local.size());
+            local.push_back({w, 0});
+          }
+          ++local[slot[w]].second;
+        }
       }
-    }
-    int boundary_edges = 0;
-    for (const auto& [w, c] : local) {
-      if (c == 1) {
-        ++boundary_edges;
-        vert_[v].boundary = 1;
-      } else if (c > 2) {
-        vert_[v].locked = 1;
+      int boundary_edges = 0;
+      for (const auto& [w, c] : local) {
+        if (c == 1) {
+          ++boundary_edges;
+          vv.boundary = 1;
+        } else if (c > 2) {
+          vv.locked = 1;
+        }
+        if (w > v) edges->push_back({v, w});
       }
-      if (w > v) edges.push_back({v, w});
+      // More than two boundary edges at a vertex: several fans meet there (non-manifold).
+      if (boundary_edges > 2) vv.locked = 1;
     }
-    // More than two boundary edges at a vertex: several fans meet there (non-manifold).
-    if (boundary_edges > 2) vert_[v].locked = 1;
+  };
+  // Threads for this pass: as many as the simplification may use, 50 k vertices each at
+  // least (below that, starting them costs more than they save).
+  const int threads = static_cast<int>(std::min<size_t>(
+      static_cast<size_t>(std::clamp(options_.threads, 1, 255)), std::max<size_t>(1, n / 50000)));
+  edges_.clear();
+  if (threads == 1) {
+    edges_.reserve(faces_.size() * 3 / 2 + 16);
+    per_vertex(0, static_cast<uint32_t>(n), &edges_);
+  } else {
+    std::vector<BigVector<std::pair<uint32_t, uint32_t>>> parts(threads);
+    std::vector<std::thread> pool;
+    auto range = [&](int t, int k) { return static_cast<uint32_t>(n * (t + k) / threads); };
+    for (int t = 1; t < threads; ++t) {
+      pool.emplace_back([&, t] { per_vertex(range(t, 0), range(t, 1), &parts[t]); });
+    }
+    per_vertex(range(0, 0), range(0, 1), &parts[0]);
+    for (std::thread& th : pool) th.join();
+    size_t total = 0;
+    for (const auto& part : parts) total += part.size();
+    edges_.reserve(total);
+    for (const auto& part : parts) edges_.insert(edges_.end(), part.begin(), part.end());
   }
+  bool any_boundary = false;
+  for (size_t v = 0; v < n && !any_boundary; ++v) any_boundary = vert_[v].boundary != 0;
   // Boundary constraint planes (Garland-Heckbert sec. 5.1) or locks.
-  for (uint32_t fi = 0; fi < faces_.size(); ++fi) {
+  for (uint32_t fi = 0; any_boundary && fi < faces_.size(); ++fi) {
     const mesh::Face& f = faces_[fi].v;
     for (int k = 0; k < 3; ++k) {
       const uint32_t a = f[k], b = f[(k + 1) % 3];
@@ -304,11 +333,15 @@ size_t EdgeCollapser::BucketOf(const Worker& w, const Entry& e) {
   return std::max<size_t>(bits >> kBucketShift, w.current);
 }
 
-bool EdgeCollapser::Dequeue(Worker* w, Entry* e) {
+void EdgeCollapser::SkipEmpty(Worker* w) {
   while (w->current < kBuckets && w->buckets[w->current].empty()) {
     std::vector<Entry>().swap(w->buckets[w->current]);  // drained for good: free it
     ++w->current;
   }
+}
+
+bool EdgeCollapser::Dequeue(Worker* w, Entry* e) {
+  SkipEmpty(w);
   if (w->current == kBuckets) return false;
   PopBack(&w->buckets[w->current], e);
   return true;
@@ -665,10 +698,7 @@ absl::Status EdgeCollapser::RunSlabs(int threads, size_t start, size_t target_fa
       return owner[a] == t && !vert_[a].frozen && !vert_[b].frozen;
     });
     for (size_t round = 0;; ++round) {
-      while (w.current < kBuckets && w.buckets[w.current].empty()) {
-        std::vector<Entry>().swap(w.buckets[w.current]);
-        ++w.current;
-      }
+      SkipEmpty(&w);
       Slot& mine = slots[(round & 1) * threads + t];
       mine.next = w.current;
       mine.removed = w.removed;

@@ -190,6 +190,8 @@ class EdgeCollapser {
   static constexpr size_t kBuckets = size_t{1} << (32 - kBucketShift);
   static size_t BucketOf(const Worker& w, const Entry& e);
   static void Enqueue(Worker* w, const Entry& e) { w->buckets[BucketOf(*w, e)].push_back(e); }
+  // Moves `current` to the lowest non-empty bucket (kBuckets: the queue is empty).
+  static void SkipEmpty(Worker* w);
   // Pops the next entry of the lowest non-empty bucket; false when the queue is empty.
   bool Dequeue(Worker* w, Entry* e);
   // Pops the back of `bucket`, prefetching for the entries a few pops ahead.
