@@ -14,6 +14,7 @@
 #include <CGAL/Surface_mesh.h>
 
 #include "absl/strings/str_cat.h"
+#include "common/skeleton/dcg_bvh.h"
 #include "common/skeleton/dcg_internal.h"
 
 namespace lightbone::skeleton::dcg_internal {
@@ -33,6 +34,9 @@ struct MeshOracle::Impl {
   std::vector<uint32_t> original_face;  // Surface_mesh face index -> input face
   std::unique_ptr<Tree> tree;
   std::unique_ptr<Side> side;
+  // The same triangles for the ray hits of the force field and the distances
+  // (dcg_bvh.h): the CGAL tree serves the inside test only.
+  std::unique_ptr<TriangleBvh> bvh;
 };
 
 MeshOracle::MeshOracle(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -72,8 +76,23 @@ absl::StatusOr<std::unique_ptr<MeshOracle>> MeshOracle::Create(
   }
   impl->tree = std::make_unique<Tree>(faces(impl->sm).first, faces(impl->sm).second, impl->sm);
   impl->tree->build();
-  impl->tree->accelerate_distance_queries();
   impl->side = std::make_unique<Side>(*impl->tree);
+  {
+    std::vector<Eigen::Vector3d> a, b, c;
+    std::vector<uint32_t> id;
+    auto at = [&](Mesh::Vertex_index v) {
+      const Point& p = impl->sm.point(v);
+      return Eigen::Vector3d(p.x(), p.y(), p.z());
+    };
+    for (Mesh::Face_index f : faces(impl->sm)) {
+      const Mesh::Halfedge_index h = impl->sm.halfedge(f);
+      a.push_back(at(impl->sm.source(h)));
+      b.push_back(at(impl->sm.target(h)));
+      c.push_back(at(impl->sm.target(impl->sm.next(h))));
+      id.push_back(impl->original_face[f.idx()]);
+    }
+    impl->bvh = std::make_unique<TriangleBvh>(a, b, c, id);
+  }
   return std::unique_ptr<MeshOracle>(new MeshOracle(std::move(impl)));
 }
 
@@ -83,26 +102,11 @@ bool MeshOracle::Inside(const Eigen::Vector3d& p) const {
 
 double MeshOracle::Distance(const Eigen::Vector3d& p, Eigen::Vector3d* closest,
                             uint32_t* face) const {
-  const Point q(p.x(), p.y(), p.z());
-  const auto cp = impl_->tree->closest_point_and_primitive(q);
-  if (closest) *closest = Eigen::Vector3d(cp.first.x(), cp.first.y(), cp.first.z());
-  if (face) *face = impl_->original_face[cp.second.idx()];
-  return std::sqrt(CGAL::squared_distance(q, cp.first));
+  return impl_->bvh->Closest(p, closest, face);
 }
 
 double MeshOracle::RayDistance(const Eigen::Vector3d& p, const Eigen::Vector3d& d) const {
-  const Point q(p.x(), p.y(), p.z());
-  const K::Ray_3 ray(q, K::Vector_3(d.x(), d.y(), d.z()));
-  const auto hit = impl_->tree->first_intersection(ray);
-  if (!hit) return std::numeric_limits<double>::infinity();
-  if (const Point* x = boost::get<Point>(&hit->first)) {
-    return std::sqrt(CGAL::squared_distance(q, *x));
-  }
-  if (const K::Segment_3* s = boost::get<K::Segment_3>(&hit->first)) {
-    return std::sqrt(std::min(CGAL::squared_distance(q, s->source()),
-                              CGAL::squared_distance(q, s->target())));
-  }
-  return std::numeric_limits<double>::infinity();
+  return impl_->bvh->FirstHit(p, d);
 }
 
 Eigen::Vector3d MeshOracle::Force(const Eigen::Vector3d& p,

@@ -1,0 +1,319 @@
+// File: dcg_bvh.cc
+//
+// Triangle BVH of the DCG skeleton (dcg_bvh.h).
+#include "common/skeleton/dcg_bvh.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <utility>
+
+#include <Eigen/Geometry>
+
+namespace lightbone::skeleton::dcg_internal {
+namespace {
+
+using Eigen::Vector3d;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr int kLeafSize = 4;
+constexpr int kBins = 16;
+constexpr int kMaxSahDepth = 48;
+// Barycentric slack of the ray-triangle test: a ray through a shared edge or vertex
+// hits at least one of its triangles despite rounding.
+constexpr double kBaryEps = 1e-9;
+// Relative slack on the far end of a ray's slab interval (rounding of the slab test;
+// see Ize, "Robust BVH ray traversal"): a box is never missed by a ray that meets it.
+constexpr double kSlabEps = 1e-12;
+// Squared distances this close (relative) are a tie of Closest.
+constexpr double kTieEps = 1e-10;
+
+// Closest point of the triangle (a, a + e1, a + e2) to p (Ericson, Real-Time Collision
+// Detection, 5.1.5: Voronoi regions of the vertices, edges and face).
+Vector3d ClosestOnTriangle(const Vector3d& p, const Vector3d& a, const Vector3d& ab,
+                           const Vector3d& ac) {
+  const Vector3d ap = p - a;
+  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0 && d2 <= 0) return a;
+  const Vector3d bp = ap - ab;
+  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0 && d4 <= d3) return a + ab;
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) {
+    const double v = d1 / (d1 - d3);
+    return a + v * ab;
+  }
+  const Vector3d cp = ap - ac;
+  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0 && d5 <= d6) return a + ac;
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) {
+    const double w = d2 / (d2 - d6);
+    return a + w * ac;
+  }
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
+    const double w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+    return a + ab + w * (ac - ab);
+  }
+  const double denom = 1.0 / (va + vb + vc);
+  const double v = vb * denom, w = vc * denom;
+  return a + v * ab + w * ac;
+}
+
+}  // namespace
+
+TriangleBvh::TriangleBvh(const std::vector<Vector3d>& a, const std::vector<Vector3d>& b,
+                         const std::vector<Vector3d>& c, const std::vector<uint32_t>& id) {
+  const int n = static_cast<int>(a.size());
+  if (n == 0) return;
+  std::vector<Vector3d> centroid(n), lo(n), hi(n);
+  for (int i = 0; i < n; ++i) {
+    centroid[i] = (a[i] + b[i] + c[i]) / 3.0;
+    lo[i] = a[i].cwiseMin(b[i]).cwiseMin(c[i]);
+    hi[i] = a[i].cwiseMax(b[i]).cwiseMax(c[i]);
+  }
+  std::vector<int> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  nodes_.reserve(2 * n / kLeafSize + 2);
+  Build(0, n, 0, &order, centroid, lo, hi);
+  tri_a_.resize(n);
+  tri_e1_.resize(n);
+  tri_e2_.resize(n);
+  tri_id_.resize(n);
+  for (int i = 0; i < n; ++i) {
+    const int t = order[i];
+    tri_a_[i] = a[t];
+    tri_e1_[i] = b[t] - a[t];
+    tri_e2_[i] = c[t] - a[t];
+    tri_id_[i] = id[t];
+  }
+}
+
+int TriangleBvh::Build(int begin, int end, int depth, std::vector<int>* order,
+                       const std::vector<Vector3d>& centroid, const std::vector<Vector3d>& lo,
+                       const std::vector<Vector3d>& hi) {
+  const int index = static_cast<int>(nodes_.size());
+  nodes_.push_back(Node());
+  Vector3d box_lo = Vector3d::Constant(kInf), box_hi = Vector3d::Constant(-kInf);
+  Vector3d c_lo = box_lo, c_hi = box_hi;
+  for (int i = begin; i < end; ++i) {
+    const int t = (*order)[i];
+    box_lo = box_lo.cwiseMin(lo[t]);
+    box_hi = box_hi.cwiseMax(hi[t]);
+    c_lo = c_lo.cwiseMin(centroid[t]);
+    c_hi = c_hi.cwiseMax(centroid[t]);
+  }
+  for (int k = 0; k < 3; ++k) {
+    nodes_[index].lo[k] = box_lo[k];
+    nodes_[index].hi[k] = box_hi[k];
+  }
+  const int n = end - begin;
+  const Vector3d extent = c_hi - c_lo;
+  if (n <= kLeafSize || !(extent.maxCoeff() > 0)) {
+    nodes_[index].first = begin;
+    nodes_[index].count = n;
+    return index;
+  }
+  // Binned surface-area heuristic over the three axes.
+  auto area = [](const Vector3d& l, const Vector3d& h) {
+    const Vector3d e = (h - l).cwiseMax(0.0);
+    return e.x() * e.y() + e.y() * e.z() + e.z() * e.x();
+  };
+  double best_cost = kInf;
+  int best_axis = -1, best_split = 0;
+  for (int axis = 0; axis < 3; ++axis) {
+    if (!(extent[axis] > 0)) continue;
+    std::array<int, kBins> count{};
+    std::array<Vector3d, kBins> bl, bh;
+    bl.fill(Vector3d::Constant(kInf));
+    bh.fill(Vector3d::Constant(-kInf));
+    const double scale = kBins / extent[axis];
+    for (int i = begin; i < end; ++i) {
+      const int t = (*order)[i];
+      const int bin =
+          std::min(kBins - 1, static_cast<int>((centroid[t][axis] - c_lo[axis]) * scale));
+      ++count[bin];
+      bl[bin] = bl[bin].cwiseMin(lo[t]);
+      bh[bin] = bh[bin].cwiseMax(hi[t]);
+    }
+    // Right-hand sweep, then the left-hand one evaluating each split.
+    std::array<double, kBins> right_cost{};
+    Vector3d rl = Vector3d::Constant(kInf), rh = Vector3d::Constant(-kInf);
+    int rc = 0;
+    for (int s = kBins - 1; s > 0; --s) {
+      rl = rl.cwiseMin(bl[s]);
+      rh = rh.cwiseMax(bh[s]);
+      rc += count[s];
+      right_cost[s] = rc > 0 ? rc * area(rl, rh) : 0.0;
+    }
+    Vector3d ll = Vector3d::Constant(kInf), lh = Vector3d::Constant(-kInf);
+    int lc = 0;
+    for (int s = 1; s < kBins; ++s) {
+      ll = ll.cwiseMin(bl[s - 1]);
+      lh = lh.cwiseMax(bh[s - 1]);
+      lc += count[s - 1];
+      if (lc == 0 || lc == n) continue;
+      const double cost = lc * area(ll, lh) + right_cost[s];
+      if (cost < best_cost) {
+        best_cost = cost;
+        best_axis = axis;
+        best_split = s;
+      }
+    }
+  }
+  int mid = begin + n / 2;
+  // Past kMaxSahDepth only median splits: the depth (and the traversal stacks) stay
+  // bounded by kMaxSahDepth + log2(n) whatever the triangle distribution.
+  if (best_axis >= 0 && depth < kMaxSahDepth) {
+    const double scale = kBins / extent[best_axis];
+    auto* split = std::partition(order->data() + begin, order->data() + end, [&](int t) {
+      return std::min(kBins - 1, static_cast<int>((centroid[t][best_axis] - c_lo[best_axis]) *
+                                                  scale)) < best_split;
+    });
+    mid = static_cast<int>(split - order->data());
+  }
+  if (mid <= begin || mid >= end || depth >= kMaxSahDepth) {  // median split
+    int axis = 0;
+    extent.maxCoeff(&axis);
+    mid = begin + n / 2;
+    std::nth_element(order->begin() + begin, order->begin() + mid, order->begin() + end,
+                     [&](int x, int y) { return centroid[x][axis] < centroid[y][axis]; });
+  }
+  Build(begin, mid, depth + 1, order, centroid, lo, hi);
+  const int right = Build(mid, end, depth + 1, order, centroid, lo, hi);
+  nodes_[index].first = right;
+  nodes_[index].count = 0;
+  return index;
+}
+
+double TriangleBvh::FirstHit(const Vector3d& p, const Vector3d& d) const {
+  if (nodes_.empty()) return kInf;
+  double inv[3];
+  for (int k = 0; k < 3; ++k) inv[k] = 1.0 / (d[k] != 0 ? d[k] : 1e-300);
+  double best = kInf;
+  // Entry parameter of the ray into node ni's box (kInf: missed or beyond `best`).
+  auto enter = [&](int ni) {
+    const Node& nd = nodes_[ni];
+    double tmin = 0, tmax = best;
+    for (int k = 0; k < 3; ++k) {
+      double t0 = (nd.lo[k] - p[k]) * inv[k], t1 = (nd.hi[k] - p[k]) * inv[k];
+      if (t0 > t1) std::swap(t0, t1);
+      tmin = std::max(tmin, t0);
+      tmax = std::min(tmax, t1 * (1 + kSlabEps));
+    }
+    return tmin <= tmax ? tmin : kInf;
+  };
+  std::pair<int, double> stack[kMaxSahDepth + 80];
+  int top = 0;
+  const double t_root = enter(0);
+  if (t_root == kInf) return kInf;
+  stack[top++] = {0, t_root};
+  while (top > 0) {
+    const auto [ni, t_near] = stack[--top];
+    if (t_near > best) continue;
+    const Node& nd = nodes_[ni];
+    if (nd.count > 0) {
+      for (int i = nd.first; i < nd.first + nd.count; ++i) {
+        // Moller-Trumbore.
+        const Vector3d& e1 = tri_e1_[i];
+        const Vector3d& e2 = tri_e2_[i];
+        const Vector3d pv = d.cross(e2);
+        const double det = e1.dot(pv);
+        if (det == 0) continue;  // parallel to the plane
+        const double inv_det = 1.0 / det;
+        const Vector3d tv = p - tri_a_[i];
+        const double u = tv.dot(pv) * inv_det;
+        if (u < -kBaryEps || u > 1 + kBaryEps) continue;
+        const Vector3d qv = tv.cross(e1);
+        const double v = d.dot(qv) * inv_det;
+        if (v < -kBaryEps || u + v > 1 + kBaryEps) continue;
+        const double t = e2.dot(qv) * inv_det;
+        if (t >= 0 && t < best) best = t;
+      }
+      continue;
+    }
+    const int left = ni + 1, right = nd.first;
+    const double tl = enter(left), tr = enter(right);
+    if (tl <= tr) {
+      if (tr != kInf) stack[top++] = {right, tr};
+      if (tl != kInf) stack[top++] = {left, tl};
+    } else {
+      if (tl != kInf) stack[top++] = {left, tl};
+      stack[top++] = {right, tr};
+    }
+  }
+  return best == kInf ? kInf : best * d.norm();
+}
+
+double TriangleBvh::Closest(const Vector3d& p, Vector3d* closest, uint32_t* id) const {
+  if (nodes_.empty()) return kInf;
+  auto box_d2 = [&](int ni) {
+    const Node& nd = nodes_[ni];
+    double s = 0;
+    for (int k = 0; k < 3; ++k) {
+      const double e = std::max({nd.lo[k] - p[k], 0.0, p[k] - nd.hi[k]});
+      s += e * e;
+    }
+    return s;
+  };
+  // Ties (the closest point on an edge or vertex is on every triangle around it) go to
+  // the triangle whose plane is farthest from p, the one p faces most squarely: a
+  // choice that does not depend on the tree's layout or on rounding.
+  double best = kInf, best_plane = -1;
+  int best_tri = -1;
+  Vector3d best_point = p;
+  auto plane_distance = [&](int i) {
+    const Vector3d n = tri_e1_[i].cross(tri_e2_[i]);
+    const double len = n.norm();
+    return len > 0 ? std::abs((p - tri_a_[i]).dot(n)) / len : 0.0;
+  };
+  std::pair<int, double> stack[kMaxSahDepth + 80];
+  int top = 0;
+  stack[top++] = {0, box_d2(0)};
+  while (top > 0) {
+    const auto [ni, d2] = stack[--top];
+    if (d2 > best * (1 + kTieEps)) continue;
+    const Node& nd = nodes_[ni];
+    if (nd.count > 0) {
+      for (int i = nd.first; i < nd.first + nd.count; ++i) {
+        const Vector3d q = ClosestOnTriangle(p, tri_a_[i], tri_e1_[i], tri_e2_[i]);
+        const double e = (q - p).squaredNorm();
+        if (e > best * (1 + kTieEps)) continue;
+        if (e < best * (1 - kTieEps)) {
+          best = e;
+          best_tri = i;
+          best_point = q;
+          best_plane = -1;
+          continue;
+        }
+        // A tie (relative 1e-10 in squared distance).
+        if (best_plane < 0) best_plane = plane_distance(best_tri);
+        const double plane = plane_distance(i);
+        if (plane > best_plane || (plane == best_plane && tri_id_[i] < tri_id_[best_tri])) {
+          best = std::min(best, e);
+          best_tri = i;
+          best_point = q;
+          best_plane = plane;
+        }
+      }
+      continue;
+    }
+    const int left = ni + 1, right = nd.first;
+    const double dl = box_d2(left), dr = box_d2(right);
+    const double limit = best * (1 + kTieEps);
+    if (dl <= dr) {
+      if (dr <= limit) stack[top++] = {right, dr};
+      if (dl <= limit) stack[top++] = {left, dl};
+    } else {
+      if (dl <= limit) stack[top++] = {left, dl};
+      if (dr <= limit) stack[top++] = {right, dr};
+    }
+  }
+  if (closest != nullptr) *closest = best_point;
+  if (id != nullptr) *id = best_tri >= 0 ? tri_id_[best_tri] : 0;
+  return std::sqrt(best);
+}
+
+}  // namespace lightbone::skeleton::dcg_internal

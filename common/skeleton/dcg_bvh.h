@@ -1,0 +1,55 @@
+// File: dcg_bvh.h
+//
+// A bounding-volume hierarchy of a triangle soup for the DCG skeleton's hot queries:
+// first ray hits (the repulsive force field casts 24 rays per evaluation, tens of
+// thousands of evaluations per skeleton) and closest points. Plain doubles, built once
+// (binned surface-area heuristic), depth-first near-child-first traversal with pruning
+// by the best hit so far. CGAL's AABB tree answers the same queries with filtered exact
+// predicates and a heap-ordered traversal, 5-10x slower per ray; the only differences
+// are rounding (a hit on a shared edge is found on either triangle: the barycentric
+// test is widened by 1e-9 so that no ray slips between two triangles). Internal to the
+// DCG skeleton.
+#ifndef LIGHTBONE_COMMON_SKELETON_DCG_BVH_H_
+#define LIGHTBONE_COMMON_SKELETON_DCG_BVH_H_
+
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace lightbone::skeleton::dcg_internal {
+
+class TriangleBvh {
+ public:
+  // Triangle i is (a[i], b[i], c[i]); `id[i]` is what Closest reports for it.
+  TriangleBvh(const std::vector<Eigen::Vector3d>& a, const std::vector<Eigen::Vector3d>& b,
+              const std::vector<Eigen::Vector3d>& c, const std::vector<uint32_t>& id);
+
+  // Distance along the ray from p in direction d (need not be unit) to the first
+  // triangle it meets (t >= 0), +inf if none.
+  double FirstHit(const Eigen::Vector3d& p, const Eigen::Vector3d& d) const;
+
+  // Distance from p to the nearest triangle; its closest point and id when not null.
+  double Closest(const Eigen::Vector3d& p, Eigen::Vector3d* closest, uint32_t* id) const;
+
+  size_t size() const { return tri_a_.size(); }
+
+ private:
+  struct Node {
+    double lo[3], hi[3];
+    int32_t first;  // leaf: first triangle; inner: right child (left child = this + 1)
+    int32_t count;  // leaf: triangle count (> 0); inner: 0
+  };
+  int Build(int begin, int end, int depth, std::vector<int>* order,
+            const std::vector<Eigen::Vector3d>& centroid,
+            const std::vector<Eigen::Vector3d>& lo, const std::vector<Eigen::Vector3d>& hi);
+
+  std::vector<Node> nodes_;
+  // Triangles in leaf order: vertex a, edges b - a and c - a.
+  std::vector<Eigen::Vector3d> tri_a_, tri_e1_, tri_e2_;
+  std::vector<uint32_t> tri_id_;
+};
+
+}  // namespace lightbone::skeleton::dcg_internal
+
+#endif  // LIGHTBONE_COMMON_SKELETON_DCG_BVH_H_
