@@ -11,6 +11,7 @@
 #include <utility>
 
 #include <Eigen/Geometry>
+#include <emmintrin.h>
 
 namespace lightbone::skeleton::dcg_internal {
 namespace {
@@ -78,6 +79,17 @@ TriangleBvh::TriangleBvh(const std::vector<Vector3d>& a, const std::vector<Vecto
   std::iota(order.begin(), order.end(), 0);
   nodes_.reserve(2 * n / kLeafSize + 2);
   Build(0, n, 0, &order, centroid, lo, hi);
+  // Float boxes are padded by far more than the float rounding of coordinates of this
+  // size (relative 6e-8) so that the float tests are conservative.
+  double scale = 0;
+  for (int k = 0; k < 3; ++k) {
+    scale = std::max({scale, std::abs(nodes_[0].lo[k]), std::abs(nodes_[0].hi[k]),
+                      nodes_[0].hi[k] - nodes_[0].lo[k]});
+  }
+  nodes4_.reserve(nodes_.size() / 2 + 1);
+  Collapse(0, 1e-5 * scale);
+  nodes_.clear();
+  nodes_.shrink_to_fit();
   tri_a_.resize(n);
   tri_e1_.resize(n);
   tri_e2_.resize(n);
@@ -188,34 +200,92 @@ int TriangleBvh::Build(int begin, int end, int depth, std::vector<int>* order,
   return index;
 }
 
-double TriangleBvh::FirstHit(const Vector3d& p, const Vector3d& d) const {
-  if (nodes_.empty()) return kInf;
-  double inv[3];
-  for (int k = 0; k < 3; ++k) inv[k] = 1.0 / (d[k] != 0 ? d[k] : 1e-300);
-  double best = kInf;
-  // Entry parameter of the ray into node ni's box (kInf: missed or beyond `best`).
-  auto enter = [&](int ni) {
-    const Node& nd = nodes_[ni];
-    double tmin = 0, tmax = best;
-    for (int k = 0; k < 3; ++k) {
-      double t0 = (nd.lo[k] - p[k]) * inv[k], t1 = (nd.hi[k] - p[k]) * inv[k];
-      if (t0 > t1) std::swap(t0, t1);
-      tmin = std::max(tmin, t0);
-      tmax = std::min(tmax, t1 * (1 + kSlabEps));
+int TriangleBvh::Collapse(int b, double pad) {
+  std::vector<int> kids{b};
+  while (kids.size() < 4) {
+    int pick = -1;
+    double pick_area = -1;
+    for (size_t i = 0; i < kids.size(); ++i) {
+      const Node& nd = nodes_[kids[i]];
+      if (nd.count > 0) continue;
+      const double ex = nd.hi[0] - nd.lo[0], ey = nd.hi[1] - nd.lo[1], ez = nd.hi[2] - nd.lo[2];
+      const double area = ex * ey + ey * ez + ez * ex;
+      if (area > pick_area) {
+        pick_area = area;
+        pick = static_cast<int>(i);
+      }
     }
-    return tmin <= tmax ? tmin : kInf;
-  };
-  std::pair<int, double> stack[kMaxSahDepth + 80];
+    if (pick < 0) break;
+    const int k = kids[pick];
+    kids[pick] = k + 1;
+    kids.push_back(nodes_[k].first);
+  }
+  const int index = static_cast<int>(nodes4_.size());
+  nodes4_.emplace_back();
+  for (int s = 0; s < 4; ++s) {
+    Node4& n4 = nodes4_[index];
+    if (s >= static_cast<int>(kids.size())) {
+      for (int k = 0; k < 3; ++k) {
+        n4.box[k][s] = std::numeric_limits<float>::infinity();
+        n4.box[k + 3][s] = -std::numeric_limits<float>::infinity();
+      }
+      n4.child[s] = 0;
+      n4.count[s] = -1;
+      continue;
+    }
+    const Node& nd = nodes_[kids[s]];
+    for (int k = 0; k < 3; ++k) {
+      n4.box[k][s] = std::nextafter(static_cast<float>(nd.lo[k] - pad),
+                                    -std::numeric_limits<float>::infinity());
+      n4.box[k + 3][s] = std::nextafter(static_cast<float>(nd.hi[k] + pad),
+                                        std::numeric_limits<float>::infinity());
+    }
+    n4.count[s] = nd.count;
+    n4.child[s] = nd.first;
+  }
+  for (int s = 0; s < static_cast<int>(kids.size()); ++s) {
+    if (nodes_[kids[s]].count > 0) continue;
+    const int c = Collapse(kids[s], pad);  // may move nodes4_
+    nodes4_[index].child[s] = c;
+  }
+  return index;
+}
+
+namespace {
+struct Entry {
+  int32_t index;  // Node4 index, or first triangle when count > 0
+  int32_t count;
+  float t;        // lower bound: ray entry parameter or squared box distance
+};
+// Sorts up to four entries by decreasing t (so the nearest is pushed last).
+void SortFarFirst(Entry* e, int n) {
+  for (int i = 1; i < n; ++i) {
+    for (int j = i; j > 0 && e[j - 1].t < e[j].t; --j) std::swap(e[j - 1], e[j]);
+  }
+}
+}  // namespace
+
+double TriangleBvh::FirstHit(const Vector3d& p, const Vector3d& d) const {
+  if (nodes4_.empty()) return kInf;
+  // Float slab test: near / far rows by the sign of each direction component.
+  __m128 o[3], inv[3];
+  int near_row[3], far_row[3];
+  for (int k = 0; k < 3; ++k) {
+    const double iv = d[k] != 0 ? std::clamp(1.0 / d[k], -1e30, 1e30) : 1e30;
+    o[k] = _mm_set1_ps(static_cast<float>(p[k]));
+    inv[k] = _mm_set1_ps(static_cast<float>(iv));
+    near_row[k] = iv >= 0 ? k : k + 3;
+    far_row[k] = iv >= 0 ? k + 3 : k;
+  }
+  double best = kInf;
+  Entry stack[4 * (kMaxSahDepth + 40)];
   int top = 0;
-  const double t_root = enter(0);
-  if (t_root == kInf) return kInf;
-  stack[top++] = {0, t_root};
+  stack[top++] = {0, 0, 0.0f};
   while (top > 0) {
-    const auto [ni, t_near] = stack[--top];
-    if (t_near > best) continue;
-    const Node& nd = nodes_[ni];
-    if (nd.count > 0) {
-      for (int i = nd.first; i < nd.first + nd.count; ++i) {
+    const Entry e = stack[--top];
+    if (e.t > best) continue;
+    if (e.count > 0) {
+      for (int i = e.index; i < e.index + e.count; ++i) {
         // Moller-Trumbore.
         const Vector3d& e1 = tri_e1_[i];
         const Vector3d& e2 = tri_e2_[i];
@@ -234,30 +304,36 @@ double TriangleBvh::FirstHit(const Vector3d& p, const Vector3d& d) const {
       }
       continue;
     }
-    const int left = ni + 1, right = nd.first;
-    const double tl = enter(left), tr = enter(right);
-    if (tl <= tr) {
-      if (tr != kInf) stack[top++] = {right, tr};
-      if (tl != kInf) stack[top++] = {left, tl};
-    } else {
-      if (tl != kInf) stack[top++] = {left, tl};
-      stack[top++] = {right, tr};
+    const Node4& n4 = nodes4_[e.index];
+    __m128 tn = _mm_setzero_ps();
+    __m128 tf = _mm_set1_ps(static_cast<float>(best) * (1 + 1e-6f));
+    for (int k = 0; k < 3; ++k) {
+      const __m128 a = _mm_mul_ps(_mm_sub_ps(_mm_load_ps(n4.box[near_row[k]]), o[k]), inv[k]);
+      const __m128 b = _mm_mul_ps(_mm_sub_ps(_mm_load_ps(n4.box[far_row[k]]), o[k]), inv[k]);
+      tn = _mm_max_ps(tn, a);
+      tf = _mm_min_ps(tf, b);
     }
+    int mask = _mm_movemask_ps(_mm_cmple_ps(tn, tf));
+    if (mask == 0) continue;
+    alignas(16) float tv[4];
+    _mm_store_ps(tv, tn);
+    Entry hits[4];
+    int n = 0;
+    for (int s = 0; s < 4; ++s) {
+      if ((mask & (1 << s)) && n4.count[s] >= 0) hits[n++] = {n4.child[s], n4.count[s], tv[s]};
+    }
+    SortFarFirst(hits, n);
+    for (int i = 0; i < n; ++i) stack[top++] = hits[i];
   }
   return best == kInf ? kInf : best * d.norm();
 }
 
 double TriangleBvh::Closest(const Vector3d& p, Vector3d* closest, uint32_t* id) const {
-  if (nodes_.empty()) return kInf;
-  auto box_d2 = [&](int ni) {
-    const Node& nd = nodes_[ni];
-    double s = 0;
-    for (int k = 0; k < 3; ++k) {
-      const double e = std::max({nd.lo[k] - p[k], 0.0, p[k] - nd.hi[k]});
-      s += e * e;
-    }
-    return s;
-  };
+  if (nodes4_.empty()) return kInf;
+  const __m128 px = _mm_set1_ps(static_cast<float>(p.x()));
+  const __m128 py = _mm_set1_ps(static_cast<float>(p.y()));
+  const __m128 pz = _mm_set1_ps(static_cast<float>(p.z()));
+  const __m128 zero = _mm_setzero_ps();
   // Ties (the closest point on an edge or vertex is on every triangle around it) go to
   // the triangle whose plane is farthest from p, the one p faces most squarely: a
   // choice that does not depend on the tree's layout or on rounding.
@@ -269,20 +345,21 @@ double TriangleBvh::Closest(const Vector3d& p, Vector3d* closest, uint32_t* id) 
     const double len = n.norm();
     return len > 0 ? std::abs((p - tri_a_[i]).dot(n)) / len : 0.0;
   };
-  std::pair<int, double> stack[kMaxSahDepth + 80];
+  // Float box distances are lower bounds up to their rounding: the limit is widened.
+  auto limit = [&]() { return best * (1 + kTieEps) * (1 + 1e-5); };
+  Entry stack[4 * (kMaxSahDepth + 40)];
   int top = 0;
-  stack[top++] = {0, box_d2(0)};
+  stack[top++] = {0, 0, 0.0f};
   while (top > 0) {
-    const auto [ni, d2] = stack[--top];
-    if (d2 > best * (1 + kTieEps)) continue;
-    const Node& nd = nodes_[ni];
-    if (nd.count > 0) {
-      for (int i = nd.first; i < nd.first + nd.count; ++i) {
+    const Entry e = stack[--top];
+    if (e.t > limit()) continue;
+    if (e.count > 0) {
+      for (int i = e.index; i < e.index + e.count; ++i) {
         const Vector3d q = ClosestOnTriangle(p, tri_a_[i], tri_e1_[i], tri_e2_[i]);
-        const double e = (q - p).squaredNorm();
-        if (e > best * (1 + kTieEps)) continue;
-        if (e < best * (1 - kTieEps)) {
-          best = e;
+        const double d2 = (q - p).squaredNorm();
+        if (d2 > best * (1 + kTieEps)) continue;
+        if (d2 < best * (1 - kTieEps)) {
+          best = d2;
           best_tri = i;
           best_point = q;
           best_plane = -1;
@@ -292,7 +369,7 @@ double TriangleBvh::Closest(const Vector3d& p, Vector3d* closest, uint32_t* id) 
         if (best_plane < 0) best_plane = plane_distance(best_tri);
         const double plane = plane_distance(i);
         if (plane > best_plane || (plane == best_plane && tri_id_[i] < tri_id_[best_tri])) {
-          best = std::min(best, e);
+          best = std::min(best, d2);
           best_tri = i;
           best_point = q;
           best_plane = plane;
@@ -300,16 +377,26 @@ double TriangleBvh::Closest(const Vector3d& p, Vector3d* closest, uint32_t* id) 
       }
       continue;
     }
-    const int left = ni + 1, right = nd.first;
-    const double dl = box_d2(left), dr = box_d2(right);
-    const double limit = best * (1 + kTieEps);
-    if (dl <= dr) {
-      if (dr <= limit) stack[top++] = {right, dr};
-      if (dl <= limit) stack[top++] = {left, dl};
-    } else {
-      if (dl <= limit) stack[top++] = {left, dl};
-      if (dr <= limit) stack[top++] = {right, dr};
+    const Node4& n4 = nodes4_[e.index];
+    auto axis = [&](int k, __m128 pk) {
+      const __m128 a = _mm_sub_ps(_mm_load_ps(n4.box[k]), pk);
+      const __m128 b = _mm_sub_ps(pk, _mm_load_ps(n4.box[k + 3]));
+      const __m128 dk = _mm_max_ps(_mm_max_ps(a, b), zero);
+      return _mm_mul_ps(dk, dk);
+    };
+    const __m128 d2 = _mm_add_ps(_mm_add_ps(axis(0, px), axis(1, py)), axis(2, pz));
+    const float lim = static_cast<float>(limit());
+    const int mask = _mm_movemask_ps(_mm_cmple_ps(d2, _mm_set1_ps(lim)));
+    if (mask == 0) continue;
+    alignas(16) float dv[4];
+    _mm_store_ps(dv, d2);
+    Entry hits[4];
+    int n = 0;
+    for (int s = 0; s < 4; ++s) {
+      if ((mask & (1 << s)) && n4.count[s] >= 0) hits[n++] = {n4.child[s], n4.count[s], dv[s]};
     }
+    SortFarFirst(hits, n);
+    for (int i = 0; i < n; ++i) stack[top++] = hits[i];
   }
   if (closest != nullptr) *closest = best_point;
   if (id != nullptr) *id = best_tri >= 0 ? tri_id_[best_tri] : 0;

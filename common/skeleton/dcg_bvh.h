@@ -40,11 +40,23 @@ class TriangleBvh {
     int32_t first;  // leaf: first triangle; inner: right child (left child = this + 1)
     int32_t count;  // leaf: triangle count (> 0); inner: 0
   };
+  // A node of the 4-wide tree the queries traverse: the boxes of up to four children
+  // in floats (rounded outwards and padded, so a float test never misses what a
+  // double one would hit), tested at once with SSE.
+  struct Node4 {
+    alignas(16) float box[6][4];  // rows lo x, y, z, hi x, y, z; columns = children
+    int32_t child[4];             // inner: Node4 index; leaf: first triangle
+    int32_t count[4];             // leaf: triangle count; inner: 0; empty slot: -1
+  };
   int Build(int begin, int end, int depth, std::vector<int>* order,
             const std::vector<Eigen::Vector3d>& centroid,
             const std::vector<Eigen::Vector3d>& lo, const std::vector<Eigen::Vector3d>& hi);
+  // Turns the binary subtree at nodes_[b] into Node4s (the largest children opened
+  // first); returns the index of its Node4.
+  int Collapse(int b, double pad);
 
-  std::vector<Node> nodes_;
+  std::vector<Node> nodes_;  // binary tree, during the build only
+  std::vector<Node4> nodes4_;
   // Triangles in leaf order: vertex a, edges b - a and c - a.
   std::vector<Eigen::Vector3d> tri_a_, tri_e1_, tri_e2_;
   std::vector<uint32_t> tri_id_;
