@@ -152,41 +152,33 @@ class Timer {
   double last_cpu_;
 };
 
-// The boundary of an open mesh (edges of one face only) as loops: connected components
-// of the boundary edges, each as its vertices (two loops touching at a vertex are one).
-std::vector<std::vector<uint32_t>> BoundaryLoops(const mesh::TriangleMesh& m) {
-  std::map<std::pair<uint32_t, uint32_t>, int> uses;
-  for (const mesh::Face& f : m.faces) {
-    for (int k = 0; k < 3; ++k) {
-      const uint32_t a = f[k], b = f[(k + 1) % 3];
-      ++uses[{std::min(a, b), std::max(a, b)}];
-    }
+// The boundary of an open mesh as loops: connected components of the boundary edges
+// (edges of one face only, `boundary` as vertex pairs), each as its sorted vertices (two
+// loops touching at a vertex are one), the loops sorted.
+std::vector<std::vector<uint32_t>> BoundaryLoops(
+    const std::vector<std::pair<uint32_t, uint32_t>>& boundary) {
+  if (boundary.empty()) return {};
+  std::vector<uint32_t> vertices;
+  vertices.reserve(2 * boundary.size());
+  for (const auto& [a, b] : boundary) {
+    vertices.push_back(a);
+    vertices.push_back(b);
   }
-  std::unordered_map<uint32_t, std::vector<uint32_t>> adj;
-  for (const auto& [e, n] : uses) {
-    if (n != 1) continue;
-    adj[e.first].push_back(e.second);
-    adj[e.second].push_back(e.first);
-  }
+  std::sort(vertices.begin(), vertices.end());
+  vertices.erase(std::unique(vertices.begin(), vertices.end()), vertices.end());
+  auto local = [&](uint32_t v) {
+    return static_cast<int>(std::lower_bound(vertices.begin(), vertices.end(), v) -
+                            vertices.begin());
+  };
+  UnionFind pieces(vertices.size());
+  for (const auto& [a, b] : boundary) pieces.Union(local(a), local(b));
+  std::unordered_map<int, size_t> loop_of;
   std::vector<std::vector<uint32_t>> loops;
-  std::unordered_map<uint32_t, char> seen;
-  for (const auto& [start, nbrs] : adj) {
-    if (seen[start]) continue;
-    std::vector<uint32_t> loop, stack{start};
-    seen[start] = 1;
-    while (!stack.empty()) {
-      const uint32_t v = stack.back();
-      stack.pop_back();
-      loop.push_back(v);
-      for (uint32_t w : adj[v]) {
-        if (!seen[w]) {
-          seen[w] = 1;
-          stack.push_back(w);
-        }
-      }
-    }
-    std::sort(loop.begin(), loop.end());  // a deterministic order (adj is unordered)
-    loops.push_back(std::move(loop));
+  for (size_t i = 0; i < vertices.size(); ++i) {  // ascending: each loop comes out sorted
+    const int r = pieces.Find(static_cast<int>(i));
+    auto [it, added] = loop_of.try_emplace(r, loops.size());
+    if (added) loops.emplace_back();
+    loops[it->second].push_back(vertices[i]);
   }
   std::sort(loops.begin(), loops.end());
   return loops;
@@ -480,7 +472,7 @@ absl::StatusOr<Skeleton> ExtractDcgSkeleton(const mesh::TriangleMesh& mesh,
   // holding a face along it (a full cross-section of a tube of radius r gives r, a crack
   // in the surface next to 0; the pig's cracks: 0.03 against balls of 0.15). The end is
   // the ball holding the loop's vertex of highest scale function, as for a prong.
-  for (const std::vector<uint32_t>& loop : BoundaryLoops(mesh)) {
+  for (const std::vector<uint32_t>& loop : BoundaryLoops(boundary_pairs)) {
     Vector3d centroid = Vector3d::Zero();
     for (uint32_t v : loop) centroid += V[v];
     centroid /= static_cast<double>(loop.size());

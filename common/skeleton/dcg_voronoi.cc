@@ -67,6 +67,7 @@ absl::StatusOr<std::vector<PoleCandidate>> InnerPoles(
   std::vector<double> best(n, -1.0);
   std::vector<int> best_cell(n, -1);
   std::vector<PoleCandidate> cells;
+  cells.reserve(n);
   for (auto c = dt.finite_cells_begin(); c != dt.finite_cells_end(); ++c) {
     int id[4];
     Eigen::Vector3d p[4];
@@ -85,14 +86,14 @@ absl::StatusOr<std::vector<PoleCandidate>> InnerPoles(
         PoleCandidate pc;
         pc.centre = centre;
         pc.delaunay_radius = radius;
-        double max_angle = 0;
+        // The largest angle is the one of the smallest cosine (acos is decreasing).
+        Eigen::Vector3d u[4];
+        for (int a = 0; a < 4; ++a) u[a] = (p[a] - centre).normalized();
+        double min_cos = 1;
         for (int a = 0; a < 4; ++a) {
-          for (int b = a + 1; b < 4; ++b) {
-            const Eigen::Vector3d u = (p[a] - centre).normalized(), v = (p[b] - centre).normalized();
-            max_angle = std::max(max_angle, std::acos(std::clamp(u.dot(v), -1.0, 1.0)));
-          }
+          for (int b = a + 1; b < 4; ++b) min_cos = std::min(min_cos, u[a].dot(u[b]));
         }
-        pc.separation_deg = max_angle * 180.0 / M_PI;
+        pc.separation_deg = std::acos(std::clamp(min_cos, -1.0, 1.0)) * 180.0 / M_PI;
         pc.sample = id[k];
         cells.push_back(pc);
         cell_index = static_cast<int>(cells.size()) - 1;
