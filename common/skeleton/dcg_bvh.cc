@@ -86,6 +86,7 @@ TriangleBvh::TriangleBvh(const std::vector<Vector3d>& a, const std::vector<Vecto
     scale = std::max({scale, std::abs(nodes_[0].lo[k]), std::abs(nodes_[0].hi[k]),
                       nodes_[0].hi[k] - nodes_[0].lo[k]});
   }
+  scale_ = scale;
   nodes4_.reserve(nodes_.size() / 2 + 1);
   Collapse(0, 1e-5 * scale);
   nodes_.clear();
@@ -326,6 +327,69 @@ double TriangleBvh::FirstHit(const Vector3d& p, const Vector3d& d) const {
     for (int i = 0; i < n; ++i) stack[top++] = hits[i];
   }
   return best == kInf ? kInf : best * d.norm();
+}
+
+bool TriangleBvh::Crossings(const Vector3d& p, const Vector3d& d, int* count) const {
+  int crossings = 0;
+  if (nodes4_.empty()) {
+    *count = 0;
+    return true;
+  }
+  __m128 o[3], inv[3];
+  int near_row[3], far_row[3];
+  for (int k = 0; k < 3; ++k) {
+    const double iv = d[k] != 0 ? std::clamp(1.0 / d[k], -1e30, 1e30) : 1e30;
+    o[k] = _mm_set1_ps(static_cast<float>(p[k]));
+    inv[k] = _mm_set1_ps(static_cast<float>(iv));
+    near_row[k] = iv >= 0 ? k : k + 3;
+    far_row[k] = iv >= 0 ? k + 3 : k;
+  }
+  const double d_norm2 = d.squaredNorm(), d_norm = std::sqrt(d_norm2);
+  const double t_eps = 1e-12 * scale_ / d_norm;  // |t| below this: p on the triangle
+  Entry stack[4 * (kMaxSahDepth + 40)];
+  int top = 0;
+  stack[top++] = {0, 0, 0.0f};
+  while (top > 0) {
+    const Entry e = stack[--top];
+    if (e.count > 0) {
+      for (int i = e.index; i < e.index + e.count; ++i) {
+        const Vector3d& e1 = tri_e1_[i];
+        const Vector3d& e2 = tri_e2_[i];
+        const Vector3d pv = d.cross(e2);
+        const double det = e1.dot(pv);
+        // Grazing: |cos| of the ray to the plane's normal below 1e-7.
+        if (det * det <= 1e-14 * d_norm2 * e1.cross(e2).squaredNorm()) return false;
+        const double inv_det = 1.0 / det;
+        const Vector3d tv = p - tri_a_[i];
+        const double u = tv.dot(pv) * inv_det;
+        if (u < -kBaryEps || u > 1 + kBaryEps) continue;
+        const Vector3d qv = tv.cross(e1);
+        const double v = d.dot(qv) * inv_det;
+        if (v < -kBaryEps || u + v > 1 + kBaryEps) continue;
+        const double t = e2.dot(qv) * inv_det;
+        if (std::abs(t) <= t_eps) return false;
+        if (t < 0) continue;
+        if (u <= kBaryEps || v <= kBaryEps || u + v >= 1 - kBaryEps) return false;
+        ++crossings;
+      }
+      continue;
+    }
+    const Node4& n4 = nodes4_[e.index];
+    __m128 tn = _mm_setzero_ps();
+    __m128 tf = _mm_set1_ps(std::numeric_limits<float>::infinity());
+    for (int k = 0; k < 3; ++k) {
+      const __m128 a = _mm_mul_ps(_mm_sub_ps(_mm_load_ps(n4.box[near_row[k]]), o[k]), inv[k]);
+      const __m128 b = _mm_mul_ps(_mm_sub_ps(_mm_load_ps(n4.box[far_row[k]]), o[k]), inv[k]);
+      tn = _mm_max_ps(tn, a);
+      tf = _mm_min_ps(tf, b);
+    }
+    const int mask = _mm_movemask_ps(_mm_cmple_ps(tn, tf));
+    for (int s = 0; s < 4; ++s) {
+      if ((mask & (1 << s)) && n4.count[s] >= 0) stack[top++] = {n4.child[s], n4.count[s], 0.0f};
+    }
+  }
+  *count = crossings;
+  return true;
 }
 
 double TriangleBvh::Closest(const Vector3d& p, Vector3d* closest, uint32_t* id) const {

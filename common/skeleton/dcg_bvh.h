@@ -32,6 +32,11 @@ class TriangleBvh {
   // Distance from p to the nearest triangle; its closest point and id when not null.
   double Closest(const Eigen::Vector3d& p, Eigen::Vector3d* closest, uint32_t* id) const;
 
+  // Counts the triangles the ray p + t d, t > 0, crosses, for a parity inside test.
+  // False when the count cannot be trusted: the ray passes within rounding of a
+  // triangle's edge or grazes its plane, or p lies on a triangle (then *count is unset).
+  bool Crossings(const Eigen::Vector3d& p, const Eigen::Vector3d& d, int* count) const;
+
   size_t size() const { return tri_a_.size(); }
 
  private:
@@ -60,6 +65,7 @@ class TriangleBvh {
   // Triangles in leaf order: vertex a, edges b - a and c - a.
   std::vector<Eigen::Vector3d> tri_a_, tri_e1_, tri_e2_;
   std::vector<uint32_t> tri_id_;
+  double scale_ = 0;  // largest coordinate magnitude or extent
 };
 
 }  // namespace lightbone::skeleton::dcg_internal

@@ -2,7 +2,9 @@
 //
 // CGAL side of the DCG skeleton: AABB tree of the surface, Side_of_triangle_mesh inside
 // test, ray hits for the repulsive force field.
+#include <algorithm>
 #include <cmath>
+#include <mutex>
 #include <limits>
 #include <utility>
 
@@ -13,7 +15,6 @@
 #include <CGAL/Side_of_triangle_mesh.h>
 #include <CGAL/Surface_mesh.h>
 
-#include "absl/strings/str_cat.h"
 #include "common/skeleton/dcg_bvh.h"
 #include "common/skeleton/dcg_internal.h"
 
@@ -30,13 +31,45 @@ using Side = CGAL::Side_of_triangle_mesh<Mesh, K, CGAL::Default, Tree>;
 }  // namespace
 
 struct MeshOracle::Impl {
-  Mesh sm;
-  std::vector<uint32_t> original_face;  // Surface_mesh face index -> input face
-  std::unique_ptr<Tree> tree;
-  std::unique_ptr<Side> side;
-  // The same triangles for the ray hits of the force field and the distances
-  // (dcg_bvh.h): the CGAL tree serves the inside test only.
+  const mesh::TriangleMesh* mesh = nullptr;
+  // Ray hits of the force field, distances and the parity inside test (dcg_bvh.h).
   std::unique_ptr<TriangleBvh> bvh;
+  // Every edge has an even number of faces: the crossing parity of a ray does not depend
+  // on its direction, and the BVH's count decides the inside test.
+  bool even_edges = false;
+  // CGAL's inside test for an open mesh and for the rare point whose rays all pass too
+  // close to an edge or lie on the surface; built on first use.
+  mutable std::once_flag cgal_once;
+  mutable Mesh sm;
+  mutable std::unique_ptr<Tree> tree;
+  mutable std::unique_ptr<Side> side;
+
+  const Side& CgalSide() const {
+    std::call_once(cgal_once, [this] {
+      std::vector<Mesh::Vertex_index> v(mesh->vertices.size());
+      for (size_t i = 0; i < mesh->vertices.size(); ++i) {
+        const mesh::Vec3& p = mesh->vertices[i];
+        v[i] = sm.add_vertex(Point(p[0], p[1], p[2]));
+      }
+      // Faces one by one; a face the halfedge structure cannot take (non-manifold edge
+      // or vertex, inconsistent orientation) gets its own copy of its vertices, so that
+      // the parity test still sees every triangle.
+      for (const mesh::Face& f : mesh->faces) {
+        if (f[0] == f[1] || f[1] == f[2] || f[0] == f[2]) continue;
+        if (sm.add_face(v[f[0]], v[f[1]], v[f[2]]) != Mesh::null_face()) continue;
+        Mesh::Vertex_index w[3];
+        for (int k = 0; k < 3; ++k) {
+          const mesh::Vec3& p = mesh->vertices[f[k]];
+          w[k] = sm.add_vertex(Point(p[0], p[1], p[2]));
+        }
+        sm.add_face(w[0], w[1], w[2]);  // three new vertices: always accepted
+      }
+      tree = std::make_unique<Tree>(faces(sm).first, faces(sm).second, sm);
+      tree->build();
+      side = std::make_unique<Side>(*tree);
+    });
+    return *side;
+  }
 };
 
 MeshOracle::MeshOracle(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -45,59 +78,49 @@ MeshOracle::~MeshOracle() = default;
 absl::StatusOr<std::unique_ptr<MeshOracle>> MeshOracle::Create(
     const mesh::TriangleMesh& mesh) {
   auto impl = std::make_unique<Impl>();
-  std::vector<Mesh::Vertex_index> v(mesh.vertices.size());
-  for (size_t i = 0; i < mesh.vertices.size(); ++i) {
-    const mesh::Vec3& p = mesh.vertices[i];
-    v[i] = impl->sm.add_vertex(Point(p[0], p[1], p[2]));
-  }
-  // Faces one by one; a face the halfedge structure cannot take (non-manifold edge or
-  // vertex, inconsistent orientation) gets its own copy of its vertices, so that the
-  // AABB tree and the parity inside test still see every triangle.
+  impl->mesh = &mesh;
+  std::vector<Eigen::Vector3d> a, b, c;
+  std::vector<uint32_t> id;
+  std::vector<std::pair<uint32_t, uint32_t>> edges;
+  auto at = [&](uint32_t v) {
+    return Eigen::Vector3d(mesh.vertices[v][0], mesh.vertices[v][1], mesh.vertices[v][2]);
+  };
   for (size_t i = 0; i < mesh.faces.size(); ++i) {
     const mesh::Face& f = mesh.faces[i];
     if (f[0] == f[1] || f[1] == f[2] || f[0] == f[2]) continue;
-    Mesh::Face_index fi = impl->sm.add_face(v[f[0]], v[f[1]], v[f[2]]);
-    if (fi == Mesh::null_face()) {
-      Mesh::Vertex_index w[3];
-      for (int k = 0; k < 3; ++k) {
-        const mesh::Vec3& p = mesh.vertices[f[k]];
-        w[k] = impl->sm.add_vertex(Point(p[0], p[1], p[2]));
-      }
-      fi = impl->sm.add_face(w[0], w[1], w[2]);
-      if (fi == Mesh::null_face()) {
-        return absl::InvalidArgumentError(absl::StrCat("face ", i, " cannot be added"));
-      }
+    a.push_back(at(f[0]));
+    b.push_back(at(f[1]));
+    c.push_back(at(f[2]));
+    id.push_back(static_cast<uint32_t>(i));
+    for (int k = 0; k < 3; ++k) {
+      edges.emplace_back(std::min(f[k], f[(k + 1) % 3]), std::max(f[k], f[(k + 1) % 3]));
     }
-    if (impl->original_face.size() <= fi.idx()) impl->original_face.resize(fi.idx() + 1);
-    impl->original_face[fi.idx()] = static_cast<uint32_t>(i);
   }
-  if (impl->sm.number_of_faces() == 0) {
-    return absl::InvalidArgumentError("mesh has no non-degenerate face");
+  if (id.empty()) return absl::InvalidArgumentError("mesh has no non-degenerate face");
+  std::sort(edges.begin(), edges.end());
+  impl->even_edges = true;
+  for (size_t i = 0; i < edges.size();) {
+    size_t j = i;
+    while (j < edges.size() && edges[j] == edges[i]) ++j;
+    if ((j - i) % 2 != 0) impl->even_edges = false;
+    i = j;
   }
-  impl->tree = std::make_unique<Tree>(faces(impl->sm).first, faces(impl->sm).second, impl->sm);
-  impl->tree->build();
-  impl->side = std::make_unique<Side>(*impl->tree);
-  {
-    std::vector<Eigen::Vector3d> a, b, c;
-    std::vector<uint32_t> id;
-    auto at = [&](Mesh::Vertex_index v) {
-      const Point& p = impl->sm.point(v);
-      return Eigen::Vector3d(p.x(), p.y(), p.z());
-    };
-    for (Mesh::Face_index f : faces(impl->sm)) {
-      const Mesh::Halfedge_index h = impl->sm.halfedge(f);
-      a.push_back(at(impl->sm.source(h)));
-      b.push_back(at(impl->sm.target(h)));
-      c.push_back(at(impl->sm.target(impl->sm.next(h))));
-      id.push_back(impl->original_face[f.idx()]);
-    }
-    impl->bvh = std::make_unique<TriangleBvh>(a, b, c, id);
-  }
+  impl->bvh = std::make_unique<TriangleBvh>(a, b, c, id);
   return std::unique_ptr<MeshOracle>(new MeshOracle(std::move(impl)));
 }
 
 bool MeshOracle::Inside(const Eigen::Vector3d& p) const {
-  return (*impl_->side)(Point(p.x(), p.y(), p.z())) != CGAL::ON_UNBOUNDED_SIDE;
+  if (impl_->even_edges) {
+    // Directions off the axes and diagonals (axis-aligned meshes have edges along them).
+    static const Eigen::Vector3d kDirs[3] = {Eigen::Vector3d(0.2672612, 0.5345225, 0.8017837),
+                                             Eigen::Vector3d(-0.7071068, 0.1414214, 0.6928203),
+                                             Eigen::Vector3d(0.3015113, -0.9045340, 0.3015113)};
+    for (const Eigen::Vector3d& d : kDirs) {
+      int count = 0;
+      if (impl_->bvh->Crossings(p, d, &count)) return count % 2 == 1;
+    }
+  }
+  return impl_->CgalSide()(Point(p.x(), p.y(), p.z())) != CGAL::ON_UNBOUNDED_SIDE;
 }
 
 double MeshOracle::Distance(const Eigen::Vector3d& p, Eigen::Vector3d* closest,
