@@ -62,57 +62,59 @@ absl::StatusOr<std::vector<PoleCandidate>> InnerPoles(
   if (dt.dimension() < 3) {
     return absl::InvalidArgumentError("surface samples are coplanar: the shape has no interior");
   }
-  // Per sample: the farthest inner circumcentre among its incident cells.
+  // Per sample: the farthest inner circumcentre among its incident cells (pass 1, by
+  // the cells' iteration ordinal); then the cells still some sample's pole become
+  // candidates (pass 2, same order and same arithmetic): the separation angle is only
+  // worked out for those, a few per sample instead of one per improving cell.
   const size_t n = samples.size();
   std::vector<double> best(n, -1.0);
   std::vector<int> best_cell(n, -1);
-  std::vector<PoleCandidate> cells;
-  cells.reserve(n);
-  for (auto c = dt.finite_cells_begin(); c != dt.finite_cells_end(); ++c) {
-    int id[4];
-    Eigen::Vector3d p[4];
+  auto cell_points = [&](Delaunay::Finite_cells_iterator c, int id[4], Eigen::Vector3d p[4]) {
     for (int k = 0; k < 4; ++k) {
       id[k] = c->vertex(k)->info();
       p[k] = samples[id[k]];
     }
+  };
+  int ordinal = 0;
+  for (auto c = dt.finite_cells_begin(); c != dt.finite_cells_end(); ++c, ++ordinal) {
+    int id[4];
+    Eigen::Vector3d p[4];
+    cell_points(c, id, p);
     Eigen::Vector3d centre;
     if (!Circumcentre(p[0], p[1], p[2], p[3], &centre)) continue;
     const double radius = (centre - p[0]).norm();
-    int cell_index = -1;
     for (int k = 0; k < 4; ++k) {
       if ((centre - p[k]).dot(normals[id[k]]) >= 0) continue;  // outer side
       if (radius <= best[id[k]]) continue;
-      if (cell_index < 0) {
-        PoleCandidate pc;
-        pc.centre = centre;
-        pc.delaunay_radius = radius;
-        // The largest angle is the one of the smallest cosine (acos is decreasing).
-        Eigen::Vector3d u[4];
-        for (int a = 0; a < 4; ++a) u[a] = (p[a] - centre).normalized();
-        double min_cos = 1;
-        for (int a = 0; a < 4; ++a) {
-          for (int b = a + 1; b < 4; ++b) min_cos = std::min(min_cos, u[a].dot(u[b]));
-        }
-        pc.separation_deg = std::acos(std::clamp(min_cos, -1.0, 1.0)) * 180.0 / M_PI;
-        pc.sample = id[k];
-        cells.push_back(pc);
-        cell_index = static_cast<int>(cells.size()) - 1;
-      }
       best[id[k]] = radius;
-      best_cell[id[k]] = cell_index;
+      best_cell[id[k]] = ordinal;
     }
   }
-  // Keep the cells that are still some sample's pole.
-  std::vector<char> keep(cells.size(), 0);
+  // A kept cell's sample: the last sample whose pole it is.
+  std::vector<int> sample_of(ordinal, -1);
   for (size_t i = 0; i < n; ++i) {
-    if (best_cell[i] >= 0) {
-      keep[best_cell[i]] = 1;
-      cells[best_cell[i]].sample = static_cast<int>(i);
-    }
+    if (best_cell[i] >= 0) sample_of[best_cell[i]] = static_cast<int>(i);
   }
   std::vector<PoleCandidate> out;
-  for (size_t i = 0; i < cells.size(); ++i) {
-    if (keep[i]) out.push_back(cells[i]);
+  ordinal = 0;
+  for (auto c = dt.finite_cells_begin(); c != dt.finite_cells_end(); ++c, ++ordinal) {
+    if (sample_of[ordinal] < 0) continue;
+    int id[4];
+    Eigen::Vector3d p[4];
+    cell_points(c, id, p);
+    PoleCandidate pc;
+    Circumcentre(p[0], p[1], p[2], p[3], &pc.centre);  // succeeded in pass 1
+    pc.delaunay_radius = (pc.centre - p[0]).norm();
+    // The largest angle is the one of the smallest cosine (acos is decreasing).
+    Eigen::Vector3d u[4];
+    for (int a = 0; a < 4; ++a) u[a] = (p[a] - pc.centre).normalized();
+    double min_cos = 1;
+    for (int a = 0; a < 4; ++a) {
+      for (int b = a + 1; b < 4; ++b) min_cos = std::min(min_cos, u[a].dot(u[b]));
+    }
+    pc.separation_deg = std::acos(std::clamp(min_cos, -1.0, 1.0)) * 180.0 / M_PI;
+    pc.sample = sample_of[ordinal];
+    out.push_back(pc);
   }
   return out;
 }
