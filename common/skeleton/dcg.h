@@ -66,8 +66,8 @@
 // geodesic_sources), and force_rays rays per descent step / link cost sample and
 // snake_rays per snake sample. Rays, distances and inside tests run on a 4-wide BVH of
 // the triangles (dcg_bvh.h; CGAL's Side_of_triangle_mesh only for open meshes and
-// points within rounding of an edge). Measured (one core, loaded machine): 0.07 s CPU
-// for eight.off, 0.33 s for camel.off (9,770 vertices), 0.94 s for armadillo (26,002);
+// points within rounding of an edge). Measured (one core, loaded machine): 0.06 s CPU
+// for eight.off, 0.30 s for camel.off (9,770 vertices), 0.9 s for armadillo (26,002);
 // see the DCG figures in BENCHMARKS.md.
 #ifndef LIGHTBONE_COMMON_SKELETON_DCG_H_
 #define LIGHTBONE_COMMON_SKELETON_DCG_H_
