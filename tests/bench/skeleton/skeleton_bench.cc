@@ -6,7 +6,7 @@
 // scored with the same measures (common/skeleton/quality.h: inside fraction, cycles vs
 // genus, end points, Appendix B median / p95 / RMS at 20,000 surface samples).
 //
-//   lightbone-bench-skeleton [--json] [--meshes pig,hand,...] [--methods rbf,cgal_mcf,...]
+//   lightbone-bench-skeleton [--json] [--meshes pig,hand,/path/to.off,...] [--methods rbf,cgal_mcf,...]
 //                            [--out DIR] [--samples 20000] [--threads 1]
 //                            [--set key=value ...]   (RbfSkeletonOptions overrides)
 //                            [--invariance [--quarter_turn]]
@@ -26,6 +26,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <string>
@@ -73,6 +74,10 @@ void ApplyOverrides(RbfSkeletonOptions* o) {
     else if (k == "rbf_max_vertices") o->rbf.max_vertices = static_cast<size_t>(v);
     else if (k == "rbf_control_radius") o->rbf.control_radius = v;
     else if (k == "rbf_lambda") o->rbf.lambda = v;
+    else if (k == "rbf_pu") o->rbf.solver = v != 0 ? implicit::RbfSolver::kPartitionOfUnity : implicit::RbfSolver::kDense;
+    else if (k == "pu_coarse_vertices") o->rbf.pu_coarse_vertices = static_cast<size_t>(v);
+    else if (k == "pu_max_points") o->rbf.pu_max_points = static_cast<int>(v);
+    else if (k == "pu_min_points") o->rbf.pu_min_points = static_cast<int>(v);
     else std::cerr << "unknown --set key " << k << "\n";
   }
 }
@@ -185,8 +190,13 @@ int Main(int argc, char** argv) {
                 "mesh", "method", "verts", "wall_s", "cpu_s", "inside", "cyc/g", "ends",
                 "nodes", "B_med", "B_p95", "B_rms");
   }
-  for (const std::string& name : meshes) {
-    const std::string path = testing::CgalMesh(name + ".off");
+  for (std::string name : meshes) {
+    // A name with a '/' is a mesh file (e.g. a synthetic test shape), else a CGAL sample.
+    std::string path = testing::CgalMesh(name + ".off");
+    if (name.find('/') != std::string::npos) {
+      path = name;
+      name = std::filesystem::path(path).stem().string();
+    }
     absl::StatusOr<mesh::TriangleMesh> m = mesh::LoadMeshFile(path);
     if (!m.ok()) {
       std::cerr << name << ": " << m.status() << "\n";
