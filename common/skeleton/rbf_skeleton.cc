@@ -4,6 +4,7 @@
 #include <time.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -428,6 +429,41 @@ int PruneInsignificantBranches(const std::vector<Eigen::Vector3d>& cpos,
 
 }  // namespace
 
+namespace internal {
+
+bool DenseCellGrid::Build(const std::vector<Eigen::Vector3d>& pts, double cell, size_t max_cells) {
+  points_ = &pts;
+  cell_ = cell;
+  if (pts.empty()) return false;
+  lo_ = hi_ = Cell(pts[0]);
+  for (const Eigen::Vector3d& p : pts) {
+    const std::array<int64_t, 3> c = Cell(p);
+    for (int a = 0; a < 3; ++a) {
+      lo_[a] = std::min(lo_[a], c[a]);
+      hi_[a] = std::max(hi_[a], c[a]);
+    }
+  }
+  double cells = 1;
+  for (int a = 0; a < 3; ++a) {
+    dim_[a] = hi_[a] - lo_[a] + 1;
+    cells *= static_cast<double>(dim_[a]);
+  }
+  if (cells > static_cast<double>(max_cells)) return false;
+  start_.assign(static_cast<size_t>(cells) + 1, 0);
+  std::vector<int64_t> of(pts.size());
+  for (size_t i = 0; i < pts.size(); ++i) {
+    of[i] = Index(Cell(pts[i]));
+    ++start_[of[i] + 1];
+  }
+  for (size_t c = 1; c < start_.size(); ++c) start_[c] += start_[c - 1];
+  index_.resize(pts.size());
+  std::vector<int> fill(start_.begin(), start_.end() - 1);
+  for (size_t i = 0; i < pts.size(); ++i) index_[fill[of[i]]++] = static_cast<int>(i);
+  return true;
+}
+
+}  // namespace internal
+
 absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh& mesh,
                                                         const implicit::RbfImplicit& f,
                                                         const RbfSkeletonOptions& o,
@@ -610,16 +646,23 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
     std::vector<double> clearance(pts.size());
     for (size_t k = 0; k < pts.size(); ++k) clearance[k] = radius[accepted[k]];
     for (int iter = 0; iter < (ridge ? o.contraction_steps : 0); ++iter) {
-      PointGrid grid(&pts, cell);
+      internal::DenseCellGrid dense;
+      std::unique_ptr<PointGrid> sparse;
+      if (!dense.Build(pts, cell, size_t{1} << 22)) sparse = std::make_unique<PointGrid>(&pts, cell);
       std::vector<Eigen::Vector3d> next(pts.size());
       for (size_t k = 0; k < pts.size(); ++k) {
         Eigen::Vector3d sum = Eigen::Vector3d::Zero();
         int count = 0;
-        grid.ForEachWithin(pts[k], std::max(radius[accepted[k]], o.min_cluster_radius * diag),
-                           [&](int j) {
-                             sum += pts[j];
-                             ++count;
-                           });
+        auto add = [&](int j) {
+          sum += pts[j];
+          ++count;
+        };
+        const double within = std::max(radius[accepted[k]], o.min_cluster_radius * diag);
+        if (sparse) {
+          sparse->ForEachWithin(pts[k], within, add);
+        } else {
+          dense.ForEachWithin(pts[k], within, add);
+        }
         next[k] = count > 0 ? Eigen::Vector3d(sum / count) : pts[k];
       }
       for (size_t k = 0; k < pts.size(); ++k) {

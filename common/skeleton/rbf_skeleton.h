@@ -42,7 +42,14 @@
 #ifndef LIGHTBONE_COMMON_SKELETON_RBF_SKELETON_H_
 #define LIGHTBONE_COMMON_SKELETON_RBF_SKELETON_H_
 
+#include <algorithm>
+#include <array>
+#include <cmath>
 #include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/Core>
 
 #include "absl/status/statusor.h"
 #include "common/implicit/rbf.h"
@@ -153,6 +160,63 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
                                                         const RbfSkeletonOptions& options,
                                                         const ProgressFn& progress = {},
                                                         RbfSkeletonStats* stats = nullptr);
+
+// Internal to ExtractRbfSkeleton (here for its test).
+namespace internal {
+
+// The points of one contraction step binned into a dense array of cells, for the mean
+// shift's radius queries. The cells are PointGrid's (floor(p / cell) per axis), but
+// PointGrid looks every cell of a query's box up in a hash map, and the balls of a body's
+// deep points span hundreds of cells of the median radius, most of them empty: the
+// lookups were most of the contraction's time. The points of a query are visited in
+// PointGrid's order (cells by x, then y, then z; within a cell by index), so the sums,
+// and the skeleton, are the same to the last bit.
+class DenseCellGrid {
+ public:
+  // False when the points' box would need more than `max_cells` cells (use PointGrid).
+  bool Build(const std::vector<Eigen::Vector3d>& pts, double cell, size_t max_cells);
+
+  // Calls fn(index) for every point within `radius` of q (PointGrid::ForEachWithin's order).
+  template <typename Fn>
+  void ForEachWithin(const Eigen::Vector3d& q, double radius, Fn fn) const {
+    const double r2 = radius * radius;
+    std::array<int64_t, 3> a = Cell(q - Eigen::Vector3d::Constant(radius));
+    std::array<int64_t, 3> b = Cell(q + Eigen::Vector3d::Constant(radius));
+    for (int k = 0; k < 3; ++k) {
+      a[k] = std::max(a[k], lo_[k]);
+      b[k] = std::min(b[k], hi_[k]);
+      if (a[k] > b[k]) return;
+    }
+    const std::vector<Eigen::Vector3d>& pts = *points_;
+    for (int64_t x = a[0]; x <= b[0]; ++x)
+      for (int64_t y = a[1]; y <= b[1]; ++y) {
+        const int64_t row = Index({x, y, a[2]});
+        for (int64_t c = row; c <= row + (b[2] - a[2]); ++c)
+          for (int e = start_[c]; e < start_[c + 1]; ++e) {
+            const int i = index_[e];
+            if ((pts[i] - q).squaredNorm() <= r2) fn(i);
+          }
+      }
+  }
+
+ private:
+  std::array<int64_t, 3> Cell(const Eigen::Vector3d& p) const {
+    return {static_cast<int64_t>(std::floor(p.x() / cell_)),
+            static_cast<int64_t>(std::floor(p.y() / cell_)),
+            static_cast<int64_t>(std::floor(p.z() / cell_))};
+  }
+  int64_t Index(const std::array<int64_t, 3>& c) const {
+    return ((c[0] - lo_[0]) * dim_[1] + (c[1] - lo_[1])) * dim_[2] + (c[2] - lo_[2]);
+  }
+
+  const std::vector<Eigen::Vector3d>* points_ = nullptr;
+  double cell_ = 1;
+  std::array<int64_t, 3> lo_{0, 0, 0}, hi_{0, 0, 0}, dim_{1, 1, 1};
+  std::vector<int> start_;  // CSR: the points of cell c are index_[start_[c] .. start_[c + 1])
+  std::vector<int> index_;
+};
+
+}  // namespace internal
 
 }  // namespace lightbone::skeleton
 

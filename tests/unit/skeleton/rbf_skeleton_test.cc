@@ -1,9 +1,11 @@
 #include "common/skeleton/rbf_skeleton.h"
 
 #include <cmath>
+#include <vector>
 
 #include "common/mesh/perturb.h"
 #include "common/skeleton/export.h"
+#include "common/skeleton/point_grid.h"
 #include "common/skeleton/quality.h"
 #include "gtest/gtest.h"
 #include "tests/unit/skeleton/skeleton_test_util.h"
@@ -191,6 +193,41 @@ TEST(RbfSkeleton, PrincipalFrameMakesItRotationInvariant) {
     EXPECT_LT(worst, 0.03) << "seed " << seed;
     EXPECT_EQ(Evaluate(hand, mapped).end_points, Evaluate(hand, *base).end_points);
   }
+}
+
+// The contraction's dense cell grid must visit exactly PointGrid's points in PointGrid's
+// order (the mean shift's sums, and so the skeleton, are then the same to the last bit):
+// on the armadillo's 26,002 vertices, radii from a quarter of the cell to several cells,
+// query centres on and off the points, and a cell size whose box is too large to bin.
+TEST(RbfSkeleton, DenseCellGridVisitsPointGridsPointsInItsOrder) {
+  const mesh::TriangleMesh arm = testing::LoadCgal("armadillo.off");
+  std::vector<Eigen::Vector3d> pts;
+  for (const mesh::Vec3& v : arm.vertices) pts.emplace_back(v[0], v[1], v[2]);
+  const mesh::Bounds b = mesh::ComputeBounds(arm);
+  const double diag = std::hypot(b.max[0] - b.min[0], b.max[1] - b.min[1], b.max[2] - b.min[2]);
+  for (double cell : {0.01 * diag, 0.04 * diag}) {
+    internal::DenseCellGrid dense;
+    ASSERT_TRUE(dense.Build(pts, cell, size_t{1} << 22));
+    PointGrid sparse(&pts, cell);
+    size_t visited = 0;
+    for (size_t k = 0; k < pts.size(); k += 97) {
+      for (double radius : {0.25 * cell, 1.0 * cell, 3.7 * cell}) {
+        const Eigen::Vector3d q = pts[k] + Eigen::Vector3d(0.3, -0.2, 0.1) * cell * (k % 3);
+        std::vector<int> a, c;
+        dense.ForEachWithin(q, radius, [&](int i) { a.push_back(i); });
+        sparse.ForEachWithin(q, radius, [&](int i) { c.push_back(i); });
+        ASSERT_EQ(a, c) << "point " << k << " radius " << radius;
+        visited += a.size();
+      }
+    }
+    EXPECT_GT(visited, pts.size());  // the queries saw many points
+    // A query box off the points' box finds nothing.
+    std::vector<int> none;
+    dense.ForEachWithin(Eigen::Vector3d::Constant(10 * diag), cell, [&](int i) { none.push_back(i); });
+    EXPECT_TRUE(none.empty());
+  }
+  internal::DenseCellGrid tiny;
+  EXPECT_FALSE(tiny.Build(pts, 1e-5 * diag, size_t{1} << 22));  // ~1e14 cells: refused
 }
 
 TEST(RbfSkeleton, BadInputAndCancellation) {
