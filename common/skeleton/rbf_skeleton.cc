@@ -566,15 +566,23 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
     if (!s.ok()) return s;
   }
   st.ascent_evaluations = evals.load();
-  // Acceptance and radii of the end points.
+  // Acceptance and radii of the end points. The closest surface point is kept: it bounds
+  // the distance of the point after the contraction below. (The distance is computed as
+  // CGAL's squared_distance computes it from the same closest point.)
   std::vector<double> radius(seeds.size(), 0);
+  std::vector<Eigen::Vector3d> foot(seeds.size(), Eigen::Vector3d::Zero());
   for (size_t i = 0; i < seeds.size(); ++i) {
     if (!ok[i]) continue;
     if (!query.Inside(end[i])) {
       ok[i] = 0;
       continue;
     }
-    radius[i] = query.Distance(end[i]);
+    foot[i] = query.ClosestPoint(end[i]);
+    {
+      const double dx = end[i].x() - foot[i].x(), dy = end[i].y() - foot[i].y(),
+                   dz = end[i].z() - foot[i].z();
+      radius[i] = std::sqrt(dx * dx + dy * dy + dz * dz);
+    }
     if (ridge) {
       const double travel = (end[i] - w.pos[seeds[i]]).norm();
       if (travel > o.max_travel_ratio * radius[i] + 0.5 * o.min_cluster_radius * diag) ok[i] = 0;
@@ -635,11 +643,13 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
   // Contraction: a few mean-shift steps of every end point towards the mean of the end
   // points within its distance to the surface pull a limb's scattered ridge points onto
   // its axis (a step that would leave the mesh is not taken).
+  const std::vector<Eigen::Vector3d> ascended = pts;
+  std::vector<double> sorted_r;
+  for (int i : accepted) sorted_r.push_back(radius[i]);
+  std::nth_element(sorted_r.begin(), sorted_r.begin() + sorted_r.size() / 2, sorted_r.end());
+  const double median_r = sorted_r[sorted_r.size() / 2];
   {
-    std::vector<double> sorted_r;
-    for (int i : accepted) sorted_r.push_back(radius[i]);
-    std::nth_element(sorted_r.begin(), sorted_r.begin() + sorted_r.size() / 2, sorted_r.end());
-    const double cell = std::max(sorted_r[sorted_r.size() / 2], 1e-6 * diag);
+    const double cell = std::max(median_r, 1e-6 * diag);
     // A lower bound on each point's distance to the surface: a move shorter than it stays
     // inside (the open ball of that radius holds no surface point), so only longer moves
     // need the ray-cast inside test.
@@ -677,27 +687,68 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
         }
       }
     }
-    for (size_t k = 0; k < pts.size(); ++k) radius[accepted[k]] = query.Distance(pts[k]);
   }
-  std::vector<double> rho(accepted.size());
-  for (size_t k = 0; k < accepted.size(); ++k) {
-    rho[k] = ridge ? std::max(o.cluster_ratio * radius[accepted[k]], o.min_cluster_radius * diag)
-                   : std::max(o.min_cluster_radius, o.paper_cluster_radius) * diag;
+  // Clustering, largest distance to the surface first: each point not yet taken starts a
+  // cluster of the free points within rho = max(cluster_ratio x its distance, the minimum).
+  // Only the points that start a cluster, and the order, need the distances at the
+  // contracted points, so they are measured lazily. Any surface point bounds a point's
+  // distance from above: the closest surface points of the ascended points (`foot`) near
+  // it, and its distance before the contraction plus the distance it moved. Candidates
+  // come off a max-heap of these bounds; a bound that reaches the top is replaced by the
+  // measured distance, and a point taken by a cluster is never measured. The order
+  // (distance descending, index ascending on ties) is the one a full sort of the measured
+  // distances gives, so the clusters are the same.
+  const size_t na = accepted.size();
+  std::vector<double> depth(na);
+  std::vector<char> measured(na);
+  {
+    std::vector<Eigen::Vector3d> feet(na);
+    for (size_t k = 0; k < na; ++k) feet[k] = foot[accepted[k]];
+    internal::DenseCellGrid foot_grid;
+    const bool with_feet = foot_grid.Build(feet, std::max(median_r, 1e-6 * diag), size_t{1} << 22);
+    for (size_t k = 0; k < na; ++k) {
+      const double moved = (pts[k] - ascended[k]).norm();
+      measured[k] = !(moved > 0);
+      depth[k] = radius[accepted[k]] + moved;
+      if (!o.lazy_contracted_distances) {
+        depth[k] = query.Distance(pts[k]);
+        measured[k] = 1;
+        ++st.contracted_distances;
+      }
+      if (measured[k] || !with_feet) continue;
+      double nearest2 = std::numeric_limits<double>::infinity();
+      foot_grid.ForEachWithin(pts[k], depth[k], [&](int j) {
+        nearest2 = std::min(nearest2, (feet[j] - pts[k]).squaredNorm());
+      });
+      // A relative margin far above rounding keeps the bound above the measured distance.
+      if (std::isfinite(nearest2)) depth[k] = std::min(depth[k], std::sqrt(nearest2) * (1 + 1e-9));
+    }
   }
-  std::vector<double> sorted_rho = rho;
-  std::nth_element(sorted_rho.begin(), sorted_rho.begin() + sorted_rho.size() / 2, sorted_rho.end());
-  PointGrid grid(&pts, std::max(sorted_rho[sorted_rho.size() / 2], 1e-9 * diag));
-  std::vector<int> order(accepted.size());
-  std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(),
-                   [&](int a, int b) { return radius[accepted[a]] > radius[accepted[b]]; });
-  std::vector<int> cluster_of(accepted.size(), -1);
+  auto rho_of = [&](double r) {
+    return ridge ? std::max(o.cluster_ratio * r, o.min_cluster_radius * diag)
+                 : std::max(o.min_cluster_radius, o.paper_cluster_radius) * diag;
+  };
+  // The grid's cell only sets the query cost (members are sorted below): the median rho
+  // before the contraction.
+  PointGrid grid(&pts, std::max(rho_of(median_r), 1e-9 * diag));
+  std::priority_queue<std::pair<double, int>> heap;  // (depth bound, -index)
+  for (size_t k = 0; k < na; ++k) heap.push({depth[k], -static_cast<int>(k)});
+  std::vector<int> cluster_of(na, -1);
   std::vector<std::vector<int>> members;
-  for (int k : order) {
+  while (!heap.empty()) {
+    const int k = -heap.top().second;
+    heap.pop();
     if (cluster_of[k] >= 0) continue;
+    if (!measured[k]) {
+      depth[k] = query.Distance(pts[k]);
+      measured[k] = 1;
+      ++st.contracted_distances;
+      heap.push({depth[k], -k});
+      continue;
+    }
     const int c = static_cast<int>(members.size());
     members.emplace_back();
-    grid.ForEachWithin(pts[k], rho[k], [&](int j) {
+    grid.ForEachWithin(pts[k], rho_of(depth[k]), [&](int j) {
       if (cluster_of[j] < 0) {
         cluster_of[j] = c;
         members[c].push_back(j);
@@ -708,6 +759,7 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
       members[c].push_back(k);
     }
   }
+  for (std::vector<int>& m : members) std::sort(m.begin(), m.end());
   const int nc = static_cast<int>(members.size());
   std::vector<Eigen::Vector3d> cpos(nc);
   for (int c = 0; c < nc; ++c) {

@@ -100,6 +100,11 @@ struct RbfSkeletonOptions {
   // moves to the mean of the ridge points within its distance to the surface).
   int contraction_steps = 6;
   double min_cluster_radius = 0.02;
+  // The clustering measures the distances to the surface of the contracted points lazily
+  // (only those that start a cluster or come near the top of the order; bounded above by
+  // the surface points found in the ascent). false measures every point: the reference,
+  // with the same clusters.
+  bool lazy_contracted_distances = true;
   double paper_cluster_radius = 0.04;
   // A spur is kept as a limb when its balls reach out of the other clusters' balls by
   // more than limb_extrusion x its thickness (its largest inscribed radius outside its
@@ -131,6 +136,7 @@ struct RbfSkeletonStats {
   int rejected_seeds = 0;      // kRidge: ascents rejected (inherit from neighbours)
   long ascent_evaluations = 0; // f + gradient evaluations
   int clusters = 0;
+  int contracted_distances = 0;  // distances to the surface measured after the contraction
   int links = 0;               // cluster links inherited from mesh edges
   int triangles = 0;           // 2-cells (faces meeting three clusters)
   int collapsed = 0;           // links removed by collapses

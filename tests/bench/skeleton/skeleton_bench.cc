@@ -63,6 +63,7 @@ void ApplyOverrides(RbfSkeletonOptions* o) {
     else if (k == "max_travel_ratio") o->max_travel_ratio = v;
     else if (k == "max_seeds") o->max_seeds = static_cast<size_t>(v);
     else if (k == "contraction_steps") o->contraction_steps = static_cast<int>(v);
+    else if (k == "lazy_contracted_distances") o->lazy_contracted_distances = v != 0;
     else if (k == "node_spacing") o->node_spacing = v;
     else if (k == "w1") o->w1 = v;
     else if (k == "w2") o->w2 = v;
@@ -102,6 +103,7 @@ absl::Status RunRbf(const mesh::TriangleMesh& m, MethodRun* run, RbfAscentStop s
                    {"rejected_seeds", double(st.rejected_seeds)},
                    {"evaluations", double(st.ascent_evaluations)},
                    {"clusters", double(st.clusters)},
+                   {"contracted_distances", double(st.contracted_distances)},
                    {"links", double(st.links)},
                    {"triangles", double(st.triangles)},
                    {"collapsed", double(st.collapsed)},

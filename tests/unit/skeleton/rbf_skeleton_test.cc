@@ -230,6 +230,29 @@ TEST(RbfSkeleton, DenseCellGridVisitsPointGridsPointsInItsOrder) {
   EXPECT_FALSE(tiny.Build(pts, 1e-5 * diag, size_t{1} << 22));  // ~1e14 cells: refused
 }
 
+// The clustering measures the contracted points' distances lazily, in the order of upper
+// bounds; measuring all of them first must give the same skeleton to the last bit, with
+// fewer distance queries (about half on the hand and the cow).
+TEST(RbfSkeleton, LazyContractedDistancesGiveTheSameSkeleton) {
+  for (const char* name : {"hand.off", "cow.off"}) {
+    const mesh::TriangleMesh m = testing::LoadCgal(name);
+    const absl::StatusOr<implicit::RbfImplicit> f = implicit::FitRbf(m, DefaultSkeletonRbfOptions());
+    ASSERT_TRUE(f.ok()) << f.status();
+    RbfSkeletonOptions all;
+    all.lazy_contracted_distances = false;
+    RbfSkeletonStats st_lazy, st_all;
+    auto lazy = ExtractRbfSkeletonWithImplicit(m, *f, RbfSkeletonOptions{}, {}, &st_lazy);
+    auto full = ExtractRbfSkeletonWithImplicit(m, *f, all, {}, &st_all);
+    ASSERT_TRUE(lazy.ok() && full.ok()) << name;
+    EXPECT_EQ(SkeletonToJson(*lazy), SkeletonToJson(*full)) << name;
+    EXPECT_EQ(st_lazy.clusters, st_all.clusters) << name;
+    const int accepted = st_all.seeds - st_all.rejected_seeds;
+    EXPECT_EQ(st_all.contracted_distances, accepted) << name;
+    EXPECT_GE(st_lazy.contracted_distances, st_lazy.clusters) << name;
+    EXPECT_LT(st_lazy.contracted_distances, 3 * accepted / 4) << name;  // hand, cow: ~48 %
+  }
+}
+
 TEST(RbfSkeleton, BadInputAndCancellation) {
   RbfSkeletonOptions o;
   EXPECT_EQ(ExtractRbfSkeleton(mesh::TriangleMesh{}, o).status().code(),
