@@ -709,7 +709,9 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
     for (size_t k = 0; k < na; ++k) {
       const double moved = (pts[k] - ascended[k]).norm();
       measured[k] = !(moved > 0);
-      depth[k] = radius[accepted[k]] + moved;
+      // Both bounds carry a relative margin far above rounding, so that they stay above
+      // the measured distance.
+      depth[k] = (radius[accepted[k]] + moved) * (1 + 1e-9);
       if (!o.lazy_contracted_distances) {
         depth[k] = query.Distance(pts[k]);
         measured[k] = 1;
@@ -720,7 +722,6 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
       foot_grid.ForEachWithin(pts[k], depth[k], [&](int j) {
         nearest2 = std::min(nearest2, (feet[j] - pts[k]).squaredNorm());
       });
-      // A relative margin far above rounding keeps the bound above the measured distance.
       if (std::isfinite(nearest2)) depth[k] = std::min(depth[k], std::sqrt(nearest2) * (1 + 1e-9));
     }
   }
