@@ -6,7 +6,7 @@
 // scored with the same measures (common/skeleton/quality.h: inside fraction, cycles vs
 // genus, end points, Appendix B median / p95 / RMS at 20,000 surface samples).
 //
-//   lightbone-bench-skeleton [--json] [--meshes pig,hand,...] [--methods rbf,cgal_mcf,...]
+//   lightbone-bench-skeleton [--json] [--meshes pig,hand,/path/to.off,...] [--methods rbf,cgal_mcf,...]
 //                            [--out DIR] [--samples 20000] [--threads 1]
 //                            [--set key=value ...]   (RbfSkeletonOptions overrides)
 //                            [--invariance [--quarter_turn]]
@@ -26,6 +26,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <string>
@@ -62,6 +63,7 @@ void ApplyOverrides(RbfSkeletonOptions* o) {
     else if (k == "max_travel_ratio") o->max_travel_ratio = v;
     else if (k == "max_seeds") o->max_seeds = static_cast<size_t>(v);
     else if (k == "contraction_steps") o->contraction_steps = static_cast<int>(v);
+    else if (k == "lazy_contracted_distances") o->lazy_contracted_distances = v != 0;
     else if (k == "node_spacing") o->node_spacing = v;
     else if (k == "w1") o->w1 = v;
     else if (k == "w2") o->w2 = v;
@@ -73,6 +75,10 @@ void ApplyOverrides(RbfSkeletonOptions* o) {
     else if (k == "rbf_max_vertices") o->rbf.max_vertices = static_cast<size_t>(v);
     else if (k == "rbf_control_radius") o->rbf.control_radius = v;
     else if (k == "rbf_lambda") o->rbf.lambda = v;
+    else if (k == "rbf_pu") o->rbf.solver = v != 0 ? implicit::RbfSolver::kPartitionOfUnity : implicit::RbfSolver::kDense;
+    else if (k == "pu_coarse_vertices") o->rbf.pu_coarse_vertices = static_cast<size_t>(v);
+    else if (k == "pu_max_points") o->rbf.pu_max_points = static_cast<int>(v);
+    else if (k == "pu_min_points") o->rbf.pu_min_points = static_cast<int>(v);
     else std::cerr << "unknown --set key " << k << "\n";
   }
 }
@@ -97,6 +103,7 @@ absl::Status RunRbf(const mesh::TriangleMesh& m, MethodRun* run, RbfAscentStop s
                    {"rejected_seeds", double(st.rejected_seeds)},
                    {"evaluations", double(st.ascent_evaluations)},
                    {"clusters", double(st.clusters)},
+                   {"contracted_distances", double(st.contracted_distances)},
                    {"links", double(st.links)},
                    {"triangles", double(st.triangles)},
                    {"collapsed", double(st.collapsed)},
@@ -185,8 +192,13 @@ int Main(int argc, char** argv) {
                 "mesh", "method", "verts", "wall_s", "cpu_s", "inside", "cyc/g", "ends",
                 "nodes", "B_med", "B_p95", "B_rms");
   }
-  for (const std::string& name : meshes) {
-    const std::string path = testing::CgalMesh(name + ".off");
+  for (std::string name : meshes) {
+    // A name with a '/' is a mesh file (e.g. a synthetic test shape), else a CGAL sample.
+    std::string path = testing::CgalMesh(name + ".off");
+    if (name.find('/') != std::string::npos) {
+      path = name;
+      name = std::filesystem::path(path).stem().string();
+    }
     absl::StatusOr<mesh::TriangleMesh> m = mesh::LoadMeshFile(path);
     if (!m.ok()) {
       std::cerr << name << ": " << m.status() << "\n";
