@@ -27,12 +27,17 @@ bool HasSelfIntersections(const mesh::TriangleMesh& mesh);
 // the number of holes filled.
 absl::StatusOr<int> FillHoles(mesh::TriangleMesh* mesh);
 
-// Screened-free Poisson reconstruction (Kazhdan et al. 2006) of oriented points with
-// CGAL's Poisson_reconstruction_function and its surface mesher; `spacing` sets the
-// output's approximate edge length.
+// Screened-free Poisson reconstruction (Kazhdan et al. 2006) of oriented points: CGAL's
+// Poisson_reconstruction_function (zero at the median of its values at the input points),
+// sampled on a regular grid of `grid_spacing` in a band around the points that grows until
+// it holds the whole zero set, which marching tetrahedra extract. The result is a closed,
+// oriented (outward) 2-manifold without self-intersections, and the same on every run for
+// the same input; it may hold small spurious pieces (see KeepLargeComponents).
+// ResourceExhausted when the grid would be too large, or when the zero set reaches far
+// beyond the points' bounding box.
 absl::StatusOr<mesh::TriangleMesh> PoissonReconstruct(const std::vector<Eigen::Vector3f>& points,
                                                       const std::vector<Eigen::Vector3f>& normals,
-                                                      double spacing);
+                                                      double grid_spacing);
 
 }  // namespace lightbone::reconstruct
 

@@ -1,8 +1,9 @@
 // File: reconstruct_test.cc
 //
 // Loading, TSDF integration and the whole pipeline: scans.json directories, PLY clouds,
-// the mesh PLY writer, the TSDF of a sphere's synthetic scans, the full armadillo run
-// against its ground truth, and bad input.
+// the mesh PLY writer, the TSDF of a sphere's synthetic scans, Poisson of a sphere's
+// points (whole and with a hole), the full armadillo run against its ground truth, and bad
+// input.
 #include "common/reconstruct/reconstruct.h"
 
 #include <cmath>
@@ -142,6 +143,96 @@ TEST(TsdfTest, SphereScansGiveASphere) {
   EXPECT_LT(max_err, 0.5 * voxel);
   // Outward orientation (positive volume) and the sphere's volume within 3 %.
   EXPECT_NEAR(volume, 4.0 / 3 * M_PI * std::pow(radius, 3), 0.03 * 4.0 / 3 * M_PI * std::pow(radius, 3));
+}
+
+// Oriented points on a sphere (Fibonacci lattice, ~1 point per spacing^2), optionally
+// without the cap above `cap_z` (a hole in the data that Poisson must close).
+void SpherePoints(const Eigen::Vector3d& centre, double radius, double spacing, double cap_z,
+                  std::vector<Eigen::Vector3f>* points, std::vector<Eigen::Vector3f>* normals) {
+  const int n = int(4 * M_PI * radius * radius / (spacing * spacing));
+  const double golden = M_PI * (3 - std::sqrt(5.0));
+  for (int i = 0; i < n; ++i) {
+    const double z = 1 - 2 * (i + 0.5) / n, r = std::sqrt(1 - z * z);
+    const Eigen::Vector3d d(r * std::cos(golden * i), r * std::sin(golden * i), z);
+    if (d.z() > cap_z) continue;
+    points->push_back((centre + radius * d).cast<float>());
+    normals->push_back(d.cast<float>());
+  }
+}
+
+double SignedVolume(const mesh::TriangleMesh& m) {
+  double volume = 0;
+  for (const auto& f : m.faces) {
+    const Eigen::Vector3d a(m.vertices[f[0]][0], m.vertices[f[0]][1], m.vertices[f[0]][2]);
+    const Eigen::Vector3d b(m.vertices[f[1]][0], m.vertices[f[1]][1], m.vertices[f[1]][2]);
+    const Eigen::Vector3d d(m.vertices[f[2]][0], m.vertices[f[2]][1], m.vertices[f[2]][2]);
+    volume += a.dot(b.cross(d)) / 6;
+  }
+  return volume;
+}
+
+TEST(PoissonTest, SpherePointsGiveAClosedSphereOnEveryRun) {
+  const double radius = 0.3, spacing = 0.01;
+  const Eigen::Vector3d centre(0.05, -0.02, 0.03);
+  std::vector<Eigen::Vector3f> points, normals;
+  SpherePoints(centre, radius, spacing, 2.0, &points, &normals);
+  auto first = PoissonReconstruct(points, normals, 1.25 * spacing);
+  ASSERT_TRUE(first.ok()) << first.status();
+  mesh::TriangleMesh m = std::move(*first);
+  ASSERT_GT(m.faces.size(), 5000u);
+  const MeshCheck c = CheckMesh(m, true);
+  EXPECT_TRUE(c.closed);
+  EXPECT_TRUE(c.manifold);
+  EXPECT_FALSE(c.self_intersects);
+  EXPECT_EQ(c.components, 1);
+  double max_err = 0, sum_err = 0;
+  for (const auto& v : m.vertices) {
+    const double e = std::abs((Eigen::Vector3d(v[0], v[1], v[2]) - centre).norm() - radius);
+    max_err = std::max(max_err, e);
+    sum_err += e;
+  }
+  // The zero set passes through the points (median 0 there). Between them it follows the
+  // function's linear pieces on the Delaunay cells of the points: within half a spacing,
+  // as the TSDF's surface is within half a voxel, and a tenth of it on average.
+  EXPECT_LT(max_err, 0.5 * spacing);
+  EXPECT_LT(sum_err / m.vertices.size(), 0.1 * spacing);
+  const double ball = 4.0 / 3 * M_PI * std::pow(radius, 3);
+  EXPECT_NEAR(SignedVolume(m), ball, 0.01 * ball);  // outward and the right size
+  // The same input gives the same mesh.
+  auto second = PoissonReconstruct(points, normals, 1.25 * spacing);
+  ASSERT_TRUE(second.ok()) << second.status();
+  EXPECT_EQ(second->faces, m.faces);
+  EXPECT_EQ(second->vertices, m.vertices);
+}
+
+// Without the points above z = 0.7 r, the zero set leaves the band seeded around the points
+// (it closes the hole well away from any point); the band grows after it, so the output is
+// still closed, and it still covers the points.
+TEST(PoissonTest, HoleInTheDataIsClosed) {
+  const double radius = 0.3, spacing = 0.01;
+  const Eigen::Vector3d centre(0.05, -0.02, 0.03);
+  std::vector<Eigen::Vector3f> points, normals;
+  SpherePoints(centre, radius, spacing, 0.7, &points, &normals);
+  auto r = PoissonReconstruct(points, normals, 1.25 * spacing);
+  ASSERT_TRUE(r.ok()) << r.status();
+  mesh::TriangleMesh m = std::move(*r);
+  KeepLargeComponents(&m, 0.01);
+  const MeshCheck c = CheckMesh(m, true);
+  EXPECT_TRUE(c.closed);
+  EXPECT_TRUE(c.manifold);
+  EXPECT_FALSE(c.self_intersects);
+  EXPECT_EQ(c.components, 1);
+  double top = -1e9, max_err_below = 0;
+  for (const auto& v : m.vertices) {
+    const Eigen::Vector3d p = Eigen::Vector3d(v[0], v[1], v[2]) - centre;
+    top = std::max(top, p.z());
+    if (p.z() < 0.5 * radius) max_err_below = std::max(max_err_below, std::abs(p.norm() - radius));
+  }
+  // The cap is closed: the surface rises above the last points (z = 0.7 r) ...
+  EXPECT_GT(top, 0.75 * radius);
+  // ... and away from the hole it stays on the sphere.
+  EXPECT_LT(max_err_below, 0.5 * spacing);
+  EXPECT_GT(SignedVolume(m), 0);
 }
 
 // The whole pipeline on all 12 armadillo scans (coarser voxel to keep the test quick):
