@@ -237,13 +237,14 @@ TEST(PoissonTest, HoleInTheDataIsClosed) {
 
 // The whole pipeline on all 12 armadillo scans (coarser voxel to keep the test quick):
 // every pose near the ground truth, a closed manifold near gt.ply.
-TEST(ReconstructTest, ArmadilloMeetsPoseAndDistanceBounds) {
-  if (!HaveArmadillo()) GTEST_SKIP() << "no shared scans";
+void ExpectArmadilloWithinBounds(Method method) {
   auto scans = LoadScanDirectory(ArmadilloDir());
   ASSERT_TRUE(scans.ok()) << scans.status();
   ReconstructOptions opt;
+  opt.method = method;
   opt.voxel_size = 0.006;
-  opt.check_self_intersections = false;  // the benchmark checks the full-resolution output
+  // The benchmark checks the TSDF's full-resolution output; Poisson's output is small.
+  opt.check_self_intersections = method == Method::kPoisson;
   auto r = Reconstruct(*scans, opt);
   ASSERT_TRUE(r.ok()) << r.status();
   const auto gt = GroundTruthPoses();
@@ -259,6 +260,11 @@ TEST(ReconstructTest, ArmadilloMeetsPoseAndDistanceBounds) {
   EXPECT_FALSE(r->low_confidence);
   EXPECT_TRUE(r->check.closed);
   EXPECT_TRUE(r->check.manifold);
+  if (method == Method::kPoisson) {
+    EXPECT_TRUE(r->check.self_intersection_checked);
+    EXPECT_FALSE(r->check.self_intersects);
+    EXPECT_EQ(r->check.components, 1);
+  }
   int edges = 0;
   for (const auto& p : r->pairs) edges += p.in_graph;
   EXPECT_GE(edges, 12);  // more than a spanning tree: loops close
@@ -272,6 +278,16 @@ TEST(ReconstructTest, ArmadilloMeetsPoseAndDistanceBounds) {
   auto d = MeasureSurfaceDistance(aligned, *gt_mesh, 20000);
   ASSERT_TRUE(d.ok()) << d.status();
   EXPECT_LT(d->chamfer, 0.0012);  // target 0.0006 at full resolution; voxel 0.006 here
+}
+
+TEST(ReconstructTest, ArmadilloMeetsPoseAndDistanceBounds) {
+  if (!HaveArmadillo()) GTEST_SKIP() << "no shared scans";
+  ExpectArmadilloWithinBounds(Method::kTsdf);
+}
+
+TEST(ReconstructTest, ArmadilloPoissonMeetsPoseAndDistanceBounds) {
+  if (!HaveArmadillo()) GTEST_SKIP() << "no shared scans";
+  ExpectArmadilloWithinBounds(Method::kPoisson);
 }
 
 TEST(ReconstructTest, SingleScanIsFlaggedLowConfidence) {
