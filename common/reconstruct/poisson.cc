@@ -17,6 +17,7 @@
 #include <vector>
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Eigen_solver_traits.h>
 #include <CGAL/Poisson_reconstruction_function.h>
 #include <CGAL/property_map.h>
 
@@ -54,8 +55,7 @@ class Band {
     pending_.push_back(c);
   }
 
-  // Evaluates the corners of the pending cubes in index order (x fastest), so that
-  // consecutive point locations start next to their target; then examines every cube
+  // Evaluates the corners of the pending cubes (see Evaluate); then examines every cube
   // that has become complete. A face of a complete cube whose corners lie on both sides
   // of the level set carries surface, so the cube beyond it is requested. Returns false
   // when none was.
@@ -72,11 +72,7 @@ class Band {
     pending_.clear();
     std::sort(samples.begin(), samples.end());
     const int nx = g_.dims[0], ny = g_.dims[1], nz = g_.dims[2];
-    for (size_t s : samples) {
-      const int x = int(s % nx), y = int((s / nx) % ny), z = int(s / (size_t(nx) * ny));
-      const Eigen::Vector3d p = g_.Position(x, y, z);
-      g_.values[s] = float(f_(Point(p.x(), p.y(), p.z())));
-    }
+    Evaluate(samples);
     // The cubes around each new sample that now have all corners.
     std::vector<size_t> fresh;
     for (size_t s : samples) {
@@ -118,10 +114,81 @@ class Band {
   }
 
  private:
+  // The function at the samples (sorted indices). Many samples (the seed band): each cell
+  // of the triangulation gives the samples inside it its linear interpolation of the
+  // vertices' values, which is what the function's operator() computes once it has located
+  // a point, without any point location. A sample that no cell claims (outside the
+  // triangulation, or missed by rounding on a shared face) and the few samples of a growth
+  // step are located, in index order (x fastest) so that each walk starts from the
+  // previous sample's cell.
+  void Evaluate(const std::vector<size_t>& samples) {
+    const int nx = g_.dims[0], ny = g_.dims[1];
+    auto position = [&](size_t s) {
+      return g_.Position(int(s % nx), int((s / nx) % ny), int(s / (size_t(nx) * ny)));
+    };
+    const auto& tr = f_.tr();
+    // A point location costs about as much as visiting 20 cells.
+    if (samples.size() * 20 > tr.number_of_finite_cells()) {
+      if (want_.empty()) want_.assign(g_.values.size(), 0);
+      for (size_t s : samples) want_[s] = 1;
+      const double inv_h = 1 / g_.spacing;
+      for (auto c = tr.finite_cells_begin(); c != tr.finite_cells_end(); ++c) {
+        Eigen::Vector3d v[4];
+        double fv[4];
+        for (int k = 0; k < 4; ++k) {
+          const Point& p = c->vertex(k)->point();
+          v[k] = Eigen::Vector3d(p.x(), p.y(), p.z());
+          fv[k] = c->vertex(k)->f();
+        }
+        const Eigen::Vector3d lo = ((v[0].cwiseMin(v[1]).cwiseMin(v[2]).cwiseMin(v[3]) - g_.origin) * inv_h);
+        const Eigen::Vector3d hi = ((v[0].cwiseMax(v[1]).cwiseMax(v[2]).cwiseMax(v[3]) - g_.origin) * inv_h);
+        int i0[3], i1[3];
+        long count = 1;
+        for (int a = 0; a < 3; ++a) {
+          i0[a] = std::max(0, int(std::ceil(lo[a])));
+          i1[a] = std::min(g_.dims[a] - 1, int(std::floor(hi[a])));
+          count *= std::max(0, i1[a] - i0[a] + 1);
+        }
+        // Large cells lie away from the points; their few band samples are located.
+        if (count == 0 || count > 512) continue;
+        Eigen::Matrix3d m;
+        m << v[1] - v[0], v[2] - v[0], v[3] - v[0];
+        bool invertible = false;
+        Eigen::Matrix3d inv;
+        m.computeInverseWithCheck(inv, invertible, 1e-30);
+        if (!invertible) continue;
+        for (int z = i0[2]; z <= i1[2]; ++z) {
+          for (int y = i0[1]; y <= i1[1]; ++y) {
+            for (int x = i0[0]; x <= i1[0]; ++x) {
+              const size_t s = g_.Index(x, y, z);
+              if (!want_[s]) continue;
+              const Eigen::Vector3d l = inv * (g_.Position(x, y, z) - v[0]);
+              const double l0 = 1 - l.sum();
+              if (std::min(l0, l.minCoeff()) < -1e-9) continue;
+              g_.values[s] = float(l0 * fv[0] + l.x() * fv[1] + l.y() * fv[2] + l.z() * fv[3]);
+              want_[s] = 0;
+            }
+          }
+        }
+      }
+      for (size_t s : samples) {
+        if (!want_[s]) continue;
+        want_[s] = 0;
+        const Eigen::Vector3d p = position(s);
+        g_.values[s] = float(f_(Point(p.x(), p.y(), p.z())));
+      }
+      return;
+    }
+    for (size_t s : samples) {
+      const Eigen::Vector3d p = position(s);
+      g_.values[s] = float(f_(Point(p.x(), p.y(), p.z())));
+    }
+  }
+
   implicit::ScalarGrid& g_;
   const PoissonFunction& f_;
   size_t corner_[8];
-  std::vector<uint8_t> requested_, complete_;
+  std::vector<uint8_t> requested_, complete_, want_;
   std::vector<size_t> pending_;
 };
 
@@ -149,8 +216,15 @@ absl::StatusOr<mesh::TriangleMesh> PoissonReconstruct(const std::vector<Eigen::V
   PoissonFunction function(pwn.begin(), pwn.end(), CGAL::First_of_pair_property_map<Pwn>(),
                            CGAL::Second_of_pair_property_map<Pwn>());
   try {
-    // CGAL's defaults: conjugate gradient to Eigen's default tolerance.
-    if (!function.compute_implicit_function()) {
+    // CGAL's default solver (conjugate gradient, diagonal preconditioner), stopped at a
+    // relative residual of 1e-10 instead of Eigen's default of machine epsilon, which
+    // it reaches only after about 1.5 times the iterations: the samples are stored as
+    // floats, and on the armadillo the output is the same to the last bit.
+    using Solver = CGAL::Eigen_solver_traits<
+        Eigen::ConjugateGradient<CGAL::Eigen_sparse_symmetric_matrix<double>::EigenType>>;
+    Solver solver;
+    solver.solver().setTolerance(1e-10);
+    if (!function.compute_implicit_function(solver, /*smoother_hole_filling=*/false)) {
       return absl::InternalError("Poisson reconstruction failed (solver)");
     }
   } catch (const std::exception& e) {
