@@ -32,9 +32,9 @@ absl::StatusOr<int> FillHoles(mesh::TriangleMesh* mesh);
 // sampled on a regular grid of `grid_spacing` in a band around the points that grows until
 // it holds the whole zero set, which marching tetrahedra extract. The result is a closed,
 // oriented (outward) 2-manifold without self-intersections, and the same on every run for
-// the same input; it may hold small spurious pieces (see KeepLargeComponents).
-// ResourceExhausted when the grid would be too large, or when the zero set reaches far
-// beyond the points' bounding box.
+// the same input; it may hold small spurious pieces (see KeepLargeComponents). It is open
+// only where the zero set reaches more than the points' extent beyond their bounding box.
+// ResourceExhausted when the grid would be too large.
 absl::StatusOr<mesh::TriangleMesh> PoissonReconstruct(const std::vector<Eigen::Vector3f>& points,
                                                       const std::vector<Eigen::Vector3f>& normals,
                                                       double grid_spacing);

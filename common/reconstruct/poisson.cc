@@ -233,7 +233,7 @@ absl::StatusOr<mesh::TriangleMesh> PoissonReconstruct(const std::vector<Eigen::V
 
   // The grid: the points' box with a margin of a few cells. Where the surface leaves it
   // (wide holes in the data that Poisson closes with a bulge), try once more with a margin
-  // of the box's own size on every side.
+  // of the box's own size on every side; what still leaves that grid stays open there.
   const double h = grid_spacing;
   const Eigen::Vector3d extent = hi - lo;
   for (int attempt = 0; attempt < 2; ++attempt) {
@@ -248,7 +248,7 @@ absl::StatusOr<mesh::TriangleMesh> PoissonReconstruct(const std::vector<Eigen::V
       samples *= n;
       grid.dims[a] = int(std::min(n, 1e6));
     }
-    // The retry's grid is 27 times larger; it gets a smaller cap (~7 bytes per sample).
+    // The retry's grid is 27 times larger; it gets a smaller cap (8 bytes per sample).
     if (samples > (attempt == 0 ? 2e8 : 5e7)) {
       if (attempt == 0) {
         return absl::ResourceExhaustedError(
@@ -274,7 +274,8 @@ absl::StatusOr<mesh::TriangleMesh> PoissonReconstruct(const std::vector<Eigen::V
     return implicit::ExtractIsosurface(grid, 0.0, o);
   }
   return absl::ResourceExhaustedError(
-      "the Poisson surface extends beyond the sampled grid (data too incomplete)");
+      "the Poisson surface leaves the points' box and a grid around it would be too large "
+      "(data too incomplete)");
 }
 
 }  // namespace lightbone::reconstruct
