@@ -154,6 +154,14 @@ std::vector<mesh::Vec3> Directions(int orientation, int first, int last) {
   return dirs;
 }
 
+// Scales a normalized mesh about the origin by `s` (study option; 1 leaves it as is).
+void Rescale(double s, mesh::TriangleMesh* m) {
+  if (!(s > 0) || s >= 1.0) return;
+  for (mesh::Vec3& p : m->vertices) {
+    for (int k = 0; k < 3; ++k) p[k] = static_cast<float>(p[k] * s);
+  }
+}
+
 // Appends the silhouettes of `normalized` for `dirs` to `images`.
 absl::Status Render(const mesh::TriangleMesh& normalized, const std::vector<mesh::Vec3>& dirs,
                     render::Renderer* renderer, const ExtractOptions& options,
@@ -202,27 +210,31 @@ absl::StatusOr<std::vector<uint8_t>> RenderModelViews(const mesh::TriangleMesh& 
   if (options.frame != ViewFrame::kPrincipalFirst) {
     auto normalized = NormalizedForViews(mesh, options.frame);
     if (!normalized.ok()) return normalized.status();
+    Rescale(options.view_scale, &*normalized);
     return RenderViews(*normalized, renderer, orientation, options);
   }
   // Light field 0 from the principal frame, the others from the model's own.
   auto principal = NormalizedForViews(mesh, ViewFrame::kPrincipalAxes);
   if (!principal.ok()) return principal.status();
+  Rescale(options.view_scale, &*principal);
   std::vector<uint8_t> images;
   absl::Status rendered =
       Render(*principal, Directions(orientation, 0, 1), renderer, options, &images);
   if (!rendered.ok()) return rendered;
   auto own = NormalizedForViews(mesh, ViewFrame::kModel);
   if (!own.ok()) return own.status();
+  Rescale(options.view_scale, &*own);
   rendered = Render(*own, Directions(orientation, 1, kLightFields), renderer, options, &images);
   if (!rendered.ok()) return rendered;
   return images;
 }
 
-DescriptorBytes DescribeViews(const std::vector<uint8_t>& images) {
+DescriptorBytes DescribeViews(const std::vector<uint8_t>& images, const FeatureOptions& features) {
   const size_t pixels = size_t{kImageSize} * kImageSize;
   DescriptorBytes out(kDescriptorBytes);
   for (int i = 0; i < kImages; ++i) {
-    ImageRecord(images.data() + pixels * i, kImageSize, out.data() + size_t{kImageStride} * i);
+    ImageRecord(images.data() + pixels * i, kImageSize, out.data() + size_t{kImageStride} * i,
+                features);
   }
   return out;
 }

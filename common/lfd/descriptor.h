@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "common/lfd/features.h"
 #include "common/lfd/layout.h"
 #include "common/lfd/query_orientations.h"
 #include "common/mesh/mesh.h"
@@ -58,6 +59,9 @@ struct ExtractOptions {
   // original first in 99.6 % of the dev queries (88.1 % in kModel) at the same clean
   // DCG; kPrincipalAxes loses the unrotated noisy and decimated queries' exact alignment.
   ViewFrame frame = ViewFrame::kPrincipalFirst;
+  // Study only (lightbone-lfd-robust --query-scale): the normalized mesh is scaled by this
+  // factor (<= 1) before rendering, i.e. its silhouettes drawn at a lower resolution.
+  double view_scale = 1.0;
 };
 
 // The LightField descriptor of `mesh` (sec. 2.5): turned into options.frame, normalized to
@@ -95,8 +99,10 @@ absl::StatusOr<std::vector<uint8_t>> RenderModelViews(const mesh::TriangleMesh& 
                                                       render::Renderer* renderer,
                                                       int orientation,
                                                       const ExtractOptions& options = {});
-// One record per silhouette of RenderViews' output (kDescriptorBytes).
-DescriptorBytes DescribeViews(const std::vector<uint8_t>& images);
+// One record per silhouette of RenderViews' output (kDescriptorBytes); `features` other
+// than the default are for studies only (features.h).
+DescriptorBytes DescribeViews(const std::vector<uint8_t>& images,
+                              const FeatureOptions& features = {});
 }  // namespace internal
 
 // Parses "raster" / "osmesa" (flag values); InvalidArgument otherwise.

@@ -28,7 +28,7 @@
 // the start point.
 //
 // Quantization. Each coefficient is mapped linearly onto 0..255 by its own scale (the
-// value that maps to 255, larger ones saturate); see kZernikeScale / kFourierScale.
+// value that maps to 255, larger ones saturate); see kScales.
 #include "common/lfd/features.h"
 
 #include <algorithm>
@@ -56,10 +56,8 @@ constexpr double kPi = 3.14159265358979323846;
 // weigh about equally in the L1 sum (35 Zernike : 10 Fourier). On furniture-dev the
 // choice matters little: p95 / p99 / p99.9 per coefficient, one pooled p99 per feature
 // group, or Fourier weighted x2 or x0.5 all stay within +-0.015 of each PSB measure.
-constexpr float kZernikeScale[kZernike] = {
-    0.9971f, 0.6898f, 0.3274f, 0.1303f, 0.1842f, 0.506f, 0.3417f, 0.2224f, 0.1764f, 0.2594f, 0.1331f, 0.3087f, 0.2334f, 0.2954f, 0.1671f, 0.1638f, 0.1767f, 0.176f, 0.09679f, 0.2657f, 0.199f, 0.2522f, 0.1832f, 0.1294f, 0.1565f, 0.1559f, 0.1786f, 0.1368f, 0.07873f, 0.2103f, 0.166f, 0.1954f, 0.1659f, 0.1431f, 0.1101f
-};
-constexpr float kFourierScale[kFourier] = {
+constexpr float kScales[kCoefficients] = {
+    0.9971f, 0.6898f, 0.3274f, 0.1303f, 0.1842f, 0.506f, 0.3417f, 0.2224f, 0.1764f, 0.2594f, 0.1331f, 0.3087f, 0.2334f, 0.2954f, 0.1671f, 0.1638f, 0.1767f, 0.176f, 0.09679f, 0.2657f, 0.199f, 0.2522f, 0.1832f, 0.1294f, 0.1565f, 0.1559f, 0.1786f, 0.1368f, 0.07873f, 0.2103f, 0.166f, 0.1954f, 0.1659f, 0.1431f, 0.1101f,
     0.1493f, 0.3851f, 0.19f, 0.1788f, 0.1097f, 0.07049f, 0.05405f, 0.03978f, 0.03046f, 0.02618f
 };
 
@@ -201,18 +199,65 @@ Shape ScanShape(const uint8_t* image, int size) {
 
 }  // namespace
 
-std::array<float, kZernike> ZernikeMagnitudes(const uint8_t* image, int size) {
+std::array<float, kZernike> ZernikeMagnitudes(const uint8_t* image, int size,
+                                              const FeatureOptions& options) {
   std::array<float, kZernike> out{};
-  const Shape sh = ScanShape(image, size);
+  std::vector<uint8_t> filled;
+  if (options.zernike_fill_holes && size > 0) {
+    cv::Mat in(size, size, CV_8U, const_cast<uint8_t*>(image));
+    std::vector<std::vector<cv::Point>> outer;
+    cv::findContours(in.clone(), outer, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+    filled.assign(static_cast<size_t>(size) * size, 0);
+    cv::Mat f(size, size, CV_8U, filled.data());
+    cv::drawContours(f, outer, -1, cv::Scalar(255), cv::FILLED);
+    cv::bitwise_or(f, in, f);
+    image = filled.data();
+  }
+  Shape sh = ScanShape(image, size);
   if (sh.count == 0) return out;
 
-  // Radius: the farthest shape pixel, always an end of a run.
-  double r2max = 0;
-  for (const Run& r : sh.runs) {
-    const double dy = r.y - sh.cy, dl = r.x0 - sh.cx, dr = r.x1 - sh.cx;
-    r2max = std::max(r2max, std::max(dl * dl, dr * dr) + dy * dy);
+  double radius;
+  if (options.zernike_rms_radius > 0) {
+    // c times the RMS pixel distance to the centroid; runs clipped to the disc.
+    double sum2 = 0;
+    for (const Run& r : sh.runs) {
+      const double dy = r.y - sh.cy;
+      const double len = r.x1 - r.x0 + 1;
+      // sum over x in [x0, x1] of (x - cx)^2 = sum x^2 - 2 cx sum x + len cx^2.
+      auto s1 = [](double n) { return n * (n + 1) / 2; };
+      auto s2 = [](double n) { return n * (n + 1) * (2 * n + 1) / 6; };
+      const double sx = s1(r.x1) - s1(r.x0 - 1), sxx = s2(r.x1) - s2(r.x0 - 1);
+      sum2 += sxx - 2 * sh.cx * sx + len * sh.cx * sh.cx + len * dy * dy;
+    }
+    radius = std::max(options.zernike_rms_radius * std::sqrt(sum2 / sh.count), 0.5);
+    std::vector<Run> clipped;
+    clipped.reserve(sh.runs.size());
+    int xmin = size, xmax = -1;
+    for (const Run& r : sh.runs) {
+      const double dy = r.y - sh.cy;
+      const double h2 = radius * radius - dy * dy;
+      if (h2 < 0) continue;
+      const double h = std::sqrt(h2);
+      const int x0 = std::max(r.x0, static_cast<int>(std::ceil(sh.cx - h)));
+      const int x1 = std::min(r.x1, static_cast<int>(std::floor(sh.cx + h)));
+      if (x0 > x1) continue;
+      clipped.push_back({r.y, x0, x1});
+      xmin = std::min(xmin, x0);
+      xmax = std::max(xmax, x1);
+    }
+    if (clipped.empty()) return out;
+    sh.runs.swap(clipped);
+    sh.xmin = xmin;
+    sh.xmax = xmax;
+  } else {
+    // Radius: the farthest shape pixel, always an end of a run.
+    double r2max = 0;
+    for (const Run& r : sh.runs) {
+      const double dy = r.y - sh.cy, dl = r.x0 - sh.cx, dr = r.x1 - sh.cx;
+      r2max = std::max(r2max, std::max(dl * dl, dr * dr) + dy * dy);
+    }
+    radius = std::max(std::sqrt(r2max), 0.5);
   }
-  const double radius = std::max(std::sqrt(r2max), 0.5);
   const double inv_r = 1.0 / radius;
 
   // Geometric moments G_ab = sum u^a v^b of the centered, scaled coordinates
@@ -439,7 +484,8 @@ cv::Mat Joined(const Shape& shape, const uint8_t* image, int size) {
 
 }  // namespace
 
-std::array<float, kFourier> FourierCoefficients(const uint8_t* image, int size) {
+std::array<float, kFourier> FourierCoefficients(const uint8_t* image, int size,
+                                               const FeatureOptions& options) {
   std::array<float, kFourier> out{};
   const Shape st = ScanShape(image, size);
   if (st.count == 0) return out;
@@ -452,14 +498,34 @@ std::array<float, kFourier> FourierCoefficients(const uint8_t* image, int size) 
   for (size_t i = 1; i < contours.size(); ++i) {
     if (contours[i].size() > contours[best].size()) best = i;
   }
-  const std::vector<cv::Point>& c = contours[best];
+  const std::vector<cv::Point>& traced = contours[best];
+  const size_t n = traced.size();
+  std::vector<cv::Point2d> c(n);
+  for (size_t i = 0; i < n; ++i) c[i] = cv::Point2d(traced[i].x, traced[i].y);
+  if (options.contour_sigma > 0 && n > 2) {
+    // Circular Gaussian smoothing of the closed contour's coordinates.
+    const double sigma = options.contour_sigma;
+    const int half = static_cast<int>(std::ceil(3 * sigma));
+    std::vector<double> w(2 * half + 1);
+    double wsum = 0;
+    for (int k = -half; k <= half; ++k) wsum += w[k + half] = std::exp(-0.5 * k * k / (sigma * sigma));
+    std::vector<cv::Point2d> sm(n);
+    for (size_t i = 0; i < n; ++i) {
+      cv::Point2d acc(0, 0);
+      for (int k = -half; k <= half; ++k) {
+        const int64_t j = ((static_cast<int64_t>(i) + k) % static_cast<int64_t>(n) + n) % n;
+        acc += w[k + half] * c[j];
+      }
+      sm[i] = acc / wsum;
+    }
+    c.swap(sm);
+  }
 
   // Arc-length resampling of the closed polyline.
-  const size_t n = c.size();
   std::vector<double> cum(n + 1, 0.0);
   for (size_t i = 0; i < n; ++i) {
-    const cv::Point d = c[(i + 1) % n] - c[i];
-    cum[i + 1] = cum[i] + std::hypot(static_cast<double>(d.x), static_cast<double>(d.y));
+    const cv::Point2d d = c[(i + 1) % n] - c[i];
+    cum[i + 1] = cum[i] + std::hypot(d.x, d.y);
   }
   const double length = cum[n];
   double r[kContourSamples];
@@ -473,8 +539,8 @@ std::array<float, kFourier> FourierCoefficients(const uint8_t* image, int size) 
       while (seg + 1 < n && cum[seg + 1] <= target) ++seg;
       const double seg_len = cum[seg + 1] - cum[seg];
       const double t = seg_len > 0 ? (target - cum[seg]) / seg_len : 0.0;
-      const cv::Point& p0 = c[seg];
-      const cv::Point& p1 = c[(seg + 1) % n];
+      const cv::Point2d& p0 = c[seg];
+      const cv::Point2d& p1 = c[(seg + 1) % n];
       const double x = p0.x + t * (p1.x - p0.x), y = p0.y + t * (p1.y - p0.y);
       r[s] = std::hypot(x - st.cx, y - st.cy);
     }
@@ -513,6 +579,8 @@ std::vector<uint8_t> JoinParts(const uint8_t* image, int size) {
   return out;
 }
 
+const float* StoredScales() { return kScales; }
+
 uint8_t Quantize(float value, float scale) {
   const float q = value / scale * 255.0f + 0.5f;
   if (!(q > 0)) return 0;
@@ -521,11 +589,12 @@ uint8_t Quantize(float value, float scale) {
 
 }  // namespace internal
 
-void ImageRecord(const uint8_t* image, int size, uint8_t* record) {
-  const std::array<float, kZernike> z = ZernikeMagnitudes(image, size);
-  const std::array<float, kFourier> f = FourierCoefficients(image, size);
-  for (int i = 0; i < kZernike; ++i) record[i] = internal::Quantize(z[i], kZernikeScale[i]);
-  for (int i = 0; i < kFourier; ++i) record[kZernike + i] = internal::Quantize(f[i], kFourierScale[i]);
+void ImageRecord(const uint8_t* image, int size, uint8_t* record, const FeatureOptions& options) {
+  const std::array<float, kZernike> z = ZernikeMagnitudes(image, size, options);
+  const std::array<float, kFourier> f = FourierCoefficients(image, size, options);
+  const float* scale = options.scales != nullptr ? options.scales : kScales;
+  for (int i = 0; i < kZernike; ++i) record[i] = internal::Quantize(z[i], scale[i]);
+  for (int i = 0; i < kFourier; ++i) record[kZernike + i] = internal::Quantize(f[i], scale[kZernike + i]);
   std::memset(record + kCoefficients, 0, kImageStride - kCoefficients);
 }
 

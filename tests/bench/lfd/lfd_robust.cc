@@ -44,7 +44,9 @@
 #include <opencv2/imgproc.hpp>
 
 #include "common/eval/psb.h"
+#include "common/lfd/cameras.h"
 #include "common/lfd/descriptor.h"
+#include "common/lfd/features.h"
 #include "common/lfd/match.h"
 #include "common/mesh/principal_frame.h"
 #include "common/lfd/query_orientations.h"
@@ -123,6 +125,36 @@ void ApplyVariant(const Variant& v, std::vector<uint8_t>* images) {
   }
 }
 
+// A feature variant (features.h FeatureOptions), applied to catalogue and queries alike:
+// "base" or '+'-joined tokens "rmsC" (Zernike disc of C x the RMS pixel radius) and
+// "sigmaS" (contour smoothed by a Gaussian of S points). Its quantization scales are
+// measured as lightbone-lfd-scales does (99th percentile over the silhouettes of the
+// --scale-meshes, not the catalogue).
+struct FeatureVariant {
+  std::string name;
+  lfd::FeatureOptions options;
+  std::vector<float> scales;
+  bool ok = true;
+  int only = 0;  // diagnostics: 1 = Zernike bytes only, 2 = Fourier bytes only
+};
+
+FeatureVariant ParseFeatureVariant(const std::string& s) {
+  FeatureVariant v;
+  v.name = s;
+  if (s == "base") return v;
+  // "base+zonly" etc.: "base" as a token adds nothing.
+  for (const std::string& t : Split(s, '+')) {
+    if (t == "base") continue;
+    if (t.rfind("rms", 0) == 0) v.options.zernike_rms_radius = std::atof(t.c_str() + 3);
+    else if (t.rfind("sigma", 0) == 0) v.options.contour_sigma = std::atof(t.c_str() + 5);
+    else if (t == "fill") v.options.zernike_fill_holes = true;
+    else if (t == "zonly") v.only = 1;
+    else if (t == "fonly") v.only = 2;
+    else v.ok = false;
+  }
+  return v;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -131,6 +163,9 @@ int main(int argc, char** argv) {
   int threads = 2, max_n = 8;
   uint64_t seed = 1;
   bool diagnose = false;
+  std::string dump_dir, scale_meshes = "data/cgal/meshes";
+  std::vector<FeatureVariant> features;
+  double query_scale = 1.0;
   lfd::ExtractOptions options;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -143,6 +178,18 @@ int main(int argc, char** argv) {
     else if (a == "--max-n") max_n = std::clamp(std::atoi(next().c_str()), 1, lfd::kMaxQueryOrientations);
     else if (a == "--threads") threads = std::max(1, std::atoi(next().c_str()));
     else if (a == "--diagnose") diagnose = true;
+    else if (a == "--dump") dump_dir = next();
+    else if (a == "--scale-meshes") scale_meshes = next();
+    else if (a == "--query-scale") query_scale = std::atof(next().c_str());
+    else if (a == "--features") {
+      for (const std::string& f : Split(next(), ',')) {
+        features.push_back(ParseFeatureVariant(f));
+        if (!features.back().ok) {
+          std::fprintf(stderr, "unknown feature variant %s\n", f.c_str());
+          return 2;
+        }
+      }
+    }
     else if (a == "--frame") {
       auto f = lfd::ParseViewFrame(next());
       if (!f.ok()) {
@@ -253,6 +300,77 @@ int main(int argc, char** argv) {
       }
     }
   }
+  // Feature variants: scales from the scale meshes, then the catalogue's descriptors.
+  const int nf = static_cast<int>(features.size());
+  std::vector<std::vector<lfd::DescriptorBytes>> fdesc(nf, std::vector<lfd::DescriptorBytes>(n));
+  if (nf > 0) {
+    std::vector<std::string> files;
+    {
+      std::string cmd = "ls -1 " + scale_meshes + "/*.off";
+      FILE* p = popen(cmd.c_str(), "r");
+      char buf[4096];
+      while (p && std::fgets(buf, sizeof buf, p)) {
+        std::string f = buf;
+        while (!f.empty() && (f.back() == '\n' || f.back() == '\r')) f.pop_back();
+        files.push_back(f);
+      }
+      if (p) pclose(p);
+    }
+    std::vector<std::vector<std::vector<float>>> values(
+        nf, std::vector<std::vector<float>>(lfd::kCoefficients));
+    std::mutex mu;
+    const std::vector<mesh::Vec3> dirs = lfd::AllViewDirections();
+    ParallelFor(files.size(), threads, [&](size_t i) {
+      auto r = render::ThreadRenderer();
+      auto m = mesh::LoadMeshFile(files[i]);
+      if (!r.ok() || !m.ok() || !mesh::NormalizeToUnitSphere(&*m).ok()) return;
+      std::vector<uint8_t> images;
+      if (!(*r)->RenderSilhouettes(*m, dirs, lfd::kImageSize, &images).ok()) return;
+      const size_t px = size_t{lfd::kImageSize} * lfd::kImageSize;
+      std::vector<std::vector<std::vector<float>>> local(
+          nf, std::vector<std::vector<float>>(lfd::kCoefficients));
+      for (int v = 0; v < nf; ++v) {
+        for (int k = 0; k < lfd::kImages; ++k) {
+          const auto z = lfd::ZernikeMagnitudes(images.data() + px * k, lfd::kImageSize, features[v].options);
+          const auto fc = lfd::FourierCoefficients(images.data() + px * k, lfd::kImageSize, features[v].options);
+          for (int c = 0; c < lfd::kZernike; ++c) local[v][c].push_back(z[c]);
+          for (int c = 0; c < lfd::kFourier; ++c) local[v][lfd::kZernike + c].push_back(fc[c]);
+        }
+      }
+      std::lock_guard<std::mutex> lock(mu);
+      for (int v = 0; v < nf; ++v)
+        for (int c = 0; c < lfd::kCoefficients; ++c)
+          values[v][c].insert(values[v][c].end(), local[v][c].begin(), local[v][c].end());
+    });
+    for (int v = 0; v < nf; ++v) {
+      double max_rel = 0;
+      for (int c = 0; c < lfd::kCoefficients; ++c) {
+        std::vector<float>& x = values[v][c];
+        std::sort(x.begin(), x.end());
+        const float p99 = x.empty() ? 1.f : x[std::min(x.size() - 1, x.size() * 99 / 100)];
+        features[v].scales.push_back(p99 > 0 ? p99 : 1.f);
+        max_rel = std::max(max_rel, std::abs(p99 / lfd::internal::StoredScales()[c] - 1.0));
+      }
+      // Diagnostics: the other group quantized to 0 everywhere (a huge scale).
+      for (int c = 0; c < lfd::kCoefficients; ++c) {
+        if ((features[v].only == 1 && c >= lfd::kZernike) || (features[v].only == 2 && c < lfd::kZernike))
+          features[v].scales[c] = 1e30f;
+      }
+      features[v].options.scales = features[v].scales.data();
+      std::printf("feature variant %s: scales from %zu silhouettes of %s, max relative "
+                  "difference to the stored scales %.3f\n", features[v].name.c_str(),
+                  values[v][0].size(), scale_meshes.c_str(), max_rel);
+    }
+    ParallelFor(n, threads, [&](size_t i) {
+      auto r = render::ThreadRenderer();
+      auto m = mesh::LoadMeshFile(root + "/" + rows[i].model);
+      if (!r.ok() || !m.ok()) return;
+      auto images = lfd::internal::RenderModelViews(*m, *r, 0, options);
+      if (!images.ok()) return;
+      for (int v = 0; v < nf; ++v) fdesc[v][i] = lfd::internal::DescribeViews(*images, features[v].options);
+    });
+  }
+
   // Identical duplicates: same file bytes, or a clean descriptor identical to another's.
   std::vector<size_t> file_hash(n, 0);
   for (size_t i = 0; i < n; ++i) {
@@ -274,7 +392,8 @@ int main(int argc, char** argv) {
 
   // 2. Query descriptors and distances: dist[q][model][o] for orientations, then one
   // column per variant (of orientation 0).
-  const int cols = max_n + static_cast<int>(variants.size());
+  const int cols = max_n + static_cast<int>(variants.size()) + nf;
+  const int fcol0 = max_n + static_cast<int>(variants.size());
   std::vector<uint32_t> dist(queries.size() * n * cols, UINT32_MAX);
   std::vector<double> rot_err1(queries.size(), -1), rot_errn(queries.size(), -1);
   std::vector<double> cpu_per_orientation(queries.size(), 0);
@@ -328,7 +447,9 @@ int main(int argc, char** argv) {
     const double c0 = ThreadCpuSeconds();
     std::vector<uint8_t> images0;
     for (int o = 0; o < max_n; ++o) {
-      auto images = lfd::internal::RenderModelViews(query, *r, o, options);
+      lfd::ExtractOptions query_options = options;
+      query_options.view_scale = query_scale;
+      auto images = lfd::internal::RenderModelViews(query, *r, o, query_options);
       if (!images.ok()) {
         ++failed;
         return;
@@ -336,16 +457,35 @@ int main(int argc, char** argv) {
       qd.push_back(lfd::internal::DescribeViews(*images));
       if (o == 0) images0 = std::move(*images);
     }
+    if (!dump_dir.empty() && qi < 12) {
+      // Light field 1 (the model's own frame), 10 views in a row: clean above, query below.
+      auto clean = lfd::internal::RenderModelViews(*m, *r, 0, options);
+      const int s = lfd::kImageSize;
+      std::ofstream f(dump_dir + "/q" + std::to_string(qi) + ".pgm", std::ios::binary);
+      f << "P5\n" << s * lfd::kViews << " " << 2 * s << "\n255\n";
+      for (int half = 0; half < 2 && clean.ok(); ++half) {
+        const std::vector<uint8_t>& im = half == 0 ? *clean : images0;
+        for (int y = 0; y < s; ++y)
+          for (int v = 0; v < lfd::kViews; ++v)
+            f.write(reinterpret_cast<const char*>(im.data() + (size_t(lfd::kViews + v) * s + y) * s), s);
+      }
+    }
     cpu_per_orientation[qi] = (ThreadCpuSeconds() - c0) / max_n;
     for (const Variant& v : variants) {
       std::vector<uint8_t> images = images0;
       ApplyVariant(v, &images);
       qd.push_back(lfd::internal::DescribeViews(images));
     }
+    for (int v = 0; v < nf; ++v) qd.push_back(lfd::internal::DescribeViews(images0, features[v].options));
     for (size_t b = 0; b < n; ++b) {
       if (!ok[b]) continue;
-      for (int c = 0; c < cols; ++c) {
+      for (int c = 0; c < fcol0; ++c) {
         dist[(qi * n + b) * cols + c] = lfd::ModelDistance(qd[c].data(), desc[b].data());
+      }
+      for (int v = 0; v < nf; ++v) {
+        if (fdesc[v][b].empty()) continue;
+        dist[(qi * n + b) * cols + fcol0 + v] =
+            lfd::ModelDistance(qd[fcol0 + v].data(), fdesc[v][b].data());
       }
     }
   });
@@ -429,6 +569,11 @@ int main(int argc, char** argv) {
     print("N=1+" + variants[v].name, score([&, c](size_t qi, size_t b) {
             return std::min(dist[(qi * n + b) * cols], dist[(qi * n + b) * cols + c]);
           }));
+  }
+
+  for (int v = 0; v < nf; ++v) {
+    const int c = fcol0 + v;
+    print("F:" + features[v].name, score([&, c](size_t qi, size_t b) { return dist[(qi * n + b) * cols + c]; }));
   }
 
   if (diagnose) {

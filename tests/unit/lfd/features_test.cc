@@ -244,5 +244,97 @@ TEST(ImageRecord, LayoutAndPadding) {
   for (int i = kCoefficients; i < kImageStride; ++i) EXPECT_EQ(record[i], 0);
 }
 
+// Study options (FeatureOptions; stored descriptors use the defaults).
+
+// A disc's RMS pixel radius is R / sqrt 2: a Zernike disc of sqrt 2 x RMS is the disc
+// itself, and one of 1 x RMS clips it to a smaller disc. Either way the shape fills its
+// Zernike disc: A_00 ~ 1 and the other moments vanish, as for the farthest-pixel disc.
+TEST(FeatureOptions, RmsRadiusOfADisc) {
+  cv::Mat img = cv::Mat::zeros(kN, kN, CV_8U);
+  cv::circle(img, {128, 128}, 90, cv::Scalar(255), cv::FILLED);
+  const auto farthest = ZernikeMagnitudes(img.data, kN);
+  for (double c : {std::sqrt(2.0), 1.0}) {
+    FeatureOptions o;
+    o.zernike_rms_radius = c;
+    const auto z = ZernikeMagnitudes(img.data, kN, o);
+    EXPECT_NEAR(z[0], 1.0, 0.04) << c;
+    for (int i = 1; i < kZernike; ++i) EXPECT_LT(z[i], 0.04) << c << " " << i;
+    if (c > 1.4) {
+      EXPECT_LT(MaxAbsDiff(farthest, z), 0.03);
+    }
+  }
+}
+
+// The RMS radius keeps the invariance to rotation, translation and scale.
+TEST(FeatureOptions, RmsRadiusInvariant) {
+  FeatureOptions o;
+  o.zernike_rms_radius = std::sqrt(3.0);
+  for (int kind = 0; kind < 3; ++kind) {
+    const auto base = ZernikeMagnitudes(DrawShape(kind, 0, 1, 128, 128).data, kN, o);
+    for (double deg : {30.0, 90.0, 200.0}) {
+      const auto z = ZernikeMagnitudes(DrawShape(kind, deg, 0.5, 100, 150).data, kN, o);
+      EXPECT_LT(MaxAbsDiff(base, z), 0.04) << kind << " " << deg;
+    }
+  }
+}
+
+// With holes filled, a ring has the moments of the full disc; without, it differs.
+TEST(FeatureOptions, FillHolesMakesARingADisc) {
+  cv::Mat disc = cv::Mat::zeros(kN, kN, CV_8U);
+  cv::circle(disc, {128, 128}, 90, cv::Scalar(255), cv::FILLED);
+  cv::Mat ring = disc.clone();
+  cv::circle(ring, {140, 120}, 40, cv::Scalar(0), cv::FILLED);
+  FeatureOptions fill;
+  fill.zernike_fill_holes = true;
+  const auto d = ZernikeMagnitudes(disc.data, kN);
+  EXPECT_LT(MaxAbsDiff(d, ZernikeMagnitudes(ring.data, kN, fill)), 1e-6);
+  EXPECT_GT(MaxAbsDiff(d, ZernikeMagnitudes(ring.data, kN)), 0.1);
+}
+
+// A smoothed contour keeps the invariances, and a sawtooth rim of 2-pixel teeth (the
+// centroid distance of a jagged contour) moves the smoothed features less than the raw.
+TEST(FeatureOptions, ContourSmoothing) {
+  FeatureOptions o;
+  o.contour_sigma = 2;
+  for (int kind = 0; kind < 3; ++kind) {
+    const auto base = FourierCoefficients(DrawShape(kind, 0, 1, 128, 128).data, kN, o);
+    for (double deg : {30.0, 90.0, 200.0}) {
+      const auto f = FourierCoefficients(DrawShape(kind, deg, 0.5, 100, 150).data, kN, o);
+      EXPECT_LT(MaxAbsDiff(base, f), 0.03) << kind << " " << deg;
+    }
+  }
+  cv::Mat square = cv::Mat::zeros(kN, kN, CV_8U);
+  cv::rectangle(square, cv::Point(48, 48), cv::Point(207, 207), cv::Scalar(255), cv::FILLED);
+  cv::Mat jagged = square.clone();
+  for (int t = 50; t < 206; t += 4) {
+    cv::rectangle(jagged, cv::Point(t, 46), cv::Point(t + 1, 47), cv::Scalar(255), cv::FILLED);
+    cv::rectangle(jagged, cv::Point(208, t), cv::Point(209, t + 1), cv::Scalar(255), cv::FILLED);
+  }
+  const double raw = SumAbsDiff(FourierCoefficients(square.data, kN), FourierCoefficients(jagged.data, kN));
+  const double smooth =
+      SumAbsDiff(FourierCoefficients(square.data, kN, o), FourierCoefficients(jagged.data, kN, o));
+  EXPECT_LT(smooth, raw);
+}
+
+// options.scales replaces the stored quantization scales.
+TEST(FeatureOptions, Scales) {
+  const cv::Mat img = DrawShape(1, 10, 1, 128, 128);
+  uint8_t stored[kImageStride], same[kImageStride], doubled[kImageStride];
+  ImageRecord(img.data, kN, stored);
+  FeatureOptions o;
+  o.scales = internal::StoredScales();
+  ImageRecord(img.data, kN, same, o);
+  EXPECT_TRUE(std::equal(stored, stored + kImageStride, same));
+  std::vector<float> twice(internal::StoredScales(), internal::StoredScales() + kCoefficients);
+  for (float& v : twice) v *= 2;
+  o.scales = twice.data();
+  ImageRecord(img.data, kN, doubled, o);
+  for (int i = 0; i < kCoefficients; ++i) {
+    if (stored[i] < 255) {
+      EXPECT_NEAR(doubled[i], stored[i] / 2.0, 1.0) << i;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace lightbone::lfd
