@@ -590,6 +590,13 @@ uint8_t Quantize(float value, float scale) {
 }  // namespace internal
 
 void ImageRecord(const uint8_t* image, int size, uint8_t* record, const FeatureOptions& options) {
+  cv::Mat dilated;
+  if (options.dilation > 0 && size > 0) {
+    const cv::Mat in(size, size, CV_8U, const_cast<uint8_t*>(image));
+    const int d = 2 * options.dilation + 1;
+    cv::dilate(in, dilated, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(d, d)));
+    image = dilated.data;
+  }
   const std::array<float, kZernike> z = ZernikeMagnitudes(image, size, options);
   const std::array<float, kFourier> f = FourierCoefficients(image, size, options);
   const float* scale = options.scales != nullptr ? options.scales : kScales;

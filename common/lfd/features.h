@@ -24,6 +24,10 @@ struct FeatureOptions {
   // Zernike moments of the silhouette with its holes filled (the region inside the outer
   // contours of its parts) instead of the silhouette itself.
   bool zernike_fill_holes = false;
+  // Radius in pixels of a dilation (elliptic element) of the silhouette before both
+  // feature sets (0 = none): thin parts and gaps below ~2 x radius disappear alike in a
+  // clean and a jittered silhouette.
+  int dilation = 0;
   // Standard deviation, in contour points (about pixels), of a circular Gaussian
   // smoothing of the contour's coordinates before the arc-length resampling and the
   // centroid distance (0 = the traced pixel contour).

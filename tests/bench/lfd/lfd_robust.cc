@@ -148,6 +148,7 @@ FeatureVariant ParseFeatureVariant(const std::string& s) {
     if (t.rfind("rms", 0) == 0) v.options.zernike_rms_radius = std::atof(t.c_str() + 3);
     else if (t.rfind("sigma", 0) == 0) v.options.contour_sigma = std::atof(t.c_str() + 5);
     else if (t == "fill") v.options.zernike_fill_holes = true;
+    else if (t.rfind("dilate", 0) == 0) v.options.dilation = std::atoi(t.c_str() + 6);
     else if (t == "zonly") v.only = 1;
     else if (t == "fonly") v.only = 2;
     else v.ok = false;
@@ -331,8 +332,16 @@ int main(int argc, char** argv) {
           nf, std::vector<std::vector<float>>(lfd::kCoefficients));
       for (int v = 0; v < nf; ++v) {
         for (int k = 0; k < lfd::kImages; ++k) {
-          const auto z = lfd::ZernikeMagnitudes(images.data() + px * k, lfd::kImageSize, features[v].options);
-          const auto fc = lfd::FourierCoefficients(images.data() + px * k, lfd::kImageSize, features[v].options);
+          const uint8_t* image = images.data() + px * k;
+          cv::Mat dilated;
+          if (features[v].options.dilation > 0) {
+            const int d = 2 * features[v].options.dilation + 1;
+            cv::dilate(cv::Mat(lfd::kImageSize, lfd::kImageSize, CV_8U, const_cast<uint8_t*>(image)),
+                       dilated, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(d, d)));
+            image = dilated.data;
+          }
+          const auto z = lfd::ZernikeMagnitudes(image, lfd::kImageSize, features[v].options);
+          const auto fc = lfd::FourierCoefficients(image, lfd::kImageSize, features[v].options);
           for (int c = 0; c < lfd::kZernike; ++c) local[v][c].push_back(z[c]);
           for (int c = 0; c < lfd::kFourier; ++c) local[v][lfd::kZernike + c].push_back(fc[c]);
         }

@@ -336,5 +336,30 @@ TEST(FeatureOptions, Scales) {
   }
 }
 
+// options.dilation describes the dilated silhouette: a gap of 3 pixels between two bars
+// closes at radius 2, so the record is that of the bars joined into one block (up to the
+// few pixels where the gap meets the top and bottom edges: a few units per byte),
+// while without dilation the gap separates two parts.
+TEST(FeatureOptions, DilationClosesNarrowGaps) {
+  cv::Mat bars = cv::Mat::zeros(kN, kN, CV_8U);
+  cv::rectangle(bars, cv::Point(60, 60), cv::Point(119, 190), cv::Scalar(255), cv::FILLED);
+  cv::rectangle(bars, cv::Point(123, 60), cv::Point(190, 190), cv::Scalar(255), cv::FILLED);
+  cv::Mat block = bars.clone();
+  cv::rectangle(block, cv::Point(120, 60), cv::Point(122, 190), cv::Scalar(255), cv::FILLED);
+  FeatureOptions o;
+  o.dilation = 2;
+  uint8_t a[kImageStride], b[kImageStride], raw[kImageStride];
+  ImageRecord(bars.data, kN, a, o);
+  ImageRecord(block.data, kN, b, o);
+  ImageRecord(bars.data, kN, raw);
+  int joined = 0, apart = 0;
+  for (int i = 0; i < kCoefficients; ++i) {
+    joined = std::max(joined, std::abs(a[i] - b[i]));
+    apart = std::max(apart, std::abs(raw[i] - b[i]));
+  }
+  EXPECT_LE(joined, 4);
+  EXPECT_GT(apart, 4 * std::max(joined, 1)) << apart << " " << joined;
+}
+
 }  // namespace
 }  // namespace lightbone::lfd
