@@ -21,10 +21,18 @@
 // first", it prints "original or an identical duplicate first": every model that beats
 // the original has a clean descriptor identical to the original's (distance 0) or the
 // same file bytes, so no ranking could tell them apart.
+// --features base,rms1.73,sigma2,fill,dilate4,...: feature variants (lfd::FeatureOptions)
+// applied to the catalogue AND the queries (unlike --variants, query side only), each
+// quantized with scales measured on --scale-meshes (default data/cgal/meshes, *.off; the
+// 99th percentile as lightbone-lfd-scales) and printed as "F:name"; tokens joined by '+'
+// combine ("rms1.73+sigma2"); "zonly" / "fonly" keep only the Zernike / Fourier bytes.
+// --query-scale S (< 1): queries drawn S times smaller in the view volume (resolution).
+// --dump DIR: light field 1 of the first 12 queries, clean above perturbed, as PGM.
 // Usage: lightbone-lfd-robust --tsv furniture-dev.tsv --root data/furniture
 //        --perturb similarity|noise|noise-axis|decimate|none|similarity+P [--seed 1] [--max-n 8]
 //        [--threads 2] [--cache FILE] [--diagnose] [--variants erode1,erode2,...]
-//        [--frame model|pca|pca0]
+//        [--frame model|pca|pca0] [--features base,rms1.73,...] [--scale-meshes DIR]
+//        [--query-scale S] [--dump DIR]
 #include <algorithm>
 #include <array>
 #include <atomic>
@@ -212,7 +220,8 @@ int main(int argc, char** argv) {
       std::fprintf(stderr,
                    "usage: %s --tsv FILE --root DIR --perturb P|none [--seed S] [--max-n N] "
                    "[--threads T] [--cache FILE] [--diagnose] [--variants erode1,open2,...] "
-                   "[--frame model|pca|pca0]\n",
+                   "[--frame model|pca|pca0] [--features base,rmsC,sigmaS,fill,dilateK,...] "
+                   "[--scale-meshes DIR] [--query-scale S] [--dump DIR]\n",
                    argv[0]);
       return 2;
     }
