@@ -131,6 +131,35 @@ absl::Status EdgeCollapser::Init(const mesh::TriangleMesh& mesh, const CollapseO
   // favours large flat triangles over small detailed ones.
   // Edges are counted from the faces around each vertex: boundary edge = 1 face,
   // non-manifold = 3+.
+  // Threads for these passes: as many as the simplification may use, 50 k vertices each
+  // at least (below that, starting them costs more than they save).
+  const int threads = static_cast<int>(std::min<size_t>(
+      static_cast<size_t>(std::clamp(options_.threads, 1, 255)), std::max<size_t>(1, n / 50000)));
+  auto in_parallel = [threads](size_t count, const auto& fn) {
+    auto range = [&](int t, int k) { return static_cast<uint32_t>(count * (t + k) / threads); };
+    std::vector<std::thread> pool;
+    for (int t = 1; t < threads; ++t) {
+      pool.emplace_back([&, t] { fn(t, range(t, 0), range(t, 1)); });
+    }
+    fn(0, range(0, 0), range(0, 1));
+    for (std::thread& th : pool) th.join();
+  };
+  // The unit plane of each face (NaN: degenerate), computed once.
+  BigVector<std::array<double, 4>> planes(faces_.size());
+  in_parallel(faces_.size(), [&](int, uint32_t begin, uint32_t end) {
+    for (uint32_t fi = begin; fi < end; ++fi) {
+      const mesh::Face& f = faces_[fi].v;
+      const Vec3d& p0 = vert_[f[0]].p;
+      const Vec3d nrm = Cross(Sub(vert_[f[1]].p, p0), Sub(vert_[f[2]].p, p0));
+      const double len = std::sqrt(Dot(nrm, nrm));
+      if (!(len > 0)) {
+        planes[fi][0] = std::numeric_limits<double>::quiet_NaN();
+        continue;
+      }
+      const Vec3d u = {nrm[0] / len, nrm[1] / len, nrm[2] / len};
+      planes[fi] = {u[0], u[1], u[2], -Dot(u, p0)};
+    }
+  });
   auto per_vertex = [&](uint32_t begin, uint32_t end,
                         BigVector<std::pair<uint32_t, uint32_t>>* edges) {
     std::vector<uint32_t> mark(n, 0), slot(n, 0);
@@ -143,15 +172,8 @@ absl::Status EdgeCollapser::Init(const mesh::TriangleMesh& mesh, const CollapseO
       local.clear();
       for (uint32_t c = vv.head; c != kNone; c = faces_[c / 3].next[c % 3]) {
         const mesh::Face& f = faces_[c / 3].v;
-        const Vec3d& p0 = vert_[f[0]].p;
-        const Vec3d nrm = Cross(Sub(vert_[f[1]].p, p0), Sub(vert_[f[2]].p, p0));
-        const double len = std::sqrt(Dot(nrm, nrm));
-        if (len > 0) {
-          const Vec3d u = {nrm[0] / len, nrm[1] / len, nrm[2] / len};
-          Quadric q;
-          q.AddPlane(u[0], u[1], u[2], -Dot(u, p0), 1.0);
-          vv.q += q;
-        }
+        const std::array<double, 4>& plane = planes[c / 3];
+        if (!std::isnan(plane[0])) vv.q.AddPlane(plane[0], plane[1], plane[2], plane[3], 1.0);
         for (uint32_t w : f) {
           if (w == v) continue;
           if (mark[w] != tag) {
@@ -176,28 +198,20 @@ absl::Status EdgeCollapser::Init(const mesh::TriangleMesh& mesh, const CollapseO
       if (boundary_edges > 2) vv.locked = 1;
     }
   };
-  // Threads for this pass: as many as the simplification may use, 50 k vertices each at
-  // least (below that, starting them costs more than they save).
-  const int threads = static_cast<int>(std::min<size_t>(
-      static_cast<size_t>(std::clamp(options_.threads, 1, 255)), std::max<size_t>(1, n / 50000)));
   edges_.clear();
   if (threads == 1) {
     edges_.reserve(faces_.size() * 3 / 2 + 16);
     per_vertex(0, static_cast<uint32_t>(n), &edges_);
   } else {
     std::vector<BigVector<std::pair<uint32_t, uint32_t>>> parts(threads);
-    std::vector<std::thread> pool;
-    auto range = [&](int t, int k) { return static_cast<uint32_t>(n * (t + k) / threads); };
-    for (int t = 1; t < threads; ++t) {
-      pool.emplace_back([&, t] { per_vertex(range(t, 0), range(t, 1), &parts[t]); });
-    }
-    per_vertex(range(0, 0), range(0, 1), &parts[0]);
-    for (std::thread& th : pool) th.join();
+    for (auto& part : parts) part.reserve(faces_.size() * 3 / 2 / threads + 1024);
+    in_parallel(n, [&](int t, uint32_t begin, uint32_t end) { per_vertex(begin, end, &parts[t]); });
     size_t total = 0;
     for (const auto& part : parts) total += part.size();
     edges_.reserve(total);
     for (const auto& part : parts) edges_.insert(edges_.end(), part.begin(), part.end());
   }
+  BigVector<std::array<double, 4>>().swap(planes);
   bool any_boundary = false;
   for (size_t v = 0; v < n && !any_boundary; ++v) any_boundary = vert_[v].boundary != 0;
   // Boundary constraint planes (Garland-Heckbert sec. 5.1) or locks.
