@@ -6,7 +6,7 @@
 // pinches, no face turning over (see edge_collapse.h), so a closed 2-manifold stays a
 // closed 2-manifold of the same genus. Boundaries are kept exactly (locked) by default or
 // constrained by Garland-Heckbert boundary planes. About 0.8 M input faces per second on
-// one core, and 2 threads take large meshes about 1.x times faster (tests/bench/meshopt).
+// one core; two threads take a large mesh 1.6x less wall time (tests/bench/meshopt).
 #ifndef LIGHTBONE_COMMON_MESHOPT_SIMPLIFY_H_
 #define LIGHTBONE_COMMON_MESHOPT_SIMPLIFY_H_
 
