@@ -98,8 +98,8 @@ enum class Method { kTsdf, kPoisson };
 
 struct ReconstructOptions {
   Method method = Method::kTsdf;
-  // TSDF voxel edge (and the Poisson output's target spacing); 0 = chosen from the data
-  // (the median point spacing of the scans).
+  // TSDF voxel edge; 0 = chosen from the data (the median point spacing of the scans).
+  // Poisson averages its input and samples its implicit function at 1.25 voxels.
   double voxel_size = 0;
   // Voxel of the downsampled clouds for features; 0 = 3.5 x the median point spacing.
   double feature_voxel = 0;
@@ -156,7 +156,7 @@ struct ReconstructResult {
   std::vector<std::string> warnings;
   bool low_confidence = false;
   MeshCheck check;
-  double voxel_size = 0;  // the voxel actually used
+  double voxel_size = 0;  // the voxel actually used (Poisson's grid: 1.25 times it)
 };
 
 // Runs the pipeline above. InvalidArgument for no scans, a scan with too few points (< 100
