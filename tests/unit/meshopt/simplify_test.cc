@@ -135,6 +135,31 @@ TEST(MeshoptSimplify, SlabsOnThreadsKeepQualityAndAreDeterministic) {
   }
 }
 
+// An error bound alone on threads: the slabs run until no collapse within the bound is
+// left, then the strip; every collapse done is within the bound, and the face count is
+// close to one thread's (the same greedy order up to the cuts).
+TEST(MeshoptSimplify, ErrorBoundOnThreads) {
+  const mesh::TriangleMesh in = bench::LoopSubdivide(Load("armadillo.off"));
+  const TopologyReport before = AnalyzeTopology(in);
+  SimplifyOptions options;
+  options.max_error = 0.0005;
+  size_t faces[2] = {0, 0};
+  for (int threads : {1, 2}) {
+    options.threads = threads;
+    SimplifyReport report;
+    auto out = Simplify(in, options, {}, &report);
+    ASSERT_TRUE(out.ok()) << out.status();
+    EXPECT_EQ(report.threads, threads);
+    EXPECT_LE(report.max_error, options.max_error);
+    EXPECT_LT(out->faces.size(), in.faces.size() / 2);
+    const TopologyReport after = AnalyzeTopology(*out);
+    EXPECT_TRUE(after.IsClosedManifold()) << after.Summary();
+    EXPECT_EQ(after.euler, before.euler);
+    faces[threads - 1] = out->faces.size();
+  }
+  EXPECT_NEAR(static_cast<double>(faces[1]), static_cast<double>(faces[0]), 0.02 * faces[0]);
+}
+
 // The error bound: every collapse done is within it, a tighter bound keeps more faces, and
 // the surface stays within a small multiple of the bound.
 TEST(MeshoptSimplify, ErrorBoundIsRespected) {
