@@ -5,4 +5,4 @@ add_library(lightbone_skeleton_dcg dcg.cc dcg_bvh.cc dcg_oracle.cc dcg_voronoi.c
 target_include_directories(lightbone_skeleton_dcg PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(lightbone_skeleton_dcg
   PUBLIC lightbone_skeleton lightbone_mesh Eigen3::Eigen absl::status absl::statusor
-  PRIVATE lightbone_surface_features CGAL::CGAL absl::strings)
+  PRIVATE lightbone_base lightbone_surface_features CGAL::CGAL absl::strings)

@@ -4,7 +4,10 @@
 // triangulation: the Voronoi vertices are the circumcentres of the Delaunay cells.
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
+#include <memory>
 #include <utility>
+#include <vector>
 
 #include <Eigen/Geometry>
 
@@ -12,15 +15,144 @@
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Triangulation_vertex_base_with_info_3.h>
 
+#include "common/base/huge_pages.h"
 #include "common/skeleton/dcg_internal.h"
 
 namespace lightbone::skeleton::dcg_internal {
 namespace {
 
 using K = CGAL::Exact_predicates_inexact_constructions_kernel;
+
+// The triangulation's cells (~7 per sample, ~80 bytes each) come from a bump arena of
+// huge pages. Why: CGAL's cell container takes its blocks from the heap, which hands them
+// back to the kernel when the triangulation dies, so every triangulation first-touches
+// its ~3 MB of cells again, 4 KiB at a time; on a virtual machine those ~700 faults cost
+// about a quarter of a 6,000-sample triangulation (measured: 42 -> 31 ms CPU for eight's
+// samples when the heap keeps its memory). A 2 MiB page faults once.
+class CellArena {
+ public:
+  CellArena() = default;
+  CellArena(const CellArena&) = delete;
+  CellArena& operator=(const CellArena&) = delete;
+  ~CellArena() {
+    for (const Chunk& c : chunks_) FreeLarge(c.begin);
+  }
+  void* Allocate(size_t bytes) {
+    bytes = (bytes + 63) & ~size_t{63};
+    if (chunks_.empty() || bytes > left_) {
+      const size_t size = std::max(kChunkBytes, bytes);
+      char* begin = static_cast<char*>(AllocateLarge(size));
+      chunks_.push_back({begin, size});
+      next_ = begin;
+      left_ = size;
+    }
+    void* p = next_;
+    next_ += bytes;
+    left_ -= bytes;
+    return p;
+  }
+  bool Owns(const void* p) const {
+    const char* q = static_cast<const char*>(p);
+    for (const Chunk& c : chunks_) {
+      if (q >= c.begin && q < c.begin + c.size) return true;
+    }
+    return false;
+  }
+
+ private:
+  // AllocateLarge gives 2 MiB-aligned huge pages from 4 MiB up.
+  static constexpr size_t kChunkBytes = size_t{4} << 20;
+  struct Chunk {
+    char* begin;
+    size_t size;
+  };
+  std::vector<Chunk> chunks_;
+  char* next_ = nullptr;
+  size_t left_ = 0;
+};
+
+// The arena of the triangulation being built on this thread (null: plain heap). CGAL's
+// container default-constructs its allocator, so the arena cannot be passed in.
+thread_local CellArena* tls_cell_arena = nullptr;
+
+// Sets the thread's arena for one scope; the triangulation must die inside it.
+class CellArenaScope {
+ public:
+  explicit CellArenaScope(CellArena* arena) : previous_(tls_cell_arena) {
+    tls_cell_arena = arena;
+  }
+  ~CellArenaScope() { tls_cell_arena = previous_; }
+
+ private:
+  CellArena* previous_;
+};
+
+// The Delaunay cell base under a type of this file, so that the allocator of its
+// container (std::allocator of the cell, below) can be Lightbone's.
+template <class GT, class Cb = CGAL::Delaunay_triangulation_cell_base_3<GT>>
+class PoleCell : public Cb {
+ public:
+  template <class Tds2>
+  struct Rebind_TDS {
+    using Cb2 = typename Cb::template Rebind_TDS<Tds2>::Other;
+    using Other = PoleCell<GT, Cb2>;
+  };
+  using Cb::Cb;
+};
+
+}  // namespace
+}  // namespace lightbone::skeleton::dcg_internal
+
+// The cells' allocator: from the thread's arena while one is set (memory freed with the
+// arena), else from the heap. A specialization for a type of this file only.
+template <class GT, class Cb>
+class std::allocator<lightbone::skeleton::dcg_internal::PoleCell<GT, Cb>> {
+ public:
+  using value_type = lightbone::skeleton::dcg_internal::PoleCell<GT, Cb>;
+  using size_type = size_t;
+  using difference_type = ptrdiff_t;
+  using propagate_on_container_move_assignment = std::true_type;
+  using is_always_equal = std::true_type;
+
+  allocator() noexcept = default;
+  allocator(const allocator&) noexcept = default;
+  template <class U>
+  allocator(const std::allocator<U>&) noexcept {}  // NOLINT: rebinding
+
+  value_type* allocate(size_t n) {
+    using lightbone::skeleton::dcg_internal::tls_cell_arena;
+    if (n > static_cast<size_t>(-1) / sizeof(value_type)) throw std::bad_alloc();
+    if (tls_cell_arena != nullptr) {
+      return static_cast<value_type*>(tls_cell_arena->Allocate(n * sizeof(value_type)));
+    }
+    return static_cast<value_type*>(::operator new(n * sizeof(value_type)));
+  }
+  void deallocate(value_type* p, size_t) noexcept {
+    using lightbone::skeleton::dcg_internal::tls_cell_arena;
+    if (tls_cell_arena != nullptr && tls_cell_arena->Owns(p)) return;  // freed with it
+    ::operator delete(p);
+  }
+  // libstdc++'s allocator_traits of std::allocator call these directly.
+  template <class U, class... Args>
+  void construct(U* p, Args&&... args) {
+    ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+  }
+  template <class U>
+  void destroy(U* p) {
+    p->~U();
+  }
+  size_t max_size() const noexcept { return static_cast<size_t>(-1) / sizeof(value_type); }
+  template <class U>
+  bool operator==(const std::allocator<U>&) const noexcept { return true; }
+  template <class U>
+  bool operator!=(const std::allocator<U>&) const noexcept { return false; }
+};
+
+namespace lightbone::skeleton::dcg_internal {
+namespace {
+
 using Vb = CGAL::Triangulation_vertex_base_with_info_3<int, K>;
-using Cb = CGAL::Delaunay_triangulation_cell_base_3<K>;
-using Tds = CGAL::Triangulation_data_structure_3<Vb, Cb>;
+using Tds = CGAL::Triangulation_data_structure_3<Vb, PoleCell<K>>;
 using Delaunay = CGAL::Delaunay_triangulation_3<K, Tds>;
 
 // Circumcentre of a tetrahedron in plain doubles (false when degenerate).
@@ -58,6 +190,8 @@ absl::StatusOr<std::vector<PoleCandidate>> InnerPoles(
     points.emplace_back(K::Point_3(samples[i].x(), samples[i].y(), samples[i].z()),
                         static_cast<int>(i));
   }
+  CellArena arena;
+  CellArenaScope arena_scope(&arena);
   Delaunay dt(points.begin(), points.end());
   if (dt.dimension() < 3) {
     return absl::InvalidArgumentError("surface samples are coplanar: the shape has no interior");
@@ -92,10 +226,14 @@ absl::StatusOr<std::vector<PoleCandidate>> InnerPoles(
   }
   // A kept cell's sample: the last sample whose pole it is.
   std::vector<int> sample_of(ordinal, -1);
+  size_t kept = 0;
   for (size_t i = 0; i < n; ++i) {
-    if (best_cell[i] >= 0) sample_of[best_cell[i]] = static_cast<int>(i);
+    if (best_cell[i] < 0) continue;
+    kept += sample_of[best_cell[i]] < 0;
+    sample_of[best_cell[i]] = static_cast<int>(i);
   }
   std::vector<PoleCandidate> out;
+  out.reserve(kept);
   ordinal = 0;
   for (auto c = dt.finite_cells_begin(); c != dt.finite_cells_end(); ++c, ++ordinal) {
     if (sample_of[ordinal] < 0) continue;
