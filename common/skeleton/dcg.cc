@@ -368,44 +368,86 @@ absl::StatusOr<Skeleton> ExtractDcgSkeleton(const mesh::TriangleMesh& mesh,
   if (absl::Status s = ReportProgress(progress, 0.25, "essential_balls"); !s.ok()) return s;
 
   // ---- 2. Essential domain balls.
-  std::vector<Ball> candidates;
-  candidates.reserve(poles->size());
+  // Greedy in priority order (radius, domain distance, separation angle), lexicographic:
+  // the radius decides, the others break ties. (Comparing radii coarsely, so that the
+  // domain distance decides more often, made the result depend on rounding noise: the
+  // farthest-point sources of the scale function move with it.) A ball is inserted while
+  // it stays disjoint from every inserted one (centres at least ball_spacing x (r_i + r_j)
+  // apart).
+  // Lazily, in the same order: a pole's radius (its distance to the surface) is at most
+  // its Delaunay radius, the cell's samples being surface points, so the poles wait in a
+  // max-heap keyed by that bound and get their distance and inside test only when they
+  // reach the top; they go back in with the exact radius. A pole whose centre lies within
+  // ball_spacing x r_b of an inserted ball b with r_b above its bound would come after b
+  // and fail the gap test whatever its radius: it is dropped untested (most poles are;
+  // they lie deep inside the large balls). The inserted balls are those of sorting every
+  // inside pole.
+  struct HeapEntry {
+    double key;  // radius if exact, else the Delaunay radius (an upper bound)
+    bool exact;
+    int pole;
+  };
+  std::vector<Ball> evaluated(poles->size());
+  const auto later = [&evaluated](const HeapEntry& x, const HeapEntry& y) {
+    if (x.key != y.key) return x.key < y.key;
+    if (x.exact != y.exact) return x.exact;  // a bound first: its radius may tie
+    if (!x.exact) return x.pole > y.pole;
+    const Ball& a = evaluated[x.pole];
+    const Ball& b = evaluated[y.pole];
+    return std::tie(a.radius, a.domain_distance, a.separation, y.pole) <
+           std::tie(b.radius, b.domain_distance, b.separation, x.pole);
+  };
+  std::vector<HeapEntry> heap;
+  heap.reserve(poles->size());
   for (size_t i = 0; i < poles->size(); ++i) {
     const dcg_internal::PoleCandidate& pc = (*poles)[i];
     if (pc.separation_deg < options.min_separation_angle_deg) continue;
-    if ((i & 255) == 0) {
-      if (absl::Status s = ReportProgress(progress, 0.25 + 0.1 * i / poles->size(),
-                                          "essential_balls");
+    // Widened past rounding: a face sample lies on its triangle only to rounding.
+    heap.push_back({pc.delaunay_radius * (1 + 1e-9) + 1e-12 * diagonal, false,
+                    static_cast<int>(i)});
+  }
+  std::make_heap(heap.begin(), heap.end(), later);
+  std::vector<Ball> balls;
+  for (size_t pops = 0; !heap.empty() && balls.size() < 4000; ++pops) {
+    if ((pops & 255) == 0) {
+      if (absl::Status s = ReportProgress(
+              progress, 0.25 + 0.1 * std::min<double>(1.0, 0.5 * pops / poles->size()),
+              "essential_balls");
           !s.ok()) {
         return s;
       }
     }
-    Ball b;
-    b.centre = pc.centre;
-    Vector3d closest;
-    b.radius = oracle.Distance(pc.centre, &closest, &b.face);
-    if (!(b.radius > 1e-6 * diagonal)) continue;
-    if (!oracle.Inside(pc.centre)) continue;
-    const mesh::Face& f = mesh.faces[b.face];
-    b.domain_distance = std::max({(*scale)[f[0]], (*scale)[f[1]], (*scale)[f[2]]});
-    b.separation = pc.separation_deg;
-    candidates.push_back(b);
-  }
-  stats->candidates = static_cast<int>(candidates.size());
-  if (candidates.empty()) {
-    return absl::InvalidArgumentError("no Voronoi pole lies inside the mesh: is it closed and "
-                                      "consistently oriented (outward normals)?");
-  }
-  // Priority (radius, domain distance, separation angle), lexicographic: the radius
-  // decides, the others break ties. (Comparing radii coarsely, so that the domain
-  // distance decides more often, made the result depend on rounding noise: the
-  // farthest-point sources of the scale function move with it.)
-  std::sort(candidates.begin(), candidates.end(), [](const Ball& x, const Ball& y) {
-    return std::tie(x.radius, x.domain_distance, x.separation) >
-           std::tie(y.radius, y.domain_distance, y.separation);
-  });
-  std::vector<Ball> balls;
-  for (const Ball& c : candidates) {
+    std::pop_heap(heap.begin(), heap.end(), later);
+    const HeapEntry e = heap.back();
+    heap.pop_back();
+    const dcg_internal::PoleCandidate& pc = (*poles)[e.pole];
+    if (!e.exact) {
+      bool swallowed = false;
+      for (const Ball& b : balls) {
+        if (!(b.radius > e.key)) continue;
+        const double reach = options.ball_spacing * b.radius;
+        if ((b.centre - pc.centre).squaredNorm() < reach * reach) {
+          swallowed = true;
+          break;
+        }
+      }
+      if (swallowed) continue;
+      Ball b;
+      b.centre = pc.centre;
+      Vector3d closest;
+      b.radius = oracle.Distance(pc.centre, &closest, &b.face);
+      if (!(b.radius > 1e-6 * diagonal)) continue;
+      if (!oracle.Inside(pc.centre)) continue;
+      const mesh::Face& f = mesh.faces[b.face];
+      b.domain_distance = std::max({(*scale)[f[0]], (*scale)[f[1]], (*scale)[f[2]]});
+      b.separation = pc.separation_deg;
+      ++stats->candidates;
+      evaluated[e.pole] = b;
+      heap.push_back({b.radius, true, e.pole});
+      std::push_heap(heap.begin(), heap.end(), later);
+      continue;
+    }
+    const Ball& c = evaluated[e.pole];
     bool free = true;
     for (const Ball& b : balls) {
       const double gap = options.ball_spacing * (b.radius + c.radius);
@@ -415,7 +457,10 @@ absl::StatusOr<Skeleton> ExtractDcgSkeleton(const mesh::TriangleMesh& mesh,
       }
     }
     if (free) balls.push_back(c);
-    if (balls.size() >= 4000) break;
+  }
+  if (balls.empty()) {
+    return absl::InvalidArgumentError("no Voronoi pole lies inside the mesh: is it closed and "
+                                      "consistently oriented (outward normals)?");
   }
   stats->essential_balls = static_cast<int>(balls.size());
   timer.Stage("essential_balls");

@@ -126,7 +126,7 @@ struct DcgStats {
   std::vector<std::pair<std::string, double>> stage_cpu_ms;  // thread CPU ms per stage
   int boundary_edges = 0;      // > 0: open mesh (inside = ray parity, see above)
   int surface_samples = 0;
-  int candidates = 0;          // inside poles
+  int candidates = 0;          // inside poles tested (not swallowed by a larger ball)
   int essential_balls = 0;
   int prongs = 0;
   int open_ends = 0;           // boundary loops across a limb taken as end points
