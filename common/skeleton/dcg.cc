@@ -316,6 +316,8 @@ absl::StatusOr<Skeleton> ExtractDcgSkeleton(const mesh::TriangleMesh& mesh,
   // ---- 1. Samples and inner poles.
   std::vector<Vector3d> samples, normals;
   {
+    samples.reserve(std::max<size_t>(nv, options.surface_samples));
+    normals.reserve(samples.capacity());
     std::vector<char> used(nv, 0);
     for (const mesh::Face& f : mesh.faces) used[f[0]] = used[f[1]] = used[f[2]] = 1;
     for (size_t i = 0; i < nv; ++i) {

@@ -23,12 +23,12 @@ namespace {
 
 using K = CGAL::Exact_predicates_inexact_constructions_kernel;
 
-// The triangulation's cells (~7 per sample, ~80 bytes each) come from a bump arena of
-// huge pages. Why: CGAL's cell container takes its blocks from the heap, which hands them
-// back to the kernel when the triangulation dies, so every triangulation first-touches
-// its ~3 MB of cells again, 4 KiB at a time; on a virtual machine those ~700 faults cost
-// about a quarter of a 6,000-sample triangulation (measured: 42 -> 31 ms CPU for eight's
-// samples when the heap keeps its memory). A 2 MiB page faults once.
+// The triangulation's cells (~7 per sample, ~80 bytes each) and vertices come from a
+// bump arena of huge pages. Why: CGAL's containers take their blocks from the heap, which
+// hands them back to the kernel when the triangulation dies, so every triangulation
+// first-touches its ~3 MB again, 4 KiB at a time; on a virtual machine those ~700 faults
+// cost about a quarter of a 6,000-sample triangulation (measured: 42 -> 31 ms CPU for
+// eight's samples when the heap keeps its memory). A 2 MiB page faults once.
 class CellArena {
  public:
   CellArena() = default;
@@ -87,48 +87,25 @@ class CellArenaScope {
   CellArena* previous_;
 };
 
-// The Delaunay cell base under a type of this file, so that the allocator of its
-// container (std::allocator of the cell, below) can be Lightbone's.
-template <class GT, class Cb = CGAL::Delaunay_triangulation_cell_base_3<GT>>
-class PoleCell : public Cb {
+// From the thread's arena while one is set (the memory goes with the arena), else from
+// the heap.
+template <class T>
+class ArenaAllocator {
  public:
-  template <class Tds2>
-  struct Rebind_TDS {
-    using Cb2 = typename Cb::template Rebind_TDS<Tds2>::Other;
-    using Other = PoleCell<GT, Cb2>;
-  };
-  using Cb::Cb;
-};
-
-}  // namespace
-}  // namespace lightbone::skeleton::dcg_internal
-
-// The cells' allocator: from the thread's arena while one is set (memory freed with the
-// arena), else from the heap. A specialization for a type of this file only.
-template <class GT, class Cb>
-class std::allocator<lightbone::skeleton::dcg_internal::PoleCell<GT, Cb>> {
- public:
-  using value_type = lightbone::skeleton::dcg_internal::PoleCell<GT, Cb>;
+  using value_type = T;
   using size_type = size_t;
   using difference_type = ptrdiff_t;
   using propagate_on_container_move_assignment = std::true_type;
   using is_always_equal = std::true_type;
 
-  allocator() noexcept = default;
-  allocator(const allocator&) noexcept = default;
-  template <class U>
-  allocator(const std::allocator<U>&) noexcept {}  // NOLINT: rebinding
-
-  value_type* allocate(size_t n) {
-    using lightbone::skeleton::dcg_internal::tls_cell_arena;
-    if (n > static_cast<size_t>(-1) / sizeof(value_type)) throw std::bad_alloc();
+  T* allocate(size_t n) {
+    if (n > max_size()) throw std::bad_alloc();
     if (tls_cell_arena != nullptr) {
-      return static_cast<value_type*>(tls_cell_arena->Allocate(n * sizeof(value_type)));
+      return static_cast<T*>(tls_cell_arena->Allocate(n * sizeof(T)));
     }
-    return static_cast<value_type*>(::operator new(n * sizeof(value_type)));
+    return static_cast<T*>(::operator new(n * sizeof(T)));
   }
-  void deallocate(value_type* p, size_t) noexcept {
-    using lightbone::skeleton::dcg_internal::tls_cell_arena;
+  void deallocate(T* p, size_t) noexcept {
     if (tls_cell_arena != nullptr && tls_cell_arena->Owns(p)) return;  // freed with it
     ::operator delete(p);
   }
@@ -141,18 +118,65 @@ class std::allocator<lightbone::skeleton::dcg_internal::PoleCell<GT, Cb>> {
   void destroy(U* p) {
     p->~U();
   }
-  size_t max_size() const noexcept { return static_cast<size_t>(-1) / sizeof(value_type); }
-  template <class U>
-  bool operator==(const std::allocator<U>&) const noexcept { return true; }
-  template <class U>
-  bool operator!=(const std::allocator<U>&) const noexcept { return false; }
+  size_t max_size() const noexcept { return static_cast<size_t>(-1) / sizeof(T); }
 };
+
+// The Delaunay cell and vertex bases under types of this file, so that the allocators
+// of their containers (std::allocator of the cell and of the vertex, below) can be
+// Lightbone's.
+template <class GT, class Cb = CGAL::Delaunay_triangulation_cell_base_3<GT>>
+class PoleCell : public Cb {
+ public:
+  template <class Tds2>
+  struct Rebind_TDS {
+    using Cb2 = typename Cb::template Rebind_TDS<Tds2>::Other;
+    using Other = PoleCell<GT, Cb2>;
+  };
+  using Cb::Cb;
+};
+
+template <class GT, class Vb = CGAL::Triangulation_vertex_base_with_info_3<int, GT>>
+class PoleVertex : public Vb {
+ public:
+  template <class Tds2>
+  struct Rebind_TDS {
+    using Vb2 = typename Vb::template Rebind_TDS<Tds2>::Other;
+    using Other = PoleVertex<GT, Vb2>;
+  };
+  using Vb::Vb;
+};
+
+}  // namespace
+}  // namespace lightbone::skeleton::dcg_internal
+
+// Specializations for types of this file only.
+#define LIGHTBONE_DCG_ARENA_ALLOCATOR(TYPE)                                            \
+  template <class GT, class Base>                                                      \
+  class std::allocator<lightbone::skeleton::dcg_internal::TYPE<GT, Base>>              \
+      : public lightbone::skeleton::dcg_internal::ArenaAllocator<                      \
+            lightbone::skeleton::dcg_internal::TYPE<GT, Base>> {                       \
+   public:                                                                             \
+    allocator() noexcept = default;                                                    \
+    allocator(const allocator&) noexcept = default;                                    \
+    template <class U>                                                                 \
+    allocator(const std::allocator<U>&) noexcept {} /* NOLINT: rebinding */            \
+    template <class U>                                                                 \
+    bool operator==(const std::allocator<U>&) const noexcept {                         \
+      return true;                                                                     \
+    }                                                                                  \
+    template <class U>                                                                 \
+    bool operator!=(const std::allocator<U>&) const noexcept {                         \
+      return false;                                                                    \
+    }                                                                                  \
+  }
+LIGHTBONE_DCG_ARENA_ALLOCATOR(PoleCell);
+LIGHTBONE_DCG_ARENA_ALLOCATOR(PoleVertex);
+#undef LIGHTBONE_DCG_ARENA_ALLOCATOR
 
 namespace lightbone::skeleton::dcg_internal {
 namespace {
 
-using Vb = CGAL::Triangulation_vertex_base_with_info_3<int, K>;
-using Tds = CGAL::Triangulation_data_structure_3<Vb, PoleCell<K>>;
+using Tds = CGAL::Triangulation_data_structure_3<PoleVertex<K>, PoleCell<K>>;
 using Delaunay = CGAL::Delaunay_triangulation_3<K, Tds>;
 
 // Circumcentre of a tetrahedron in plain doubles (false when degenerate).
