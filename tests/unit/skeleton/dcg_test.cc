@@ -6,6 +6,7 @@
 #include <map>
 #include <set>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <Eigen/Dense>
@@ -221,6 +222,42 @@ TEST(DcgTest, TwoComponentsGiveTwoSkeletons) {
   } else {
     EXPECT_GE(q->inside_fraction, 0.99) << "max outside " << q->max_outside_distance;
     EXPECT_LT(q->max_outside_distance, 0.005);
+  }
+}
+
+// The Delaunay cells live in a per-thread arena and the essential balls are chosen
+// lazily: a second run on the same thread and a run on a fresh thread must give the same
+// skeleton, bit for bit.
+TEST(DcgTest, RepeatedRunsAndOtherThreadsGiveTheSameSkeleton) {
+  for (const char* name : {"eight.off", "pig.off"}) {
+    SCOPED_TRACE(name);
+    const mesh::TriangleMesh m = Load(name);
+    DcgStats first_stats, second_stats, thread_stats;
+    absl::StatusOr<Skeleton> first = ExtractDcgSkeleton(m, {}, {}, &first_stats);
+    absl::StatusOr<Skeleton> second = ExtractDcgSkeleton(m, {}, {}, &second_stats);
+    absl::StatusOr<Skeleton> other = absl::UnknownError("not run");
+    std::thread([&] { other = ExtractDcgSkeleton(m, {}, {}, &thread_stats); }).join();
+    ASSERT_TRUE(first.ok()) << first.status();
+    ASSERT_TRUE(second.ok()) << second.status();
+    ASSERT_TRUE(other.ok()) << other.status();
+    EXPECT_GT(first_stats.essential_balls, 0);
+    EXPECT_LE(first_stats.essential_balls, first_stats.candidates);
+    for (const DcgStats* st : {&second_stats, &thread_stats}) {
+      EXPECT_EQ(st->candidates, first_stats.candidates);
+      EXPECT_EQ(st->essential_balls, first_stats.essential_balls);
+    }
+    for (const Skeleton* s : {&*second, &*other}) {
+      ASSERT_EQ(s->nodes.size(), first->nodes.size());
+      for (size_t i = 0; i < s->nodes.size(); ++i) {
+        EXPECT_EQ(s->nodes[i].position, first->nodes[i].position);
+      }
+      ASSERT_EQ(s->edges.size(), first->edges.size());
+      for (size_t i = 0; i < s->edges.size(); ++i) {
+        EXPECT_EQ(s->edges[i].a, first->edges[i].a);
+        EXPECT_EQ(s->edges[i].b, first->edges[i].b);
+        EXPECT_EQ(s->edges[i].polyline, first->edges[i].polyline);
+      }
+    }
   }
 }
 
