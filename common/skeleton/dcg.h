@@ -66,9 +66,11 @@
 // geodesic_sources), and force_rays rays per descent step / link cost sample and
 // snake_rays per snake sample. Rays, distances and inside tests run on a 4-wide BVH of
 // the triangles (dcg_bvh.h; CGAL's Side_of_triangle_mesh only for open meshes and
-// points within rounding of an edge). Measured (one core, loaded machine): 0.06 s CPU
-// for eight.off, 0.30 s for camel.off (9,770 vertices), 0.9 s for armadillo (26,002);
-// see the DCG figures in BENCHMARKS.md.
+// points within rounding of an edge). The Delaunay cells live in huge pages, and the
+// essential balls are chosen lazily (a pole inside a larger ball needs no distance).
+// Measured (one core, lightly loaded machine): 0.05 s CPU for eight.off (CGAL's Delaunay
+// of the 6,000 samples is ~0.03 s of it), 0.27 s for camel.off (9,770 vertices), 0.7 s
+// for armadillo (26,002); see the DCG figures in BENCHMARKS.md.
 #ifndef LIGHTBONE_COMMON_SKELETON_DCG_H_
 #define LIGHTBONE_COMMON_SKELETON_DCG_H_
 
