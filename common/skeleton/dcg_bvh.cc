@@ -258,11 +258,19 @@ struct Entry {
   int32_t count;
   float t;        // lower bound: ray entry parameter or squared box distance
 };
-// Sorts up to four entries by decreasing t (so the nearest is pushed last).
-void SortFarFirst(Entry* e, int n) {
-  for (int i = 1; i < n; ++i) {
-    for (int j = i; j > 0 && e[j - 1].t < e[j].t; --j) std::swap(e[j - 1], e[j]);
+// Pushes the children of `node` whose bit is set in `mask` (empty slots skipped) onto
+// `stack`, farthest first by their bound in `t` (so the nearest is popped first).
+template <class Node>
+void PushNearestLast(const Node& node, int mask, const float t[4], Entry* stack, int* top) {
+  Entry hits[4];
+  int n = 0;
+  for (int s = 0; s < 4; ++s) {
+    if ((mask & (1 << s)) && node.count[s] >= 0) hits[n++] = {node.child[s], node.count[s], t[s]};
   }
+  for (int i = 1; i < n; ++i) {
+    for (int j = i; j > 0 && hits[j - 1].t < hits[j].t; --j) std::swap(hits[j - 1], hits[j]);
+  }
+  for (int i = 0; i < n; ++i) stack[(*top)++] = hits[i];
 }
 }  // namespace
 
@@ -318,13 +326,7 @@ double TriangleBvh::FirstHit(const Vector3d& p, const Vector3d& d) const {
     if (mask == 0) continue;
     alignas(16) float tv[4];
     _mm_store_ps(tv, tn);
-    Entry hits[4];
-    int n = 0;
-    for (int s = 0; s < 4; ++s) {
-      if ((mask & (1 << s)) && n4.count[s] >= 0) hits[n++] = {n4.child[s], n4.count[s], tv[s]};
-    }
-    SortFarFirst(hits, n);
-    for (int i = 0; i < n; ++i) stack[top++] = hits[i];
+    PushNearestLast(n4, mask, tv, stack, &top);
   }
   return best == kInf ? kInf : best * d.norm();
 }
@@ -454,13 +456,7 @@ double TriangleBvh::Closest(const Vector3d& p, Vector3d* closest, uint32_t* id) 
     if (mask == 0) continue;
     alignas(16) float dv[4];
     _mm_store_ps(dv, d2);
-    Entry hits[4];
-    int n = 0;
-    for (int s = 0; s < 4; ++s) {
-      if ((mask & (1 << s)) && n4.count[s] >= 0) hits[n++] = {n4.child[s], n4.count[s], dv[s]};
-    }
-    SortFarFirst(hits, n);
-    for (int i = 0; i < n; ++i) stack[top++] = hits[i];
+    PushNearestLast(n4, mask, dv, stack, &top);
   }
   if (closest != nullptr) *closest = best_point;
   if (id != nullptr) *id = best_tri >= 0 ? tri_id_[best_tri] : 0;
