@@ -98,6 +98,18 @@ __attribute__((target("avx2,fma"))) inline double HorizontalSum(__m256d v) {
   return _mm_cvtsd_f64(_mm_add_sd(lo, _mm_unpackhi_pd(lo, lo)));
 }
 
+// For 4 centres from c: x - c per axis and |x - c|^2 + c^2 (the IMQ's radicand).
+__attribute__((target("avx2,fma"))) inline __m256d ImqSquare(__m256d px, __m256d py, __m256d pz,
+                                                             __m256d vc2, const double* cx,
+                                                             const double* cy, const double* cz,
+                                                             __m256d* dx, __m256d* dy,
+                                                             __m256d* dz) {
+  *dx = _mm256_sub_pd(px, _mm256_loadu_pd(cx));
+  *dy = _mm256_sub_pd(py, _mm256_loadu_pd(cy));
+  *dz = _mm256_sub_pd(pz, _mm256_loadu_pd(cz));
+  return _mm256_fmadd_pd(*dx, *dx, _mm256_fmadd_pd(*dy, *dy, _mm256_fmadd_pd(*dz, *dz, vc2)));
+}
+
 __attribute__((target("avx2,fma"))) double SumImqAvx2(double c2, const double* cx,
                                                       const double* cy, const double* cz,
                                                       const double* d, size_t n,
@@ -107,10 +119,8 @@ __attribute__((target("avx2,fma"))) double SumImqAvx2(double c2, const double* c
   __m256d f = _mm256_setzero_pd(), gx = f, gy = f, gz = f;
   size_t j = 0;
   for (; j + 4 <= n; j += 4) {
-    const __m256d dx = _mm256_sub_pd(px, _mm256_loadu_pd(cx + j));
-    const __m256d dy = _mm256_sub_pd(py, _mm256_loadu_pd(cy + j));
-    const __m256d dz = _mm256_sub_pd(pz, _mm256_loadu_pd(cz + j));
-    const __m256d s = _mm256_fmadd_pd(dx, dx, _mm256_fmadd_pd(dy, dy, _mm256_fmadd_pd(dz, dz, vc2)));
+    __m256d dx, dy, dz;
+    const __m256d s = ImqSquare(px, py, pz, vc2, cx + j, cy + j, cz + j, &dx, &dy, &dz);
     const __m256d inv = _mm256_div_pd(one, _mm256_sqrt_pd(s));
     const __m256d w = _mm256_mul_pd(_mm256_loadu_pd(d + j), inv);
     f = _mm256_add_pd(f, w);
@@ -136,10 +146,8 @@ __attribute__((target("avx2,fma"))) void ImqColumnAvx2(double c2, const double* 
   const __m256d vc2 = _mm256_set1_pd(c2), one = _mm256_set1_pd(1.0);
   size_t j = 0;
   for (; j + 4 <= n; j += 4) {
-    const __m256d dx = _mm256_sub_pd(px, _mm256_loadu_pd(cx + j));
-    const __m256d dy = _mm256_sub_pd(py, _mm256_loadu_pd(cy + j));
-    const __m256d dz = _mm256_sub_pd(pz, _mm256_loadu_pd(cz + j));
-    const __m256d s = _mm256_fmadd_pd(dx, dx, _mm256_fmadd_pd(dy, dy, _mm256_fmadd_pd(dz, dz, vc2)));
+    __m256d dx, dy, dz;
+    const __m256d s = ImqSquare(px, py, pz, vc2, cx + j, cy + j, cz + j, &dx, &dy, &dz);
     _mm256_storeu_pd(out + j, _mm256_div_pd(one, _mm256_sqrt_pd(s)));
   }
   for (; j < n; ++j) {

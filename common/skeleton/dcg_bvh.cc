@@ -272,13 +272,10 @@ void PushNearestLast(const Node& node, int mask, const float t[4], Entry* stack,
   }
   for (int i = 0; i < n; ++i) stack[(*top)++] = hits[i];
 }
-}  // namespace
-
-double TriangleBvh::FirstHit(const Vector3d& p, const Vector3d& d) const {
-  if (nodes4_.empty()) return kInf;
-  // Float slab test: near / far rows by the sign of each direction component.
-  __m128 o[3], inv[3];
-  int near_row[3], far_row[3];
+// The float slab test's inputs for a ray from p along d: origin and inverse direction per
+// axis, and which box row (min or max) is entered first by the sign of each component.
+void SetUpSlabs(const Vector3d& p, const Vector3d& d, __m128 o[3], __m128 inv[3],
+                int near_row[3], int far_row[3]) {
   for (int k = 0; k < 3; ++k) {
     const double iv = d[k] != 0 ? std::clamp(1.0 / d[k], -1e30, 1e30) : 1e30;
     o[k] = _mm_set1_ps(static_cast<float>(p[k]));
@@ -286,6 +283,15 @@ double TriangleBvh::FirstHit(const Vector3d& p, const Vector3d& d) const {
     near_row[k] = iv >= 0 ? k : k + 3;
     far_row[k] = iv >= 0 ? k + 3 : k;
   }
+}
+}  // namespace
+
+double TriangleBvh::FirstHit(const Vector3d& p, const Vector3d& d) const {
+  if (nodes4_.empty()) return kInf;
+  // Float slab test: near / far rows by the sign of each direction component.
+  __m128 o[3], inv[3];
+  int near_row[3], far_row[3];
+  SetUpSlabs(p, d, o, inv, near_row, far_row);
   double best = kInf;
   Entry stack[4 * (kMaxSahDepth + 40)];
   int top = 0;
@@ -339,13 +345,7 @@ bool TriangleBvh::Crossings(const Vector3d& p, const Vector3d& d, int* count) co
   }
   __m128 o[3], inv[3];
   int near_row[3], far_row[3];
-  for (int k = 0; k < 3; ++k) {
-    const double iv = d[k] != 0 ? std::clamp(1.0 / d[k], -1e30, 1e30) : 1e30;
-    o[k] = _mm_set1_ps(static_cast<float>(p[k]));
-    inv[k] = _mm_set1_ps(static_cast<float>(iv));
-    near_row[k] = iv >= 0 ? k : k + 3;
-    far_row[k] = iv >= 0 ? k + 3 : k;
-  }
+  SetUpSlabs(p, d, o, inv, near_row, far_row);
   const double d_norm2 = d.squaredNorm(), d_norm = std::sqrt(d_norm2);
   const double t_eps = 1e-12 * scale_ / d_norm;  // |t| below this: p on the triangle
   Entry stack[4 * (kMaxSahDepth + 40)];
