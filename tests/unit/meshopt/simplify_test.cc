@@ -282,5 +282,22 @@ TEST(MeshoptSimplify, ProgressCanCancel) {
   EXPECT_EQ(calls, 2);
 }
 
+// Cancelling while the slabs run on two threads: every thread stops at the same round and
+// Simplify answers CancelledError (no partial mesh).
+TEST(MeshoptSimplify, ProgressCanCancelOnThreads) {
+  const mesh::TriangleMesh in = bench::LoopSubdivide(Load("armadillo.off"));
+  SimplifyOptions options;
+  options.target_faces = 1000;
+  options.threads = 2;
+  int calls = 0;
+  auto out = Simplify(in, options, [&](double fraction, std::string_view) {
+    EXPECT_GE(fraction, 0.0);
+    EXPECT_LE(fraction, 1.0);
+    return ++calls < 3;
+  });
+  EXPECT_EQ(out.status().code(), absl::StatusCode::kCancelled);
+  EXPECT_EQ(calls, 3);
+}
+
 }  // namespace
 }  // namespace lightbone::meshopt
