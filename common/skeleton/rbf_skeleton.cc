@@ -354,11 +354,15 @@ int CutExtraCycles(const std::vector<Eigen::Vector3d>& pos, int genus, ClusterGr
 // Spurs are removed least significant first, one at a time, with the protrusions
 // evaluated again after each removal (removing a twig can dissolve a joint, and the
 // branch that continues through it is then measured whole). Chains that end in a cluster
-// of degree < 3 (an isolated path) and cycles are never touched. Returns the spurs removed.
+// of degree < 3 (an isolated path) and cycles are never touched. When every spur is a
+// limb, the prongs of unresolved forks (joint and prongs thinner than `resolution`) are
+// merged, weakest first, counted in *unresolved_forks. Returns the spurs removed (both
+// kinds).
 int PruneInsignificantBranches(const std::vector<Eigen::Vector3d>& cpos,
                                const std::vector<double>& crad, double limb_extrusion,
                                double resolution, const MeshQuery& query,
-                               std::vector<std::set<int>>* adj_io, std::vector<char>* alive) {
+                               std::vector<std::set<int>>* adj_io, std::vector<char>* alive,
+                               int* unresolved_forks) {
   std::vector<std::set<int>>& adj = *adj_io;
   const int nc = static_cast<int>(adj.size());
   int removed = 0;
@@ -371,6 +375,13 @@ int PruneInsignificantBranches(const std::vector<Eigen::Vector3d>& cpos,
     double weakest = std::numeric_limits<double>::infinity();
     std::vector<int> weakest_chain;
     int weakest_joint = -1;
+    // Spurs that are limbs by extrusion and have the clustering's floor thickness, by
+    // joint: candidates for the unresolved-fork rule below.
+    struct Prong {
+      double significance;
+      std::vector<int> chain;
+    };
+    std::map<int, std::vector<Prong>> thin_prongs;
     for (int c = 0; c < nc; ++c) {
       if (!(*alive)[c] || adj[c].size() != 1) continue;
       std::vector<int> chain{c};
@@ -409,13 +420,37 @@ int PruneInsignificantBranches(const std::vector<Eigen::Vector3d>& cpos,
       }
       const double thickness = it->second;
       const double significance = protrusion / thickness;
+      if (crad[cur] < resolution && thickness <= resolution) thin_prongs[cur].push_back({significance, chain});
       if (significance < weakest) {
         weakest = significance;
         weakest_chain = std::move(chain);
         weakest_joint = cur;
       }
     }
-    if (weakest_joint < 0 || !(weakest < limb_extrusion)) return removed;
+    if (weakest_joint < 0) return removed;
+    if (!(weakest < limb_extrusion)) {
+      // Every spur is a limb by extrusion. A fork whose joint ball and both prongs are
+      // thinner than the clustering's resolution is not resolved: clusters spaced at the
+      // resolution sample the flattened tip of one limb (a hoof, a clawed foot, the
+      // rim of a flat ear) as two or more prongs, so the prongs of such a fork are one
+      // limb and only the most significant is kept. The weakest prong of all such forks
+      // goes first; the evaluation is repeated (the kept prong then continues through
+      // the dissolved joint, and may meet the next unresolved fork of the same fan).
+      weakest_joint = -1;
+      weakest = std::numeric_limits<double>::infinity();
+      for (auto& [joint, prongs] : thin_prongs) {
+        if (prongs.size() < 2) continue;
+        std::sort(prongs.begin(), prongs.end(),
+                  [](const Prong& a, const Prong& b) { return a.significance < b.significance; });
+        if (prongs[0].significance < weakest) {
+          weakest = prongs[0].significance;
+          weakest_chain = prongs[0].chain;
+          weakest_joint = joint;
+        }
+      }
+      if (weakest_joint < 0) return removed;
+      ++*unresolved_forks;
+    }
     for (size_t k = 0; k < weakest_chain.size(); ++k) {
       const int a = weakest_chain[k];
       const int b = k + 1 < weakest_chain.size() ? weakest_chain[k + 1] : weakest_joint;
@@ -822,7 +857,8 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
     // The clustering's scale: no cluster is smaller than this (see rho above).
     const double resolution =
         (ridge ? o.min_cluster_radius : std::max(o.min_cluster_radius, o.paper_cluster_radius)) * diag;
-    st.pruned_spurs = PruneInsignificantBranches(cpos, crad, o.limb_extrusion, resolution, query, &adj, &alive);
+    st.pruned_spurs = PruneInsignificantBranches(cpos, crad, o.limb_extrusion, resolution, query, &adj,
+                                                 &alive, &st.merged_prongs);
   }
   graph_timer.Stop(&st.graph_seconds, &st.graph_cpu);
   {

@@ -31,7 +31,11 @@
 // collapse keeps the homotopy type), and any remaining cycle beyond the mesh genus is cut
 // at the weakest edge of the shortest cycle. Spurs whose balls reach out of the union of
 // the other clusters' balls by less than `limb_extrusion` times their own thickness are
-// removed, least significant first (rbf_skeleton.cc, PruneInsignificantBranches). Chains
+// removed, least significant first (rbf_skeleton.cc, PruneInsignificantBranches); then a
+// fork whose joint ball and prongs are all thinner than the clustering's resolution
+// (min_cluster_radius x diagonal) keeps only its most significant prong: clusters spaced
+// at that resolution sample the flattened tip of one limb (a hoof, a clawed foot, a flat
+// ear's rim) as a fork, so its prongs are one limb. Chains
 // of degree-2 clusters are merged into edges whose nodes are kept at most `node_spacing`
 // apart. A snake candidate that left the mesh returns to its start; then each polyline is
 // checked every `inside_spacing` and points outside are pushed back inside along the
@@ -141,7 +145,8 @@ struct RbfSkeletonStats {
   int triangles = 0;           // 2-cells (faces meeting three clusters)
   int collapsed = 0;           // links removed by collapses
   int cycles_cut = 0;          // links cut beyond the genus
-  int pruned_spurs = 0;
+  int pruned_spurs = 0;        // spurs removed, including the merged prongs below
+  int merged_prongs = 0;       // prongs of unresolved forks removed (one limb's tip)
   int snake_points = 0;
   int pushed_inside = 0;       // polyline points moved back inside after the snakes
   int genus = 0;

@@ -109,6 +109,7 @@ absl::Status RunRbf(const mesh::TriangleMesh& m, MethodRun* run, RbfAscentStop s
                    {"collapsed", double(st.collapsed)},
                    {"cycles_cut", double(st.cycles_cut)},
                    {"pruned_spurs", double(st.pruned_spurs)},
+                   {"merged_prongs", double(st.merged_prongs)},
                    {"pushed_inside", double(st.pushed_inside)}};
   return absl::OkStatus();
 }
