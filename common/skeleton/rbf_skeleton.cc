@@ -355,8 +355,8 @@ int CutExtraCycles(const std::vector<Eigen::Vector3d>& pos, int genus, ClusterGr
 // evaluated again after each removal (removing a twig can dissolve a joint, and the
 // branch that continues through it is then measured whole). Chains that end in a cluster
 // of degree < 3 (an isolated path) and cycles are never touched. When every spur is a
-// limb, the prongs of unresolved forks (joint and prongs thinner than `resolution`) are
-// merged, weakest first, counted in *unresolved_forks. Returns the spurs removed (both
+// limb, the prongs of unresolved forks (prongs thinner than `resolution` on joints in one
+// region thinner than it) are merged, weakest first, counted in *unresolved_forks. Returns the spurs removed (both
 // kinds).
 int PruneInsignificantBranches(const std::vector<Eigen::Vector3d>& cpos,
                                const std::vector<double>& crad, double limb_extrusion,
@@ -380,8 +380,26 @@ int PruneInsignificantBranches(const std::vector<Eigen::Vector3d>& cpos,
     struct Prong {
       double significance;
       std::vector<int> chain;
+      int joint;
     };
-    std::map<int, std::vector<Prong>> thin_prongs;
+    std::map<int, std::vector<Prong>> thin_prongs;  // by thin region
+    // Regions: connected sets of live, non-end clusters thinner than the resolution,
+    // labelled by their smallest cluster.
+    std::vector<int> region(nc, -1);
+    for (int c = 0; c < nc; ++c) {
+      if (!(*alive)[c] || adj[c].size() == 1 || !(crad[c] < resolution) || region[c] >= 0) continue;
+      std::vector<int> stack{c};
+      region[c] = c;
+      while (!stack.empty()) {
+        const int u = stack.back();
+        stack.pop_back();
+        for (int v : adj[u])
+          if ((*alive)[v] && adj[v].size() != 1 && crad[v] < resolution && region[v] < 0) {
+            region[v] = c;
+            stack.push_back(v);
+          }
+      }
+    }
     for (int c = 0; c < nc; ++c) {
       if (!(*alive)[c] || adj[c].size() != 1) continue;
       std::vector<int> chain{c};
@@ -420,7 +438,7 @@ int PruneInsignificantBranches(const std::vector<Eigen::Vector3d>& cpos,
       }
       const double thickness = it->second;
       const double significance = protrusion / thickness;
-      if (crad[cur] < resolution && thickness <= resolution) thin_prongs[cur].push_back({significance, chain});
+      if (region[cur] >= 0 && thickness <= resolution) thin_prongs[region[cur]].push_back({significance, chain, cur});
       if (significance < weakest) {
         weakest = significance;
         weakest_chain = std::move(chain);
@@ -429,23 +447,24 @@ int PruneInsignificantBranches(const std::vector<Eigen::Vector3d>& cpos,
     }
     if (weakest_joint < 0) return removed;
     if (!(weakest < limb_extrusion)) {
-      // Every spur is a limb by extrusion. A fork whose joint ball and both prongs are
-      // thinner than the clustering's resolution is not resolved: clusters spaced at the
-      // resolution sample the flattened tip of one limb (a hoof, a clawed foot, the
-      // rim of a flat ear) as two or more prongs, so the prongs of such a fork are one
-      // limb and only the most significant is kept. The weakest prong of all such forks
-      // goes first; the evaluation is repeated (the kept prong then continues through
-      // the dissolved joint, and may meet the next unresolved fork of the same fan).
+      // Every spur is a limb by extrusion. A part thinner than the clustering's
+      // resolution is not resolved: clusters spaced at the resolution sample the
+      // flattened tip of one limb (a hoof, a clawed foot, a flat ear) as a fan of
+      // prongs. So prongs thinner than the resolution whose joints lie in one connected
+      // region of clusters thinner than the resolution (a fork's joint, or the joints of
+      // one fan) are one limb, and only the most significant is kept. The weakest prong
+      // of all such regions goes first; the evaluation is repeated (the kept prong then
+      // continues through the dissolved joint).
       weakest_joint = -1;
       weakest = std::numeric_limits<double>::infinity();
-      for (auto& [joint, prongs] : thin_prongs) {
+      for (auto& [r, prongs] : thin_prongs) {
         if (prongs.size() < 2) continue;
         std::sort(prongs.begin(), prongs.end(),
                   [](const Prong& a, const Prong& b) { return a.significance < b.significance; });
         if (prongs[0].significance < weakest) {
           weakest = prongs[0].significance;
           weakest_chain = prongs[0].chain;
-          weakest_joint = joint;
+          weakest_joint = prongs[0].joint;
         }
       }
       if (weakest_joint < 0) return removed;

@@ -31,11 +31,12 @@
 // collapse keeps the homotopy type), and any remaining cycle beyond the mesh genus is cut
 // at the weakest edge of the shortest cycle. Spurs whose balls reach out of the union of
 // the other clusters' balls by less than `limb_extrusion` times their own thickness are
-// removed, least significant first (rbf_skeleton.cc, PruneInsignificantBranches); then a
-// fork whose joint ball and prongs are all thinner than the clustering's resolution
-// (min_cluster_radius x diagonal) keeps only its most significant prong: clusters spaced
-// at that resolution sample the flattened tip of one limb (a hoof, a clawed foot, a flat
-// ear's rim) as a fork, so its prongs are one limb. Chains
+// removed, least significant first (rbf_skeleton.cc, PruneInsignificantBranches); then
+// prongs thinner than the clustering's resolution (min_cluster_radius x diagonal) whose
+// joints lie in one connected region of clusters thinner than it keep only the most
+// significant prong: clusters spaced at that resolution sample the flattened tip of one
+// limb (a hoof, a clawed foot, a flat ear) as a fork or a fan, so its prongs are one limb.
+// Chains
 // of degree-2 clusters are merged into edges whose nodes are kept at most `node_spacing`
 // apart. A snake candidate that left the mesh returns to its start; then each polyline is
 // checked every `inside_spacing` and points outside are pushed back inside along the

@@ -116,16 +116,17 @@ TEST(RbfSkeleton, OneEndPointPerLimb) {
   }
 }
 
-// A fork whose joint and prongs are thinner than the clustering's resolution is the
-// flattened tip of one limb: armadillo.off's clawed hand and dino.off's two feet each
-// forked into two ends before the rule (armadillo 10 ends, dino 8); each limb now has one.
-// The camel's and cow's limbs are thicker than the resolution and keep their ends (above).
+// Prongs thinner than the clustering's resolution on joints in one region thinner than it
+// are the flattened tip of one limb: armadillo.off's clawed hand, dino.off's two feet and
+// one of elephant.off's flat ears forked into two ends before the rule (armadillo 10 ends,
+// dino 8, elephant 11 with the ears' fans); each limb now has one. The camel's and cow's
+// limbs are thicker than the resolution and keep their ends (above).
 TEST(RbfSkeleton, UnresolvedForksAreOneLimb) {
   struct Case {
     const char* mesh;
     int min_ends, max_ends;
   };
-  for (const Case& c : {Case{"armadillo.off", 6, 8}, Case{"dino.off", 6, 6}}) {
+  for (const Case& c : {Case{"armadillo.off", 6, 8}, Case{"dino.off", 6, 6}, Case{"elephant.off", 6, 8}}) {
     const mesh::TriangleMesh m = testing::LoadCgal(c.mesh);
     RbfSkeletonStats st;
     auto s = ExtractRbfSkeleton(m, RbfSkeletonOptions{}, {}, &st);
@@ -135,7 +136,7 @@ TEST(RbfSkeleton, UnresolvedForksAreOneLimb) {
     EXPECT_LE(q.end_points, c.max_ends) << c.mesh;
     EXPECT_GT(st.merged_prongs, 0) << c.mesh;
     EXPECT_LE(st.merged_prongs, st.pruned_spurs) << c.mesh;
-    EXPECT_EQ(q.cycles, 0) << c.mesh;
+    EXPECT_EQ(q.cycles, q.genus) << c.mesh;
     EXPECT_DOUBLE_EQ(q.inside_fraction, 1.0) << c.mesh;
   }
   // A regular cylinder has no fork to merge.
