@@ -356,8 +356,8 @@ int CutExtraCycles(const std::vector<Eigen::Vector3d>& pos, int genus, ClusterGr
 // branch that continues through it is then measured whole). Chains that end in a cluster
 // of degree < 3 (an isolated path) and cycles are never touched. When every spur is a
 // limb, the prongs of unresolved forks (prongs thinner than `resolution` on joints in one
-// region thinner than it) are merged, weakest first, counted in *unresolved_forks. Returns the spurs removed (both
-// kinds).
+// region thinner than it) are merged, weakest first, counted in *unresolved_forks.
+// Returns the spurs removed (both kinds).
 int PruneInsignificantBranches(const std::vector<Eigen::Vector3d>& cpos,
                                const std::vector<double>& crad, double limb_extrusion,
                                double resolution, const MeshQuery& query,
@@ -375,8 +375,8 @@ int PruneInsignificantBranches(const std::vector<Eigen::Vector3d>& cpos,
     double weakest = std::numeric_limits<double>::infinity();
     std::vector<int> weakest_chain;
     int weakest_joint = -1;
-    // Spurs that are limbs by extrusion and have the clustering's floor thickness, by
-    // joint: candidates for the unresolved-fork rule below.
+    // Spurs of the clustering's floor thickness on a joint in a thin region (below), by
+    // region: candidates for the unresolved-fork rule.
     struct Prong {
       double significance;
       std::vector<int> chain;
@@ -438,7 +438,9 @@ int PruneInsignificantBranches(const std::vector<Eigen::Vector3d>& cpos,
       }
       const double thickness = it->second;
       const double significance = protrusion / thickness;
-      if (region[cur] >= 0 && thickness <= resolution) thin_prongs[region[cur]].push_back({significance, chain, cur});
+      if (region[cur] >= 0 && thickness <= resolution) {
+        thin_prongs[region[cur]].push_back({significance, chain, cur});
+      }
       if (significance < weakest) {
         weakest = significance;
         weakest_chain = std::move(chain);
@@ -457,14 +459,16 @@ int PruneInsignificantBranches(const std::vector<Eigen::Vector3d>& cpos,
       // continues through the dissolved joint).
       weakest_joint = -1;
       weakest = std::numeric_limits<double>::infinity();
-      for (auto& [r, prongs] : thin_prongs) {
+      for (const auto& [r, prongs] : thin_prongs) {
         if (prongs.size() < 2) continue;
-        std::sort(prongs.begin(), prongs.end(),
-                  [](const Prong& a, const Prong& b) { return a.significance < b.significance; });
-        if (prongs[0].significance < weakest) {
-          weakest = prongs[0].significance;
-          weakest_chain = prongs[0].chain;
-          weakest_joint = prongs[0].joint;
+        // The first of equally weak prongs (ends in increasing cluster order).
+        const Prong& p = *std::min_element(
+            prongs.begin(), prongs.end(),
+            [](const Prong& a, const Prong& b) { return a.significance < b.significance; });
+        if (p.significance < weakest) {
+          weakest = p.significance;
+          weakest_chain = p.chain;
+          weakest_joint = p.joint;
         }
       }
       if (weakest_joint < 0) return removed;
