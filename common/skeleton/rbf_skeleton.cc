@@ -354,11 +354,15 @@ int CutExtraCycles(const std::vector<Eigen::Vector3d>& pos, int genus, ClusterGr
 // Spurs are removed least significant first, one at a time, with the protrusions
 // evaluated again after each removal (removing a twig can dissolve a joint, and the
 // branch that continues through it is then measured whole). Chains that end in a cluster
-// of degree < 3 (an isolated path) and cycles are never touched. Returns the spurs removed.
+// of degree < 3 (an isolated path) and cycles are never touched. When every spur is a
+// limb, the prongs of unresolved forks (prongs thinner than `resolution` on joints in one
+// region thinner than it) are merged, weakest first, counted in *unresolved_forks.
+// Returns the spurs removed (both kinds).
 int PruneInsignificantBranches(const std::vector<Eigen::Vector3d>& cpos,
                                const std::vector<double>& crad, double limb_extrusion,
                                double resolution, const MeshQuery& query,
-                               std::vector<std::set<int>>* adj_io, std::vector<char>* alive) {
+                               std::vector<std::set<int>>* adj_io, std::vector<char>* alive,
+                               int* unresolved_forks) {
   std::vector<std::set<int>>& adj = *adj_io;
   const int nc = static_cast<int>(adj.size());
   int removed = 0;
@@ -371,6 +375,31 @@ int PruneInsignificantBranches(const std::vector<Eigen::Vector3d>& cpos,
     double weakest = std::numeric_limits<double>::infinity();
     std::vector<int> weakest_chain;
     int weakest_joint = -1;
+    // Spurs of the clustering's floor thickness on a joint in a thin region (below), by
+    // region: candidates for the unresolved-fork rule.
+    struct Prong {
+      double significance;
+      std::vector<int> chain;
+      int joint;
+    };
+    std::map<int, std::vector<Prong>> thin_prongs;  // by thin region
+    // Regions: connected sets of live, non-end clusters thinner than the resolution,
+    // labelled by their smallest cluster.
+    std::vector<int> region(nc, -1);
+    for (int c = 0; c < nc; ++c) {
+      if (!(*alive)[c] || adj[c].size() == 1 || !(crad[c] < resolution) || region[c] >= 0) continue;
+      std::vector<int> stack{c};
+      region[c] = c;
+      while (!stack.empty()) {
+        const int u = stack.back();
+        stack.pop_back();
+        for (int v : adj[u])
+          if ((*alive)[v] && adj[v].size() != 1 && crad[v] < resolution && region[v] < 0) {
+            region[v] = c;
+            stack.push_back(v);
+          }
+      }
+    }
     for (int c = 0; c < nc; ++c) {
       if (!(*alive)[c] || adj[c].size() != 1) continue;
       std::vector<int> chain{c};
@@ -409,13 +438,42 @@ int PruneInsignificantBranches(const std::vector<Eigen::Vector3d>& cpos,
       }
       const double thickness = it->second;
       const double significance = protrusion / thickness;
+      if (region[cur] >= 0 && thickness <= resolution) {
+        thin_prongs[region[cur]].push_back({significance, chain, cur});
+      }
       if (significance < weakest) {
         weakest = significance;
         weakest_chain = std::move(chain);
         weakest_joint = cur;
       }
     }
-    if (weakest_joint < 0 || !(weakest < limb_extrusion)) return removed;
+    if (weakest_joint < 0) return removed;
+    if (!(weakest < limb_extrusion)) {
+      // Every spur is a limb by extrusion. A part thinner than the clustering's
+      // resolution is not resolved: clusters spaced at the resolution sample the
+      // flattened tip of one limb (a hoof, a clawed foot, a flat ear) as a fan of
+      // prongs. So prongs thinner than the resolution whose joints lie in one connected
+      // region of clusters thinner than the resolution (a fork's joint, or the joints of
+      // one fan) are one limb, and only the most significant is kept. The weakest prong
+      // of all such regions goes first; the evaluation is repeated (the kept prong then
+      // continues through the dissolved joint).
+      weakest_joint = -1;
+      weakest = std::numeric_limits<double>::infinity();
+      for (const auto& [r, prongs] : thin_prongs) {
+        if (prongs.size() < 2) continue;
+        // The first of equally weak prongs (ends in increasing cluster order).
+        const Prong& p = *std::min_element(
+            prongs.begin(), prongs.end(),
+            [](const Prong& a, const Prong& b) { return a.significance < b.significance; });
+        if (p.significance < weakest) {
+          weakest = p.significance;
+          weakest_chain = p.chain;
+          weakest_joint = p.joint;
+        }
+      }
+      if (weakest_joint < 0) return removed;
+      ++*unresolved_forks;
+    }
     for (size_t k = 0; k < weakest_chain.size(); ++k) {
       const int a = weakest_chain[k];
       const int b = k + 1 < weakest_chain.size() ? weakest_chain[k + 1] : weakest_joint;
@@ -822,7 +880,8 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
     // The clustering's scale: no cluster is smaller than this (see rho above).
     const double resolution =
         (ridge ? o.min_cluster_radius : std::max(o.min_cluster_radius, o.paper_cluster_radius)) * diag;
-    st.pruned_spurs = PruneInsignificantBranches(cpos, crad, o.limb_extrusion, resolution, query, &adj, &alive);
+    st.pruned_spurs = PruneInsignificantBranches(cpos, crad, o.limb_extrusion, resolution, query, &adj,
+                                                 &alive, &st.merged_prongs);
   }
   graph_timer.Stop(&st.graph_seconds, &st.graph_cpu);
   {
