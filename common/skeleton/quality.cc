@@ -292,9 +292,27 @@ absl::StatusOr<SkeletonQuality> EvaluateSkeleton(const mesh::TriangleMesh& m,
 
   const std::vector<Eigen::Vector3d> ks = SampleSkeleton(s, options.skeleton_spacing * q.diagonal);
   q.skeleton_samples = static_cast<int>(ks.size());
+  // On an open mesh the crossing parity of a ray depends on whether the ray leaves
+  // through a hole; the generalized winding number (the solid angle of the surface seen
+  // from the point over 4 pi) does not: it is 1 inside and 0 outside a closed surface,
+  // and a hole only lowers it by the solid angle the hole subtends. Inside is >= 1/2.
+  const bool open = q.mesh_boundary_loops > 0;
+  const auto winding_inside = [&m](const Eigen::Vector3d& p) {
+    double sum = 0;
+    for (const mesh::Face& f : m.faces) {
+      const Eigen::Vector3d a = V(m.vertices[f[0]]) - p;
+      const Eigen::Vector3d b = V(m.vertices[f[1]]) - p;
+      const Eigen::Vector3d c = V(m.vertices[f[2]]) - p;
+      const double la = a.norm(), lb = b.norm(), lc = c.norm();
+      const double det = a.dot(b.cross(c));
+      const double den = la * lb * lc + a.dot(b) * lc + a.dot(c) * lb + b.dot(c) * la;
+      sum += 2 * std::atan2(det, den);
+    }
+    return std::abs(sum) >= 2 * M_PI;  // |winding number| = |sum| / (4 pi) >= 1/2
+  };
   int inside = 0;
   for (const Eigen::Vector3d& k : ks) {
-    if ((*query)->Inside(k)) {
+    if (open ? winding_inside(k) : (*query)->Inside(k)) {
       ++inside;
     } else {
       q.max_outside_distance = std::max(q.max_outside_distance, (*query)->Distance(k));

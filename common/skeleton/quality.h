@@ -22,7 +22,9 @@
 // Inside fraction: the fraction of the skeleton samples k that lie inside the mesh
 // (CGAL::Side_of_triangle_mesh over an AABB tree; ON_BOUNDARY counts as inside), with the
 // largest distance to the surface of an outside sample (relative to the diagonal).
-// Meaningful for closed meshes; on an open mesh the classification is CGAL's ray parity.
+// On an open mesh (boundary loops > 0), where a ray's crossing parity depends on whether
+// it leaves through a hole, inside is |generalized winding number| >= 1/2 instead (the
+// surface's solid angle seen from k over 4 pi; O(faces) per sample).
 //
 // Cycles versus genus: skeleton cycles = E - V + C (first Betti number of the skeleton
 // graph, C its connected components); mesh genus = sum over connected components of

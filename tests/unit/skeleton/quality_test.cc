@@ -87,6 +87,22 @@ TEST(EvaluateSkeleton, CylinderAxisBeatsAnOffAxisSegment) {
   EXPECT_GT(qa->appendix_b_rms, 0);
 }
 
+TEST(EvaluateSkeleton, OpenTubeIsJudgedByWindingNumber) {
+  // A tube with both caps dropped: a ray from the axis along it leaves through an end
+  // (parity 0), yet the axis is inside the solid the tube bounds (winding number ~1 in
+  // the middle); beside the tube it is 0.
+  mesh::TriangleMesh tube = testing::Cylinder(0.2f, 2.0f);
+  tube.faces.resize(tube.faces.size() - 2 * 32);
+  tube.vertices.resize(tube.vertices.size() - 2);
+  auto qa = EvaluateSkeleton(tube, Segment({0, 0, -0.5}, {0, 0, 0.5}));
+  auto qx = EvaluateSkeleton(tube, Segment({0.5, 0, -0.5}, {0.5, 0, 0.5}));
+  ASSERT_TRUE(qa.ok()) << qa.status();
+  ASSERT_TRUE(qx.ok()) << qx.status();
+  EXPECT_EQ(qa->mesh_boundary_loops, 2);
+  EXPECT_DOUBLE_EQ(qa->inside_fraction, 1.0);
+  EXPECT_DOUBLE_EQ(qx->inside_fraction, 0.0);
+}
+
 TEST(EvaluateSkeleton, BadInput) {
   const mesh::TriangleMesh cyl = testing::Cylinder(0.2f, 2.0f);
   const Skeleton axis = Segment({0, 0, -0.8}, {0, 0, 0.8});
