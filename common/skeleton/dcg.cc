@@ -313,6 +313,83 @@ absl::StatusOr<Skeleton> ExtractDcgSkeleton(const mesh::TriangleMesh& mesh,
   if (!oracle_or.ok()) return oracle_or.status();
   const MeshOracle& oracle = **oracle_or;
 
+  // The cuts of an open mesh: each boundary loop spans a disc (centre = the loop's
+  // centroid, outward normal = the normal of the fan that would close it, radius = its
+  // farthest vertex). The surface ends there, but the solid it bounds does not extend
+  // past the disc: an end point moved tipwards must stay end_radius_fraction x its radius
+  // away from the disc like from the surface (a limb cut open at its sole ends at the cut),
+  // and a domain ball's centre must lie on the solid's side of every disc (a Voronoi
+  // pole past a hole is outside the solid, whatever the ray parity near the hole says).
+  struct Cut {
+    Vector3d centre, normal;
+    double radius = 0;
+  };
+  std::vector<Cut> cuts;
+  if (!boundary_pairs.empty()) {
+    UnionFind loop_of(nv);
+    for (const auto& [a, b] : boundary_pairs) loop_of.Union(a, b);
+    std::unordered_map<int, int> cut_of;
+    std::vector<int> count;
+    for (const auto& [a, b] : boundary_pairs) {
+      for (uint32_t v : {a, b}) {
+        auto [it, added] = cut_of.try_emplace(loop_of.Find(v), static_cast<int>(cuts.size()));
+        if (added) {
+          cuts.push_back({Vector3d::Zero(), Vector3d::Zero(), 0});
+          count.push_back(0);
+        }
+      }
+    }
+    // Centroid over the loop's distinct vertices.
+    std::vector<char> counted(nv, 0);
+    for (const auto& [a, b] : boundary_pairs) {
+      for (uint32_t v : {a, b}) {
+        if (counted[v]) continue;
+        counted[v] = 1;
+        const int c = cut_of[loop_of.Find(v)];
+        cuts[c].centre += V[v];
+        ++count[c];
+      }
+    }
+    for (size_t c = 0; c < cuts.size(); ++c) cuts[c].centre /= count[c];
+    for (size_t i = 0; i < edge_faces.size();) {
+      size_t j = i;
+      while (j < edge_faces.size() && std::get<0>(edge_faces[j]) == std::get<0>(edge_faces[i]) &&
+             std::get<1>(edge_faces[j]) == std::get<1>(edge_faces[i])) {
+        ++j;
+      }
+      if (j - i == 1) {
+        const mesh::Face& f = mesh.faces[std::get<2>(edge_faces[i])];
+        const uint32_t ea = std::get<0>(edge_faces[i]), eb = std::get<1>(edge_faces[i]);
+        Cut& cut = cuts[cut_of[loop_of.Find(ea)]];
+        for (int k = 0; k < 3; ++k) {
+          const uint32_t p = f[k], q = f[(k + 1) % 3];
+          if ((p == ea && q == eb) || (p == eb && q == ea)) {
+            // The closing fan's triangle (q, p, centre), oriented like the faces.
+            cut.normal += (V[p] - V[q]).cross(cut.centre - V[q]);
+            break;
+          }
+        }
+        cut.radius = std::max({cut.radius, (V[ea] - cut.centre).norm(), (V[eb] - cut.centre).norm()});
+      }
+      i = j;
+    }
+    for (Cut& cut : cuts) {
+      if (cut.normal.norm() > 0) cut.normal.normalize();
+    }
+  }
+  // Distance from y to the nearest cut's disc on the solid's side (-1 when y lies past
+  // a disc, within a disc radius of it; +inf without cuts).
+  const auto cut_distance = [&cuts](const Vector3d& y) {
+    double best = kInf;
+    for (const Cut& cut : cuts) {
+      const Vector3d r = y - cut.centre;
+      const double h = r.dot(cut.normal);
+      if ((r - h * cut.normal).norm() > cut.radius || h > cut.radius) continue;
+      if (h >= 0) return -1.0;
+      best = std::min(best, -h);
+    }
+    return best;
+  };
   // ---- 1. Samples and inner poles.
   std::vector<Vector3d> samples, normals;
   {
@@ -440,6 +517,10 @@ absl::StatusOr<Skeleton> ExtractDcgSkeleton(const mesh::TriangleMesh& mesh,
       b.radius = oracle.Distance(pc.centre, &closest, &b.face);
       if (!(b.radius > 1e-6 * diagonal)) continue;
       if (!oracle.Inside(pc.centre)) continue;
+      if (!cuts.empty()) {
+        const double dc = cut_distance(pc.centre);
+        if (!(dc > 1e-6 * diagonal)) continue;
+      }
       const mesh::Face& f = mesh.faces[b.face];
       b.domain_distance = std::max({(*scale)[f[0]], (*scale)[f[1]], (*scale)[f[2]]});
       b.separation = pc.separation_deg;
@@ -575,6 +656,7 @@ absl::StatusOr<Skeleton> ExtractDcgSkeleton(const mesh::TriangleMesh& mesh,
           const Vector3d y = b.centre + s * u;
           if (oracle.Distance(y) < options.end_radius_fraction * b.radius) break;
           if (!oracle.Inside(y)) break;
+          if (cut_distance(y) < options.end_radius_fraction * b.radius) break;
           x = y;
         }
       }

@@ -57,9 +57,12 @@
 //  Leaves that are not end points are pruned after stage 6 (their domain surfaces join
 //  the neighbour's), so the end points are exactly the prong (and open-loop) end points.
 //
-// Input: a closed triangle mesh is expected. An open one (small holes, like CGAL's
-// pig.off) is accepted: the inside test is then CGAL's ray parity, right away from the
-// holes, and the genus counts boundary loops ((2C - chi - b) / 2). A surface without
+// Input: a closed triangle mesh is expected. An open one (holes, like CGAL's pig.off
+// with its open soles) is accepted: the inside test is then CGAL's ray parity, right away
+// from the holes; near them, each boundary loop spans a disc (its centroid, the normal of
+// the fan that would close it, its farthest vertex) that bounds the solid: a domain
+// ball's centre past a disc is dropped, and an end point stays end_radius_fraction x its
+// radius away from it. The genus counts boundary loops ((2C - chi - b) / 2). A surface without
 // interior (a single sheet) fails with InvalidArgument (no Voronoi pole inside). Several
 // components are allowed (each gets its own skeleton component).
 // Speed: O(N log N) for the Delaunay triangulation of the samples, K Dijkstras (K =

@@ -262,7 +262,9 @@ TEST(DcgTest, RepeatedRunsAndOtherThreadsGiveTheSameSkeleton) {
 }
 
 TEST(DcgTest, OpenPigIsAccepted) {
-  // pig.off has small holes; the skeleton is still inside and a tree.
+  // pig.off has holes (its four soles are open); the skeleton is a tree inside the solid
+  // the surface bounds (judged by winding number on an open mesh): no domain ball lies
+  // past a sole's disc and no end point is pulled out through it.
   const mesh::TriangleMesh m = Load("pig.off");
   DcgStats stats;
   absl::StatusOr<Skeleton> s = ExtractDcgSkeleton(m, {}, {}, &stats);
@@ -270,9 +272,32 @@ TEST(DcgTest, OpenPigIsAccepted) {
   EXPECT_GT(stats.boundary_edges, 0);
   absl::StatusOr<SkeletonQuality> q = EvaluateSkeleton(m, *s, FastQuality());
   ASSERT_TRUE(q.ok()) << q.status();
+  EXPECT_GT(q->mesh_boundary_loops, 0);
   EXPECT_EQ(q->cycles, 0);
   EXPECT_GE(q->end_points, 4);
-  EXPECT_GE(q->inside_fraction, 0.99);
+  EXPECT_EQ(q->inside_fraction, 1.0) << "max outside " << q->max_outside_distance;
+}
+
+TEST(DcgTest, OpenMeshesStayInsideTheirClosedSolid) {
+  // Other open meshes of CGAL's set (a head with an open neck, a lion, a figure with
+  // cut-off boundaries, an elephant with holes cut in its skin): the skeleton stays in
+  // the solid (by winding number; elephant-with-holes was at 92 % before the discs).
+  for (const char* name : {"nefertiti.off", "lion.off", "mannequin-devil.off"}) {
+    const mesh::TriangleMesh m = Load(name);
+    DcgStats stats;
+    absl::StatusOr<Skeleton> s = ExtractDcgSkeleton(m, {}, {}, &stats);
+    ASSERT_TRUE(s.ok()) << name << ": " << s.status();
+    EXPECT_GT(stats.boundary_edges, 0) << name;
+    absl::StatusOr<SkeletonQuality> q = EvaluateSkeleton(m, *s, FastQuality());
+    ASSERT_TRUE(q.ok()) << q.status();
+    EXPECT_GE(q->inside_fraction, 0.999) << name << " max outside " << q->max_outside_distance;
+  }
+  const mesh::TriangleMesh holes = Load("elephant-with-holes.off");
+  absl::StatusOr<Skeleton> s = ExtractDcgSkeleton(holes, {});
+  ASSERT_TRUE(s.ok()) << s.status();
+  absl::StatusOr<SkeletonQuality> q = EvaluateSkeleton(holes, *s, FastQuality());
+  ASSERT_TRUE(q.ok()) << q.status();
+  EXPECT_GE(q->inside_fraction, 0.98) << "max outside " << q->max_outside_distance;
 }
 
 TEST(DcgTest, OpenPigHasAnEndPointPerLeg) {
