@@ -373,9 +373,11 @@ absl::StatusOr<Skeleton> ExtractDcgSkeleton(const mesh::TriangleMesh& mesh,
       }
       i = j;
     }
-    for (Cut& cut : cuts) {
-      if (cut.normal.norm() > 0) cut.normal.normalize();
-    }
+    // A loop whose fan has no normal (it folds onto itself) spans no disc.
+    cuts.erase(std::remove_if(cuts.begin(), cuts.end(),
+                              [](const Cut& cut) { return !(cut.normal.norm() > 0); }),
+               cuts.end());
+    for (Cut& cut : cuts) cut.normal.normalize();
   }
   // Distance from y to the nearest cut's disc on the solid's side (-1 when y lies past
   // a disc, within a disc radius of it; +inf without cuts).
