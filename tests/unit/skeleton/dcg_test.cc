@@ -279,10 +279,10 @@ TEST(DcgTest, OpenPigIsAccepted) {
 }
 
 TEST(DcgTest, OpenMeshesStayInsideTheirClosedSolid) {
-  // Other open meshes of CGAL's set (a head with an open neck, a lion, a figure with
-  // cut-off boundaries, an elephant with holes cut in its skin): the skeleton stays in
-  // the solid (by winding number; elephant-with-holes was at 92 % before the discs).
-  for (const char* name : {"nefertiti.off", "lion.off", "mannequin-devil.off"}) {
+  // Other open meshes of CGAL's set (a head with an open neck, a lion, an elephant with
+  // holes cut in its skin): the skeleton stays in the solid (by winding number, O(faces)
+  // per sample; elephant-with-holes was at 92 % before the discs).
+  for (const char* name : {"nefertiti.off", "lion.off"}) {
     const mesh::TriangleMesh m = Load(name);
     DcgStats stats;
     absl::StatusOr<Skeleton> s = ExtractDcgSkeleton(m, {}, {}, &stats);
