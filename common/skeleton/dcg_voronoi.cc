@@ -227,10 +227,14 @@ absl::StatusOr<std::vector<PoleCandidate>> InnerPoles(
   const size_t n = samples.size();
   std::vector<double> best(n, -1.0);
   std::vector<int> best_cell(n, -1);
+  // A vertex's point is its sample (the same doubles), read from the vertex already
+  // visited rather than from the sample array at random.
   auto cell_points = [&](Delaunay::Finite_cells_iterator c, int id[4], Eigen::Vector3d p[4]) {
     for (int k = 0; k < 4; ++k) {
-      id[k] = c->vertex(k)->info();
-      p[k] = samples[id[k]];
+      const Delaunay::Vertex_handle v = c->vertex(k);
+      id[k] = v->info();
+      const K::Point_3& q = v->point();
+      p[k] = Eigen::Vector3d(q.x(), q.y(), q.z());
     }
   };
   int ordinal = 0;
