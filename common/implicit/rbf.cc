@@ -231,6 +231,16 @@ struct Node {
   int leaf = -1;         // index into fits (leaves only)
 };
 
+// One partition-of-unity level: an octree whose leaves carry local residual fits.
+struct PuLevel {
+  std::vector<Node> nodes;      // nodes[0] = root
+  std::vector<LocalFit> fits;   // one per leaf
+};
+
+// A leaf's ball may hold at most this many times max(pu_max_points, pu_min_points)
+// constraints; a cell whose ball would hold more is split.
+constexpr size_t kMaxBallFactor = 4;
+
 double CpuSeconds() { return static_cast<double>(std::clock()) / CLOCKS_PER_SEC; }
 
 }  // namespace
@@ -241,9 +251,9 @@ struct RbfImplicit::Impl {
   RbfFitStats stats;
   bool pu = false;
   std::vector<double> cx, cy, cz, d;  // all centres and weights (frame units)
-  std::vector<LocalFit> fits;         // dense: one; PU: one per leaf (residual fits)
+  std::vector<LocalFit> fits;         // dense: the one fit
   LocalFit coarse;                    // PU: the global fit on a vertex subset
-  std::vector<Node> nodes;            // PU octree (nodes[0] = root)
+  std::vector<PuLevel> levels;        // PU: residual levels, coarse to fine
 
   double EvalFit(const LocalFit& fit, const Vector3d& x, Vector3d* grad) const {
     Vector3d g;
@@ -256,18 +266,12 @@ struct RbfImplicit::Impl {
     return f;
   }
 
-  // f and frame gradient at a frame point.
-  double EvalFrame(const Vector3d& x, Vector3d* grad) const {
-    if (fits.empty()) {
-      if (grad) grad->setZero();
-      return 0;
-    }
-    if (!pu) return EvalFit(fits[0], x, grad);
-    // PU: coarse global fit + blended local residual fits. The blend divides by g(S), S the
-    // weight sum: g(S) = S where S >= tau (an exact partition of unity), and a smooth (C2)
-    // positive floor below, so that the correction fades to 0 where the support balls end.
-    Vector3d g0;
-    double f = EvalFit(coarse, x, grad ? &g0 : nullptr);
+  // The blend of one level's local fits at x, added to *f (and its gradient to *grad).
+  // It divides by g(S), S the weight sum: g(S) = S where S >= tau (an exact partition of
+  // unity), and a smooth (C2) positive floor below, so that the correction fades to 0
+  // where the support balls end.
+  void AddBlend(const PuLevel& level, const Vector3d& x, double* f, Vector3d* grad) const {
+    if (level.nodes.empty()) return;
     double sw = 0, swr = 0;
     Vector3d sgw = Vector3d::Zero(), sgwr = Vector3d::Zero(), swgr = Vector3d::Zero();
     const Eigen::Vector3f xf = x.cast<float>();
@@ -275,7 +279,7 @@ struct RbfImplicit::Impl {
     int top = 0;
     stack[top++] = 0;
     while (top > 0) {
-      const Node& node = nodes[stack[--top]];
+      const Node& node = level.nodes[stack[--top]];
       if ((xf.array() < node.box_min.array()).any() || (xf.array() > node.box_max.array()).any())
         continue;
       if (node.first_child >= 0) {
@@ -283,7 +287,7 @@ struct RbfImplicit::Impl {
         continue;
       }
       if (node.leaf < 0) continue;
-      const LocalFit& fit = fits[node.leaf];
+      const LocalFit& fit = level.fits[node.leaf];
       const Vector3d r = x - fit.ball_centre;
       const double dist2 = r.squaredNorm();
       const double R2 = fit.radius * fit.radius;
@@ -311,9 +315,27 @@ struct RbfImplicit::Impl {
         gs = sw + dd * dd * dd / (kTau * kTau);
         dgs = 1 - 3 * dd * dd / (kTau * kTau);
       }
-      f += swr / gs;
-      if (grad) g0 += ((sgwr + swgr) * gs - swr * dgs * sgw) / (gs * gs);
+      *f += swr / gs;
+      if (grad) *grad += ((sgwr + swgr) * gs - swr * dgs * sgw) / (gs * gs);
     }
+  }
+
+  // f and frame gradient at a frame point (PU: the coarse fit and the first `level_count`
+  // levels; all of them when < 0).
+  double EvalFrame(const Vector3d& x, Vector3d* grad, int level_count = -1) const {
+    if (!pu) {
+      if (fits.empty()) {
+        if (grad) grad->setZero();
+        return 0;
+      }
+      return EvalFit(fits[0], x, grad);
+    }
+    // PU: coarse global fit + the blended local residual fits of every level.
+    Vector3d g0;
+    double f = EvalFit(coarse, x, grad ? &g0 : nullptr);
+    const size_t n = level_count < 0 ? levels.size()
+                                     : std::min(levels.size(), static_cast<size_t>(level_count));
+    for (size_t l = 0; l < n; ++l) AddBlend(levels[l], x, &f, grad ? &g0 : nullptr);
     if (grad) *grad = g0;
     return f;
   }
@@ -543,6 +565,9 @@ absl::Status ValidateOptions(const RbfOptions& o) {
   if (!std::isfinite(o.pu_overlap) || o.pu_overlap < 0.6 || o.pu_overlap > 4)
     return absl::InvalidArgumentError(
         absl::StrCat("pu_overlap must be in [0.6, 4], got ", o.pu_overlap));
+  if (!std::isfinite(o.pu_level_ratio) || o.pu_level_ratio < 2 || o.pu_level_ratio > 1e9)
+    return absl::InvalidArgumentError(
+        absl::StrCat("pu_level_ratio must be in [2, 1e9], got ", o.pu_level_ratio));
   if (o.pu_max_depth < 1 || o.pu_max_depth > 16)
     return absl::InvalidArgumentError(
         absl::StrCat("pu_max_depth must be in [1, 16], got ", o.pu_max_depth));
@@ -676,6 +701,196 @@ absl::Status PrepareCentres(const mesh::TriangleMesh& mesh, const RbfOptions& o,
   if (out->size() < 4)
     return absl::InvalidArgumentError(
         absl::StrCat("mesh has ", out->size(), " distinct vertices; an RBF fit needs at least 4"));
+  return absl::OkStatus();
+}
+
+// One partition-of-unity level fitted to the residuals cons[i].h: an octree split until no
+// cell holds more than pu_max_points constraints (empty children are not created); every
+// leaf's support ball gets a local fit. The local fits' centres are appended to impl's
+// arrays. Progress runs from p0 to p1.
+absl::Status FitPuLevel(const std::vector<Constraint>& cons, const RbfOptions& options,
+                        double c_user, int threads, const ProgressFn& progress, double p0,
+                        double p1, RbfImplicit::Impl* impl, PuLevel* level, size_t* total_out,
+                        size_t* max_block) {
+  const int grid_res = std::clamp(static_cast<int>(std::cbrt(cons.size() / 4.0)), 4, 160);
+  PointGrid grid(cons, -1.0 - 2 * options.normal_offset, 1.0 + 2 * options.normal_offset, grid_res);
+  struct Pending {
+    int node;
+    int depth;
+    std::vector<uint32_t> idx;
+  };
+  std::vector<Pending> stack;
+  {
+    Pending root{0, 0, {}};
+    root.idx.resize(cons.size());
+    for (size_t i = 0; i < cons.size(); ++i) root.idx[i] = static_cast<uint32_t>(i);
+    stack.push_back(std::move(root));
+  }
+  level->nodes.push_back(Node{});
+  level->nodes[0].half = 1.5;
+  std::vector<std::vector<uint32_t>> leaf_points;
+  std::vector<double> leaf_radius;
+  std::vector<int> leaf_node;
+  std::vector<uint32_t> buf;
+  while (!stack.empty()) {
+    Pending pnd = std::move(stack.back());
+    stack.pop_back();
+    const Vector3d centre = level->nodes[pnd.node].centre;
+    const double half = level->nodes[pnd.node].half;
+    // A cell with few enough constraints becomes a leaf. Its ball hugs the cell's data:
+    // centred at its constraints' centroid, radius pu_overlap x their spread (at least a
+    // tenth of the cell), grown to pu_min_points. A cell whose few constraints are spread
+    // apart (e.g. on two sides of an empty region) would get a ball holding far more
+    // constraints than the leaves around it: an ill-conditioned local system that
+    // extrapolates wildly towards its rim, and an O(n^3) solve that dominated the fit
+    // (one 4,872-constraint ball on the subdivided armadillo). Such a cell is split.
+    bool split = static_cast<int>(pnd.idx.size()) > options.pu_max_points;
+    Vector3d ctr = Vector3d::Zero();
+    double radius = 0;
+    if (!split) {
+      for (uint32_t i : pnd.idx) ctr += cons[i].p;
+      ctr /= static_cast<double>(pnd.idx.size());
+      double spread = 0.1 * half;
+      for (uint32_t i : pnd.idx) spread = std::max(spread, (cons[i].p - ctr).norm());
+      radius = options.pu_overlap * spread;
+      grid.Query(ctr, radius, &buf);
+      for (int grow = 0; static_cast<int>(buf.size()) < options.pu_min_points &&
+                         buf.size() < cons.size() && grow < 60;
+           ++grow) {
+        radius *= 1.2;
+        grid.Query(ctr, radius, &buf);
+      }
+      split = pnd.idx.size() > 1 && buf.size() > kMaxBallFactor * std::max(options.pu_max_points,
+                                                                           options.pu_min_points);
+    }
+    if (split && pnd.depth < options.pu_max_depth) {
+      std::array<std::vector<uint32_t>, 8> parts;
+      for (uint32_t i : pnd.idx) {
+        const Vector3d& p = cons[i].p;
+        const int oct = (p.x() > centre.x() ? 1 : 0) | (p.y() > centre.y() ? 2 : 0) |
+                        (p.z() > centre.z() ? 4 : 0);
+        parts[oct].push_back(i);
+      }
+      const int first = static_cast<int>(level->nodes.size());
+      int count = 0;
+      for (int c = 0; c < 8; ++c) {
+        if (parts[c].empty()) continue;
+        Node child;
+        child.half = half / 2;
+        child.centre = centre + Vector3d((c & 1) ? half / 2 : -half / 2,
+                                         (c & 2) ? half / 2 : -half / 2,
+                                         (c & 4) ? half / 2 : -half / 2);
+        level->nodes.push_back(child);
+        stack.push_back({first + count, pnd.depth + 1, std::move(parts[c])});
+        ++count;
+      }
+      level->nodes[pnd.node].first_child = first;
+      level->nodes[pnd.node].child_count = count;
+      continue;
+    }
+    if (split) {  // at pu_max_depth: the ball of all the cell's constraints
+      ctr.setZero();
+      for (uint32_t i : pnd.idx) ctr += cons[i].p;
+      ctr /= static_cast<double>(pnd.idx.size());
+      double spread = 0.1 * half;
+      for (uint32_t i : pnd.idx) spread = std::max(spread, (cons[i].p - ctr).norm());
+      radius = options.pu_overlap * spread;
+      grid.Query(ctr, radius, &buf);
+    }
+    level->nodes[pnd.node].centre = ctr;
+    level->nodes[pnd.node].leaf = static_cast<int>(leaf_points.size());
+    leaf_points.push_back(buf);
+    leaf_radius.push_back(radius);
+    leaf_node.push_back(pnd.node);
+  }
+  if (absl::Status s = ReportProgress(progress, p0, "rbf: local fits"); !s.ok()) return s;
+  const size_t leaves = leaf_points.size();
+  // Residual fits of the decaying bases carry no polynomial (it would extrapolate the
+  // residual's slope deep into the ball); thin plate splines need theirs.
+  const bool local_poly = options.basis == RbfBasis::kThinPlate;
+  std::vector<RbfImplicit::Impl> parts(leaves);  // per-leaf centre storage, merged below
+  std::vector<LocalFit> fits(leaves);
+  std::atomic<size_t> done{0};
+  std::atomic<bool> cancel{false};
+  std::atomic<bool> failed{false};
+  const int t = ResolveThreads(threads);
+  std::atomic<bool> finished{false};
+  std::thread runner([&] {
+    ParallelFor(leaves, t, 16, [&](size_t begin, size_t end) {
+      std::vector<Constraint> local;
+      for (size_t l = begin; l < end; ++l) {
+        if (cancel.load() || failed.load()) return;
+        local.clear();
+        for (uint32_t i : leaf_points[l]) local.push_back(cons[i]);
+        const Vector3d bc = level->nodes[leaf_node[l]].centre;
+        const double R = leaf_radius[l];
+        const double c = options.control_radius > 0 ? options.control_radius
+                                                     : std::min(c_user, 0.5 * R);
+        Kernel kernel = MakeKernel(options.basis, c);
+        absl::Status s = SolveDense(local, kernel, bc, 1.0 / R, 1, true, &parts[l], &fits[l], local_poly);
+        if (!s.ok()) {
+          // Retry with a stronger regularization and a rank-revealing solver.
+          for (auto& k : local) k.lambda += 1e-4;
+          parts[l].cx.clear();
+          parts[l].cy.clear();
+          parts[l].cz.clear();
+          parts[l].d.clear();
+          s = SolveDense(local, kernel, bc, 1.0 / R, 1, false, &parts[l], &fits[l], local_poly);
+        }
+        if (!s.ok()) {
+          failed.store(true);
+          return;
+        }
+        fits[l].ball_centre = bc;
+        fits[l].radius = R;
+        done.fetch_add(1);
+      }
+    });
+    finished.store(true);
+  });
+  while (!finished.load()) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    if (progress && !cancel.load() &&
+        !progress(p0 + (p1 - p0) * done.load() / std::max<size_t>(leaves, 1), "rbf: local fits"))
+      cancel.store(true);
+  }
+  runner.join();
+  if (cancel.load()) return absl::CancelledError("cancelled during rbf: local fits");
+  if (failed.load()) return absl::InternalError("partition of unity: a local RBF system is singular");
+  // Merge the per-leaf centres.
+  size_t total = 0;
+  for (const auto& p : parts) total += p.cx.size();
+  impl->cx.reserve(impl->cx.size() + total);
+  impl->cy.reserve(impl->cy.size() + total);
+  impl->cz.reserve(impl->cz.size() + total);
+  impl->d.reserve(impl->d.size() + total);
+  for (size_t l = 0; l < leaves; ++l) {
+    fits[l].offset = impl->cx.size();
+    impl->cx.insert(impl->cx.end(), parts[l].cx.begin(), parts[l].cx.end());
+    impl->cy.insert(impl->cy.end(), parts[l].cy.begin(), parts[l].cy.end());
+    impl->cz.insert(impl->cz.end(), parts[l].cz.begin(), parts[l].cz.end());
+    impl->d.insert(impl->d.end(), parts[l].d.begin(), parts[l].d.end());
+  }
+  level->fits = std::move(fits);
+  // Bounds of the support balls per subtree (children have larger indices than parents).
+  for (int n = static_cast<int>(level->nodes.size()) - 1; n >= 0; --n) {
+    Node& node = level->nodes[n];
+    if (node.first_child < 0) {
+      const LocalFit& f = level->fits[node.leaf];
+      node.box_min = (f.ball_centre.array() - f.radius).cast<float>();
+      node.box_max = (f.ball_centre.array() + f.radius).cast<float>();
+    } else {
+      node.box_min = Eigen::Vector3f::Constant(1e30f);
+      node.box_max = Eigen::Vector3f::Constant(-1e30f);
+      for (int c = 0; c < node.child_count; ++c) {
+        node.box_min = node.box_min.cwiseMin(level->nodes[node.first_child + c].box_min);
+        node.box_max = node.box_max.cwiseMax(level->nodes[node.first_child + c].box_max);
+      }
+    }
+  }
+  *total_out = total;
+  *max_block = 0;
+  for (const LocalFit& f : level->fits) *max_block = std::max(*max_block, f.count);
   return absl::OkStatus();
 }
 
@@ -827,179 +1042,64 @@ absl::StatusOr<RbfImplicit> RbfImplicit::FitOnce(const mesh::TriangleMesh& mesh,
       return s;
     st.coarse_constraints = coarse_cons.size();
     if (absl::Status s = ReportProgress(progress, 0.1, "rbf: octree"); !s.ok()) return s;
-    // 2. Residuals of the coarse level at every constraint.
-    {
-      std::vector<double> r(cons.size());
-      const RbfImplicit::Impl& im = *impl;
-      ParallelFor(cons.size(), threads, 256, [&](size_t begin, size_t end) {
-        for (size_t i = begin; i < end; ++i) r[i] = im.EvalFit(im.coarse, cons[i].p, nullptr);
-      });
-      for (size_t i = 0; i < cons.size(); ++i) cons[i].h -= r[i];
+    // 2. Residual levels, coarse to fine. Level k fits, on a voxel-decimated subset of the
+    //    vertices (all of them at the last level), the residuals of the coarse fit and of
+    //    the levels before it. The subsets grow by at most pu_level_ratio per level: a
+    //    level's support balls scale with its vertex spacing and reach only a few spacings
+    //    off the surface, so where the field below it has its zero level farther off than
+    //    that (the coarse fit's can be 1.5 % of the diagonal away on a 100k-vertex mesh),
+    //    the fine level alone would leave a piece of that zero level standing.
+    const double vertex_ratio =
+        static_cast<double>(centres.size()) / static_cast<double>(coarse_centres.size());
+    const int level_count =
+        vertex_ratio <= 1.0
+            ? 1
+            : std::max(1, static_cast<int>(std::ceil(std::log(vertex_ratio) /
+                                                         std::log(options.pu_level_ratio) -
+                                                     1e-9)));
+    const double step = std::pow(vertex_ratio, 1.0 / level_count);
+    std::vector<std::vector<Constraint>> level_cons(level_count);
+    double weight_total = 0;
+    for (int l = 0; l + 1 < level_count; ++l) {
+      std::vector<Centre> subset = centres;
+      DecimateCentres(static_cast<size_t>(std::llround(coarse_centres.size() * std::pow(step, l + 1))),
+                      &subset);
+      size_t level_normals = 0;
+      level_cons[l] = BuildConstraints(subset, options.normal_offset, lambda_s, lambda_n, &level_normals);
+      weight_total += static_cast<double>(level_cons[l].size());
     }
-    // 3. Octree: split cells holding more than pu_max_points constraints; empty children
-    //    are not created. Every leaf's support ball (pu_overlap x its circumradius, grown to
-    //    pu_min_points) gets a local fit of the residuals.
-    const int grid_res = std::clamp(static_cast<int>(std::cbrt(cons.size() / 4.0)), 4, 160);
-    PointGrid grid(cons, -1.0 - 2 * options.normal_offset, 1.0 + 2 * options.normal_offset, grid_res);
-    struct Pending {
-      int node;
-      int depth;
-      std::vector<uint32_t> idx;
-    };
-    std::vector<Pending> stack;
-    {
-      Pending root{0, 0, {}};
-      root.idx.resize(cons.size());
-      for (size_t i = 0; i < cons.size(); ++i) root.idx[i] = static_cast<uint32_t>(i);
-      stack.push_back(std::move(root));
-    }
-    impl->nodes.push_back(Node{});
-    impl->nodes[0].half = 1.5;
-    std::vector<std::vector<uint32_t>> leaf_points;
-    std::vector<double> leaf_radius;
-    std::vector<int> leaf_node;
-    std::vector<uint32_t> buf;
-    while (!stack.empty()) {
-      Pending pnd = std::move(stack.back());
-      stack.pop_back();
-      const Vector3d centre = impl->nodes[pnd.node].centre;
-      const double half = impl->nodes[pnd.node].half;
-      if (static_cast<int>(pnd.idx.size()) > options.pu_max_points && pnd.depth < options.pu_max_depth) {
-        std::array<std::vector<uint32_t>, 8> parts;
-        for (uint32_t i : pnd.idx) {
-          const Vector3d& p = cons[i].p;
-          const int oct = (p.x() > centre.x() ? 1 : 0) | (p.y() > centre.y() ? 2 : 0) |
-                          (p.z() > centre.z() ? 4 : 0);
-          parts[oct].push_back(i);
-        }
-        const int first = static_cast<int>(impl->nodes.size());
-        int count = 0;
-        for (int c = 0; c < 8; ++c) {
-          if (parts[c].empty()) continue;
-          Node child;
-          child.half = half / 2;
-          child.centre = centre + Vector3d((c & 1) ? half / 2 : -half / 2,
-                                           (c & 2) ? half / 2 : -half / 2,
-                                           (c & 4) ? half / 2 : -half / 2);
-          impl->nodes.push_back(child);
-          stack.push_back({first + count, pnd.depth + 1, std::move(parts[c])});
-          ++count;
-        }
-        impl->nodes[pnd.node].first_child = first;
-        impl->nodes[pnd.node].child_count = count;
-        continue;
+    weight_total += static_cast<double>(cons.size());
+    size_t blocks = 0, level_centres = 0;
+    double progress_at = 0.15;
+    impl->levels.reserve(level_count);
+    for (int l = 0; l < level_count; ++l) {
+      std::vector<Constraint>& lc = l + 1 < level_count ? level_cons[l] : cons;
+      {
+        std::vector<double> r(lc.size());
+        const RbfImplicit::Impl& im = *impl;
+        ParallelFor(lc.size(), threads, 256, [&](size_t begin, size_t end) {
+          for (size_t i = begin; i < end; ++i) r[i] = im.EvalFrame(lc[i].p, nullptr, l);
+        });
+        for (size_t i = 0; i < lc.size(); ++i) lc[i].h -= r[i];
       }
-      // The ball hugs the cell's data: centred at its constraints' centroid, radius
-      // pu_overlap x their spread (at least a tenth of the cell), grown to pu_min_points.
-      Vector3d ctr = Vector3d::Zero();
-      for (uint32_t i : pnd.idx) ctr += cons[i].p;
-      ctr /= static_cast<double>(pnd.idx.size());
-      double spread = 0.1 * half;
-      for (uint32_t i : pnd.idx) spread = std::max(spread, (cons[i].p - ctr).norm());
-      impl->nodes[pnd.node].centre = ctr;
-      double radius = options.pu_overlap * spread;
-      grid.Query(ctr, radius, &buf);
-      for (int grow = 0; static_cast<int>(buf.size()) < options.pu_min_points &&
-                         buf.size() < cons.size() && grow < 60;
-           ++grow) {
-        radius *= 1.2;
-        grid.Query(ctr, radius, &buf);
-      }
-      impl->nodes[pnd.node].leaf = static_cast<int>(leaf_points.size());
-      leaf_points.push_back(buf);
-      leaf_radius.push_back(radius);
-      leaf_node.push_back(pnd.node);
-    }
-    if (absl::Status s = ReportProgress(progress, 0.15, "rbf: local fits"); !s.ok()) return s;
-
-    const size_t leaves = leaf_points.size();
-    // Residual fits of the decaying bases carry no polynomial (it would extrapolate the
-    // residual's slope deep into the ball); thin plate splines need theirs.
-    const bool local_poly = options.basis == RbfBasis::kThinPlate;
-    std::vector<RbfImplicit::Impl> parts(leaves);  // per-leaf centre storage, merged below
-    std::vector<LocalFit> fits(leaves);
-    std::atomic<size_t> done{0};
-    std::atomic<bool> cancel{false};
-    std::atomic<bool> failed{false};
-    const int t = ResolveThreads(threads);
-    std::atomic<bool> finished{false};
-    std::thread runner([&] {
-      ParallelFor(leaves, t, 16, [&](size_t begin, size_t end) {
-        std::vector<Constraint> local;
-        for (size_t l = begin; l < end; ++l) {
-          if (cancel.load() || failed.load()) return;
-          local.clear();
-          for (uint32_t i : leaf_points[l]) local.push_back(cons[i]);
-          const Vector3d bc = impl->nodes[leaf_node[l]].centre;
-          const double R = leaf_radius[l];
-          const double c = options.control_radius > 0 ? options.control_radius
-                                                       : std::min(c_user, 0.5 * R);
-          Kernel kernel = MakeKernel(options.basis, c);
-          absl::Status s = SolveDense(local, kernel, bc, 1.0 / R, 1, true, &parts[l], &fits[l], local_poly);
-          if (!s.ok()) {
-            // Retry with a stronger regularization and a rank-revealing solver.
-            for (auto& k : local) k.lambda += 1e-4;
-            parts[l].cx.clear();
-            parts[l].cy.clear();
-            parts[l].cz.clear();
-            parts[l].d.clear();
-            s = SolveDense(local, kernel, bc, 1.0 / R, 1, false, &parts[l], &fits[l], local_poly);
-          }
-          if (!s.ok()) {
-            failed.store(true);
-            return;
-          }
-          fits[l].ball_centre = bc;
-          fits[l].radius = R;
-          done.fetch_add(1);
-        }
-      });
-      finished.store(true);
-    });
-    while (!finished.load()) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-      if (progress && !cancel.load() &&
-          !progress(0.15 + 0.75 * done.load() / std::max<size_t>(leaves, 1), "rbf: local fits"))
-        cancel.store(true);
-    }
-    runner.join();
-    if (cancel.load()) return absl::CancelledError("cancelled during rbf: local fits");
-    if (failed.load()) return absl::InternalError("partition of unity: a local RBF system is singular");
-    // Merge the per-leaf centres.
-    size_t total = 0;
-    for (const auto& p : parts) total += p.cx.size();
-    impl->cx.reserve(impl->cx.size() + total);
-    impl->cy.reserve(impl->cy.size() + total);
-    impl->cz.reserve(impl->cz.size() + total);
-    impl->d.reserve(impl->d.size() + total);
-    for (size_t l = 0; l < leaves; ++l) {
-      fits[l].offset = impl->cx.size();
-      impl->cx.insert(impl->cx.end(), parts[l].cx.begin(), parts[l].cx.end());
-      impl->cy.insert(impl->cy.end(), parts[l].cy.begin(), parts[l].cy.end());
-      impl->cz.insert(impl->cz.end(), parts[l].cz.begin(), parts[l].cz.end());
-      impl->d.insert(impl->d.end(), parts[l].d.begin(), parts[l].d.end());
-    }
-    impl->fits = std::move(fits);
-    // Bounds of the support balls per subtree (children have larger indices than parents).
-    for (int n = static_cast<int>(impl->nodes.size()) - 1; n >= 0; --n) {
-      Node& node = impl->nodes[n];
-      if (node.first_child < 0) {
-        const LocalFit& f = impl->fits[node.leaf];
-        node.box_min = (f.ball_centre.array() - f.radius).cast<float>();
-        node.box_max = (f.ball_centre.array() + f.radius).cast<float>();
-      } else {
-        node.box_min = Eigen::Vector3f::Constant(1e30f);
-        node.box_max = Eigen::Vector3f::Constant(-1e30f);
-        for (int c = 0; c < node.child_count; ++c) {
-          node.box_min = node.box_min.cwiseMin(impl->nodes[node.first_child + c].box_min);
-          node.box_max = node.box_max.cwiseMax(impl->nodes[node.first_child + c].box_max);
-        }
-      }
+      const double progress_to = progress_at + 0.75 * static_cast<double>(lc.size()) / weight_total;
+      PuLevel level;
+      size_t level_total = 0, level_max = 0;
+      if (absl::Status s = FitPuLevel(lc, options, c_user, threads, progress, progress_at,
+                                      progress_to, impl.get(), &level, &level_total, &level_max);
+          !s.ok())
+        return s;
+      progress_at = progress_to;
+      blocks += level.fits.size();
+      level_centres += level_total;
+      st.max_block_size = std::max(st.max_block_size, level_max);
+      impl->levels.push_back(std::move(level));
     }
     // Restore the constraint targets for the residual statistics below.
     for (size_t i = 0; i < cons.size(); ++i) cons[i].h = i < surface_count ? 0.0 : 1.0;
-    st.blocks = leaves;
-    st.mean_block_size = static_cast<double>(total) / std::max<size_t>(leaves, 1);
+    st.blocks = blocks;
+    st.levels = impl->levels.size();
+    st.mean_block_size = static_cast<double>(level_centres) / std::max<size_t>(blocks, 1);
     st.control_radius = c_user;
   }
 

@@ -22,15 +22,22 @@
 //  - kDense: the paper's method; one symmetric (2N + 4) system, Eigen LU. O(N^3): fine to a
 //    few thousand constraints (refused above max_dense_constraints).
 //  - kPartitionOfUnity: scales to millions of constraints (after Ohtake et al. 2003,
-//    multi-level partition of unity implicits). Two levels: (1) the dense fit above on a
+//    multi-level partition of unity implicits). (1) The dense fit above on a
 //    voxel-decimated subset of pu_coarse_vertices vertices gives f0 everywhere (interior
-//    and far field); (2) an octree over the frame is split until no cell holds more than
-//    pu_max_points constraints; every leaf fits, in its support ball (pu_overlap x the cell's
-//    circumradius, grown until it holds pu_min_points constraints), a small dense RBF of the
-//    same basis + linear polynomial to the residuals h - f0; these are blended with
-//    compactly supported Wendland weights w = (1 - r/R)^4 (4 r/R + 1), normalized by their
-//    sum S (an exact partition of unity where S >= 0.02; below, a smooth floor fades the
-//    correction to 0 where the balls end). f = f0 + blend: C2, defined everywhere.
+//    and far field). (2) Residual levels, coarse to fine, on voxel-decimated vertex subsets
+//    growing by at most pu_level_ratio per level, the last one all vertices (so one level
+//    up to 8x pu_coarse_vertices vertices, three for 104k): each level fits the residual
+//    h - f of everything below it. A level is an octree over the frame split until no cell
+//    holds more than pu_max_points constraints; every leaf fits, in its support ball
+//    (centred at its constraints' centroid, pu_overlap x their spread, grown until it holds
+//    pu_min_points constraints; a cell whose ball would hold more than 4 x
+//    max(pu_max_points, pu_min_points) is split further), a small dense RBF of the same
+//    basis to the residuals. A level's fits are blended with compactly supported Wendland
+//    weights w = (1 - r/R)^4 (4 r/R + 1), normalized by their sum S (an exact partition of
+//    unity where S >= 0.02; below, a smooth floor fades the correction to 0 where the balls
+//    end). The balls of a level reach a few of its vertex spacings off the surface, which
+//    covers the zero-set error of the level below it. f = f0 + the levels' blends: C2,
+//    defined everywhere.
 //  - kAuto: dense when the constraint count is <= dense_threshold, else partition of unity.
 //
 // Thread safety: a fitted RbfImplicit is immutable; all const methods may be called from
@@ -87,6 +94,9 @@ struct RbfOptions {
   int pu_min_points = 30;    // grow a leaf's support ball until it holds this many
   double pu_overlap = 1.5;   // support radius / cell circumradius
   int pu_max_depth = 12;
+  // Residual levels between the coarse fit and the full vertex set: their vertex subsets
+  // grow by at most this factor per level (1,000 -> 104,000 vertices: three levels).
+  double pu_level_ratio = 8;
 
   // Threads for fitting and batched evaluation; 0 = std::thread::hardware_concurrency().
   int threads = 0;
@@ -111,8 +121,10 @@ struct RbfFitStats {
   size_t normal_constraints = 0;         // vertices with a usable normal
   size_t constraints = 0;                // total = vertices_used + normal_constraints
   size_t blocks = 0;                     // partition of unity: leaves with a local fit
+  size_t levels = 0;                     // partition of unity: residual levels
   size_t coarse_constraints = 0;         // partition of unity: constraints of the coarse level
   double mean_block_size = 0;            // partition of unity: mean constraints per leaf
+  size_t max_block_size = 0;             // partition of unity: most constraints in a leaf
   double control_radius = 0;             // c actually used (frame units; dense / PU max)
   double max_abs_surface_value = 0;      // max |f| over the surface constraints
   double rms_surface_value = 0;          // RMS of f over the surface constraints

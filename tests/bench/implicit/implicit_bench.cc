@@ -12,7 +12,12 @@
 // vertices (max, RMS), the sign accuracy on probes 0.5-3% of the frame away from the
 // surface (truth by winding number), the distance of the zero level set (marching
 // tetrahedra on a --grid^3 grid) to the mesh as % of the diagonal (mean, 95th pct, max,
-// over up to 3000 of its vertices), and evaluation throughput (f+grad, points/s, wall).
+// over up to 3000 of its vertices), and evaluation throughput (f+grad, points/s, wall);
+// then, through CGAL AABB trees, the zero set -> mesh maximum over all zero-set vertices,
+// mesh -> zero set mean / p95 / max over all mesh vertices, the symmetric Hausdorff
+// distance (the larger maximum; vertex-sampled, so from below), the partition of unity's
+// residual levels and its largest block. Partition-of-unity knobs for experiments:
+// --coarse N, --overlap X, --min-points N, --max-points N, --level-ratio X.
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -21,6 +26,11 @@
 #include <random>
 #include <string>
 #include <vector>
+
+#include <CGAL/AABB_traits.h>
+#include <CGAL/AABB_tree.h>
+#include <CGAL/AABB_triangle_primitive.h>
+#include <CGAL/Simple_cartesian.h>
 
 #include "absl/strings/str_split.h"
 #include "common/implicit/marching_cubes.h"
@@ -65,6 +75,34 @@ mesh::TriangleMesh Subdivide(const mesh::TriangleMesh& m) {
   return out;
 }
 
+// Distances from points to a triangle mesh (CGAL AABB tree; exact point-triangle distance).
+class MeshDistance {
+ public:
+  explicit MeshDistance(const mesh::TriangleMesh& m) {
+    for (const auto& f : m.faces) {
+      const auto& a = m.vertices[f[0]];
+      const auto& b = m.vertices[f[1]];
+      const auto& c = m.vertices[f[2]];
+      Triangle t(Point(a[0], a[1], a[2]), Point(b[0], b[1], b[2]), Point(c[0], c[1], c[2]));
+      if (!t.is_degenerate()) tris_.push_back(t);
+    }
+    tree_.insert(tris_.begin(), tris_.end());
+    tree_.accelerate_distance_queries();
+  }
+  bool empty() const { return tris_.empty(); }
+  double operator()(const Vector3d& p) const {
+    return std::sqrt(tree_.squared_distance(Point(p.x(), p.y(), p.z())));
+  }
+
+ private:
+  using K = CGAL::Simple_cartesian<double>;
+  using Point = K::Point_3;
+  using Triangle = K::Triangle_3;
+  using Primitive = CGAL::AABB_triangle_primitive<K, std::vector<Triangle>::const_iterator>;
+  std::vector<Triangle> tris_;
+  CGAL::AABB_tree<CGAL::AABB_traits<K, Primitive>> tree_;
+};
+
 double Percentile(std::vector<double> v, double q) {
   if (v.empty()) return 0;
   std::sort(v.begin(), v.end());
@@ -94,10 +132,16 @@ int main(int argc, char** argv) {
     else if (a == "--max-vertices") base.max_vertices = std::stoul(next());
     else if (a == "--coarse") base.pu_coarse_vertices = std::stoul(next());
     else if (a == "--max-dense") base.max_dense_constraints = std::stoul(next());
+    else if (a == "--overlap") base.pu_overlap = std::stod(next());
+    else if (a == "--min-points") base.pu_min_points = std::stoi(next());
+    else if (a == "--max-points") base.pu_max_points = std::stoi(next());
+    else if (a == "--level-ratio") base.pu_level_ratio = std::stod(next());
     else meshes.push_back(a);
   }
   std::printf("mesh\tvertices\tsolver\tconstraints\tblocks\tfit_wall_s\tfit_cpu_s\tmax|f|\trms|f|\t"
-              "sign_ok\tzero_set_mean%%\tzero_set_p95%%\tzero_set_max%%\teval_pts_per_s\n");
+              "sign_ok\tzero_set_mean%%\tzero_set_p95%%\tzero_set_max%%\teval_pts_per_s\t"
+              "zero_set_all_max%%\tmesh_to_zs_mean%%\tmesh_to_zs_p95%%\tmesh_to_zs_max%%\t"
+              "hausdorff%%\tlevels\tmax_block\n");
   for (const std::string& name : meshes) {
     std::string path = name;
     if (name.find('/') == std::string::npos)
@@ -110,6 +154,7 @@ int main(int argc, char** argv) {
     mesh::TriangleMesh m = *loaded;
     for (int k = 0; k < subdivide; ++k) m = Subdivide(m);
     const double diag = testing_util::Diagonal(m);
+    const MeshDistance to_mesh(m);
     // Probes for the sign test (fixed seed).
     const mesh::Bounds b = mesh::ComputeBounds(m);
     const double half = 0.5 * std::max({b.max[0] - b.min[0], b.max[1] - b.min[1], b.max[2] - b.min[2]});
@@ -149,13 +194,33 @@ int main(int argc, char** argv) {
       GridOptions g;
       g.resolution = grid_res;
       auto grid = SampleImplicit(*fit, g);
+      // Zero set -> mesh: every zero-set vertex (the table's mean / p95 / max keep the
+      // historical subset of up to 3000 of them); mesh -> zero set: every mesh vertex.
+      // Symmetric Hausdorff (vertex-sampled) = the larger of the two maxima.
       std::vector<double> dist;
+      double zs_all_max = -1, mesh_zs_max = -1, mesh_zs_mean = -1, mesh_zs_p95 = -1;
       if (grid.ok()) {
         auto iso = ExtractIsosurface(*grid, 0.0);
         if (iso.ok() && !iso->vertices.empty()) {
           const size_t stride = std::max<size_t>(1, iso->vertices.size() / 3000);
-          for (size_t i = 0; i < iso->vertices.size(); i += stride)
-            dist.push_back(100 * testing_util::DistanceToMesh(m, testing_util::V(*iso, static_cast<uint32_t>(i))) / diag);
+          zs_all_max = 0;
+          for (size_t i = 0; i < iso->vertices.size(); ++i) {
+            const double d = 100 * to_mesh(testing_util::V(*iso, static_cast<uint32_t>(i))) / diag;
+            zs_all_max = std::max(zs_all_max, d);
+            if (i % stride == 0) dist.push_back(d);
+          }
+          MeshDistance to_zero_set(*iso);
+          if (!to_zero_set.empty()) {
+            std::vector<double> back;
+            back.reserve(m.vertices.size());
+            for (size_t v = 0; v < m.vertices.size(); ++v)
+              back.push_back(100 * to_zero_set(testing_util::V(m, static_cast<uint32_t>(v))) / diag);
+            mesh_zs_mean = 0;
+            for (double d : back) mesh_zs_mean += d;
+            mesh_zs_mean /= std::max<size_t>(back.size(), 1);
+            mesh_zs_p95 = Percentile(back, 0.95);
+            mesh_zs_max = Percentile(back, 1.0);
+          }
         }
       }
       double mean = 0;
@@ -170,11 +235,14 @@ int main(int argc, char** argv) {
       const double t0 = Now();
       fit->Evaluate(pts, &f, &gr);
       const double eval = Now() - t0;
-      std::printf("%s\t%zu\t%s\t%zu\t%zu\t%.2f\t%.2f\t%.4f\t%.4f\t%d/%zu\t%.3f\t%.3f\t%.3f\t%.0f\n",
+      std::printf("%s\t%zu\t%s\t%zu\t%zu\t%.2f\t%.2f\t%.4f\t%.4f\t%d/%zu\t%.3f\t%.3f\t%.3f\t%.0f"
+                  "\t%.3f\t%.3f\t%.3f\t%.3f\t%.3f\t%zu\t%zu\n",
                   name.c_str(), m.vertices.size(), RbfSolverName(st.solver), st.constraints,
                   st.blocks, st.fit_seconds, st.fit_cpu_seconds, st.max_abs_surface_value,
                   st.rms_surface_value, ok, probes.size(), mean, Percentile(dist, 0.95),
-                  Percentile(dist, 1.0), pts.size() / eval);
+                  Percentile(dist, 1.0), pts.size() / eval, zs_all_max, mesh_zs_mean,
+                  mesh_zs_p95, mesh_zs_max, std::max(zs_all_max, mesh_zs_max), st.levels,
+                  st.max_block_size);
       std::fflush(stdout);
       if (!png_dir.empty()) {
         for (int axis = 0; axis < 3; ++axis) {
