@@ -418,6 +418,39 @@ bool SolveCholeskySchur(const std::vector<Constraint>& cons, const Kernel& kerne
   return true;
 }
 
+// The n x n system without a polynomial (the partition of unity's small residual fits)
+// with a positive definite basis: only the lower triangle of W + Lambda is filled (one IMQ
+// column per constraint with AVX2) and factored by Cholesky. False when W is not
+// numerically positive definite (the caller then falls back to LU).
+bool SolveCholeskyNoPoly(const std::vector<Constraint>& cons, const Kernel& kernel,
+                         Eigen::VectorXd* x) {
+  const size_t n = cons.size();
+  std::vector<double> px(n), py(n), pz(n);
+  for (size_t i = 0; i < n; ++i) {
+    px[i] = cons[i].p.x();
+    py[i] = cons[i].p.y();
+    pz[i] = cons[i].p.z();
+  }
+  Eigen::MatrixXd W(n, n);
+  const bool imq_avx2 = kernel.basis == RbfBasis::kInverseMultiquadric && CpuHasAvx2Fma();
+  Eigen::VectorXd h(n);
+  for (size_t i = 0; i < n; ++i) {
+    double* col = W.data() + i * n;  // rows i..n-1 of column i
+    if (imq_avx2) {
+      ImqColumnAvx2(kernel.c2, px.data() + i, py.data() + i, pz.data() + i, n - i, cons[i].p,
+                    col + i);
+    } else {
+      for (size_t j = i; j < n; ++j) col[j] = kernel.Phi((cons[i].p - cons[j].p).squaredNorm());
+    }
+    col[i] += cons[i].lambda;
+    h(i) = cons[i].h;
+  }
+  Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>, Eigen::Lower> llt(W);
+  if (llt.info() != Eigen::Success) return false;
+  *x = llt.solve(h);
+  return true;
+}
+
 // The whole (n + 4) system (n without the polynomial): LU, Cholesky without the
 // polynomial, or QR when `lu` is false.
 Eigen::VectorXd SolveFull(const std::vector<Constraint>& cons, const Kernel& kernel,
@@ -468,8 +501,11 @@ absl::Status SolveDense(const std::vector<Constraint>& cons, const Kernel& kerne
   const size_t n = cons.size();
   Eigen::VectorXd x;
   const bool positive_definite = kernel.basis != RbfBasis::kThinPlate;
-  if (!(with_poly && lu && positive_definite &&
-        SolveCholeskySchur(cons, kernel, origin, pscale, threads, &x))) {
+  const bool solved =
+      lu && positive_definite &&
+      (with_poly ? SolveCholeskySchur(cons, kernel, origin, pscale, threads, &x)
+                 : SolveCholeskyNoPoly(cons, kernel, &x));
+  if (!solved) {
     x = SolveFull(cons, kernel, origin, pscale, threads, lu, with_poly);
   }
   if (!x.allFinite()) return absl::InternalError("RBF system is singular");

@@ -5,6 +5,8 @@
 #include <random>
 #include <vector>
 
+#include "common/implicit/marching_cubes.h"
+#include "common/implicit/sampling.h"
 #include "common/mesh/mesh_io.h"
 #include "gtest/gtest.h"
 #include "tests/unit/implicit/geometry_util.h"
@@ -164,6 +166,60 @@ TEST(RbfTest, PartitionOfUnityAgreesWithDenseNearTheSurface) {
   EXPECT_GE(truth_pu, static_cast<int>(0.93 * probes.size())) << truth_pu << "/" << probes.size();
 }
 
+// Distances (fraction of the diagonal) from up to `count` vertices of f's zero level set
+// (marching tetrahedra on a 64^3 grid) to the mesh, sorted.
+std::vector<double> ZeroSetDistances(const RbfImplicit& f, const mesh::TriangleMesh& m, size_t count) {
+  GridOptions g;
+  g.resolution = 64;
+  auto grid = SampleImplicit(f, g);
+  EXPECT_TRUE(grid.ok()) << grid.status();
+  if (!grid.ok()) return {};
+  auto iso = ExtractIsosurface(*grid, 0.0);
+  EXPECT_TRUE(iso.ok() && !iso->vertices.empty());
+  if (!iso.ok()) return {};
+  const double diag = testing_util::Diagonal(m);
+  std::vector<double> out;
+  const size_t stride = std::max<size_t>(1, iso->vertices.size() / count);
+  for (size_t i = 0; i < iso->vertices.size(); i += stride)
+    out.push_back(DistanceToMesh(m, V(*iso, static_cast<uint32_t>(i))) / diag);
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+// With a coarse fit far too coarse for the mesh (100 of elephant's 2,775 vertices) the
+// full-resolution level alone cannot pull the zero level back where the coarse fit's lies
+// farther off the surface than its support balls reach; the intermediate level (on ~530
+// vertices, balls ~2.3x larger) does.
+TEST(RbfTest, PartitionOfUnityLevelsRepairAPoorCoarseFit) {
+  const mesh::TriangleMesh elephant = Load("elephant.off");
+  RbfOptions o;
+  o.solver = RbfSolver::kPartitionOfUnity;
+  o.pu_coarse_vertices = 100;
+  RbfOptions single = o;
+  single.pu_level_ratio = 1e9;
+  auto multi_fit = FitRbf(elephant, o);
+  auto single_fit = FitRbf(elephant, single);
+  ASSERT_TRUE(multi_fit.ok() && single_fit.ok());
+  EXPECT_EQ(multi_fit->stats().levels, 2u);
+  EXPECT_EQ(single_fit->stats().levels, 1u);
+  for (const RbfImplicit* f : {&*multi_fit, &*single_fit}) {
+    // No block is more than 4x the largest of pu_max_points and pu_min_points.
+    EXPECT_LE(f->stats().max_block_size, 4u * 30u);
+    EXPECT_LT(f->stats().max_abs_surface_value, 0.05);
+  }
+  const std::vector<double> multi = ZeroSetDistances(*multi_fit, elephant, 600);
+  const std::vector<double> one = ZeroSetDistances(*single_fit, elephant, 600);
+  ASSERT_FALSE(multi.empty() || one.empty());
+  auto mean = [](const std::vector<double>& v) {
+    double s = 0;
+    for (double x : v) s += x;
+    return s / v.size();
+  };
+  const double multi_p95 = multi[static_cast<size_t>(0.95 * (multi.size() - 1))];
+  EXPECT_LT(multi_p95, 0.005);  // 0.5 % of the diagonal (measured 0.2 %)
+  EXPECT_LT(mean(multi), 0.5 * mean(one)) << mean(multi) << " vs " << mean(one);
+}
+
 TEST(RbfTest, PartitionOfUnityBlendIsContinuousAcrossLeaves) {
   const mesh::TriangleMesh bull = Load("bull.off");
   RbfOptions o;
@@ -279,6 +335,8 @@ TEST(RbfTest, BadInput) {
            [](RbfOptions* o) { o->control_radius = std::nan(""); },
            [](RbfOptions* o) { o->normal_offset = 0; },
            [](RbfOptions* o) { o->pu_max_points = 1; },
+           [](RbfOptions* o) { o->pu_level_ratio = 1; },
+           [](RbfOptions* o) { o->pu_level_ratio = std::nan(""); },
            [](RbfOptions* o) { o->threads = -3; }}) {
     RbfOptions o;
     mutate(&o);
