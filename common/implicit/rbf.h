@@ -30,8 +30,9 @@
 //    h - f of everything below it. A level is an octree over the frame split until no cell
 //    holds more than pu_max_points constraints; every leaf fits, in its support ball
 //    (centred at its constraints' centroid, pu_overlap x their spread, grown until it holds
-//    pu_min_points constraints; a cell whose ball would hold more than 4 x
-//    max(pu_max_points, pu_min_points) is split further), a small dense RBF of the same
+//    pu_min_points constraints; a cell of two or more constraints whose ball would hold
+//    more than 4 x max(pu_max_points, pu_min_points) is split further, down to
+//    pu_max_depth), a small dense RBF of the same
 //    basis to the residuals. A level's fits are blended with compactly supported Wendland
 //    weights w = (1 - r/R)^4 (4 r/R + 1), normalized by their sum S (an exact partition of
 //    unity where S >= 0.02; below, a smooth floor fades the correction to 0 where the balls
