@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
 #include <vector>
 
 #include "absl/strings/str_cat.h"
@@ -116,6 +117,28 @@ void Transform(const std::array<float, 9>& linear, const Vec3& translation, Tria
              translation[r];
     }
   }
+}
+
+double SignedVolume(const TriangleMesh& mesh) {
+  const Bounds b = ComputeBounds(mesh);
+  double c[3];
+  for (int k = 0; k < 3; ++k) c[k] = 0.5 * (double(b.min[k]) + b.max[k]);
+  double six_volume = 0;
+  for (const Face& f : mesh.faces) {
+    double p[3][3];
+    for (int i = 0; i < 3; ++i)
+      for (int k = 0; k < 3; ++k) p[i][k] = double(mesh.vertices[f[i]][k]) - c[k];
+    six_volume += p[0][0] * (p[1][1] * p[2][2] - p[1][2] * p[2][1]) -
+                  p[0][1] * (p[1][0] * p[2][2] - p[1][2] * p[2][0]) +
+                  p[0][2] * (p[1][0] * p[2][1] - p[1][1] * p[2][0]);
+  }
+  return six_volume / 6;
+}
+
+bool OrientOutward(TriangleMesh* mesh) {
+  if (SignedVolume(*mesh) >= 0) return false;
+  for (Face& f : mesh->faces) std::swap(f[1], f[2]);
+  return true;
 }
 
 }  // namespace lightbone::mesh

@@ -55,6 +55,17 @@ absl::Status NormalizeToUnitSphere(TriangleMesh* mesh);
 // Applies a 3x3 linear map (row-major) then a translation to every vertex.
 void Transform(const std::array<float, 9>& linear, const Vec3& translation, TriangleMesh* mesh);
 
+// The volume the faces enclose, signed: positive when they wind counter-clockwise seen
+// from outside (outward normals), negative for an inside-out mesh. Summed as tetrahedra
+// from the bounding box's centre, in double. For an open mesh it is the volume of the
+// cone over its faces from that centre, still a fair vote when the holes are small.
+// Precondition: the mesh is valid.
+double SignedVolume(const TriangleMesh& mesh);
+
+// Reverses the winding of every face when SignedVolume < 0 (a closed surface whose
+// normals all point inwards, as some files are written). True when it reversed them.
+bool OrientOutward(TriangleMesh* mesh);
+
 }  // namespace lightbone::mesh
 
 #endif  // LIGHTBONE_COMMON_MESH_MESH_H_

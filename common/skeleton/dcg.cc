@@ -186,11 +186,32 @@ std::vector<std::vector<uint32_t>> BoundaryLoops(
 
 }  // namespace
 
+namespace {
+
+absl::StatusOr<Skeleton> ExtractOutward(const mesh::TriangleMesh& mesh, const DcgOptions& options,
+                                        const ProgressFn& progress, DcgStats* stats);
+
+}  // namespace
+
 absl::StatusOr<Skeleton> ExtractDcgSkeleton(const mesh::TriangleMesh& mesh,
                                             const DcgOptions& options,
                                             const ProgressFn& progress, DcgStats* stats) {
   if (absl::Status s = mesh::Validate(mesh); !s.ok()) return s;
   if (absl::Status s = CheckOptions(options); !s.ok()) return s;
+  // The poles, the inside tests and the force field's rays take the winding as outward:
+  // an inside-out surface is turned around first (the skeleton does not depend on it).
+  if (mesh::SignedVolume(mesh) < 0) {
+    mesh::TriangleMesh outward = mesh;
+    mesh::OrientOutward(&outward);
+    return ExtractOutward(outward, options, progress, stats);
+  }
+  return ExtractOutward(mesh, options, progress, stats);
+}
+
+namespace {
+
+absl::StatusOr<Skeleton> ExtractOutward(const mesh::TriangleMesh& mesh, const DcgOptions& options,
+                                        const ProgressFn& progress, DcgStats* stats) {
   DcgStats local_stats;
   if (stats == nullptr) stats = &local_stats;
   *stats = DcgStats();
@@ -1059,5 +1080,7 @@ absl::StatusOr<Skeleton> ExtractDcgSkeleton(const mesh::TriangleMesh& mesh,
   if (absl::Status s = ReportProgress(progress, 1.0, "done"); !s.ok()) return s;
   return skeleton;
 }
+
+}  // namespace
 
 }  // namespace lightbone::skeleton

@@ -57,7 +57,8 @@
 //  Leaves that are not end points are pruned after stage 6 (their domain surfaces join
 //  the neighbour's), so the end points are exactly the prong (and open-loop) end points.
 //
-// Input: a closed triangle mesh is expected. An open one (holes, like CGAL's pig.off
+// Input: a closed triangle mesh is expected; an inside-out one (every face wound inwards,
+// negative mesh::SignedVolume) is turned around first. An open one (holes, like CGAL's pig.off
 // with its open soles) is accepted: the inside test is then CGAL's ray parity, right away
 // from the holes; near them, each boundary loop spans a disc (its centroid, the normal of
 // the fan that would close it, its farthest vertex) that bounds the solid: a domain

@@ -1104,6 +1104,13 @@ absl::StatusOr<Skeleton> ExtractRbfSkeleton(const mesh::TriangleMesh& mesh,
       work = &turned;
     }
   }
+  // The fit's off-surface constraints step along the normals: an inside-out surface is
+  // turned around first (the skeleton does not depend on the winding).
+  if (mesh::SignedVolume(*work) < 0) {
+    if (work != &turned) turned = mesh;
+    mesh::OrientOutward(&turned);
+    work = &turned;
+  }
   const mesh::TriangleMesh& m = *work;
   implicit::RbfOptions rbf = options.rbf;
   if (options.centres_per_sqrt_vertex > 0) {

@@ -160,7 +160,8 @@ struct RbfSkeletonStats {
 };
 
 // InvalidArgument: invalid mesh, options out of range; errors of FitRbf; Cancelled when
-// `progress` returns false. The skeleton's method is "rbf".
+// `progress` returns false. The skeleton's method is "rbf". An inside-out mesh (negative
+// mesh::SignedVolume) is fitted turned around, so it gives the skeleton of its outward twin.
 absl::StatusOr<Skeleton> ExtractRbfSkeleton(const mesh::TriangleMesh& mesh,
                                             const RbfSkeletonOptions& options,
                                             const ProgressFn& progress = {},

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <utility>
 
 #include "gtest/gtest.h"
 
@@ -104,6 +105,20 @@ TEST(MeshTest, TransformAppliesLinearThenTranslation) {
   EXPECT_EQ(m.vertices[2], (Vec3{-7, 1, 1}));
   EXPECT_EQ(m.vertices[3], (Vec3{1, 1, 13}));
   EXPECT_EQ(m.faces, Tetrahedron().faces);
+}
+
+TEST(MeshTest, SignedVolumeAndOrientOutward) {
+  TriangleMesh m = Tetrahedron();  // outward winding, volume 2 * 4 * 6 / 6
+  EXPECT_NEAR(SignedVolume(m), 8.0, 1e-12);
+  EXPECT_FALSE(OrientOutward(&m));
+  EXPECT_EQ(m.faces, Tetrahedron().faces);
+  for (Face& f : m.faces) std::swap(f[0], f[1]);  // inside out
+  EXPECT_NEAR(SignedVolume(m), -8.0, 1e-12);
+  EXPECT_TRUE(OrientOutward(&m));
+  EXPECT_NEAR(SignedVolume(m), 8.0, 1e-12);
+  // Far from the origin the sum from the box centre stays exact for this float input.
+  Transform({1, 0, 0, 0, 1, 0, 0, 0, 1}, {1000, -2000, 3000}, &m);
+  EXPECT_NEAR(SignedVolume(m), 8.0, 1e-9);
 }
 
 }  // namespace

@@ -51,21 +51,6 @@ bool Same(const TriangleMesh& a, const TriangleMesh& b) {
   return a.vertices == b.vertices && a.faces == b.faces;
 }
 
-// Signed volume (sum of tetrahedra with the origin), to check orientation.
-double SignedVolume(const TriangleMesh& m) {
-  double v = 0;
-  for (const Face& f : m.faces) {
-    const Vec3& a = m.vertices[f[0]];
-    const Vec3& b = m.vertices[f[1]];
-    const Vec3& c = m.vertices[f[2]];
-    v += (double(a[0]) * (double(b[1]) * c[2] - double(b[2]) * c[1]) -
-          double(a[1]) * (double(b[0]) * c[2] - double(b[2]) * c[0]) +
-          double(a[2]) * (double(b[0]) * c[1] - double(b[1]) * c[0])) /
-         6;
-  }
-  return v;
-}
-
 TEST(PerturbTest, SimilarityKeepsEdgeRatiosAndFaces) {
   for (const std::string& name : TestMeshes()) {
     const TriangleMesh mesh = Load(name);

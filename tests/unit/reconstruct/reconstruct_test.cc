@@ -160,17 +160,6 @@ void SpherePoints(const Eigen::Vector3d& centre, double radius, double spacing, 
   }
 }
 
-double SignedVolume(const mesh::TriangleMesh& m) {
-  double volume = 0;
-  for (const auto& f : m.faces) {
-    const Eigen::Vector3d a(m.vertices[f[0]][0], m.vertices[f[0]][1], m.vertices[f[0]][2]);
-    const Eigen::Vector3d b(m.vertices[f[1]][0], m.vertices[f[1]][1], m.vertices[f[1]][2]);
-    const Eigen::Vector3d d(m.vertices[f[2]][0], m.vertices[f[2]][1], m.vertices[f[2]][2]);
-    volume += a.dot(b.cross(d)) / 6;
-  }
-  return volume;
-}
-
 TEST(PoissonTest, SpherePointsGiveAClosedSphereOnEveryRun) {
   const double radius = 0.3, spacing = 0.01;
   const Eigen::Vector3d centre(0.05, -0.02, 0.03);
@@ -197,7 +186,7 @@ TEST(PoissonTest, SpherePointsGiveAClosedSphereOnEveryRun) {
   EXPECT_LT(max_err, 0.5 * spacing);
   EXPECT_LT(sum_err / m.vertices.size(), 0.1 * spacing);
   const double ball = 4.0 / 3 * M_PI * std::pow(radius, 3);
-  EXPECT_NEAR(SignedVolume(m), ball, 0.01 * ball);  // outward and the right size
+  EXPECT_NEAR(mesh::SignedVolume(m), ball, 0.01 * ball);  // outward and the right size
   // The same input gives the same mesh.
   auto second = PoissonReconstruct(points, normals, 1.25 * spacing);
   ASSERT_TRUE(second.ok()) << second.status();
@@ -232,7 +221,7 @@ TEST(PoissonTest, HoleInTheDataIsClosed) {
   EXPECT_GT(top, 0.75 * radius);
   // ... and away from the hole it stays on the sphere.
   EXPECT_LT(max_err_below, 0.5 * spacing);
-  EXPECT_GT(SignedVolume(m), 0);
+  EXPECT_GT(mesh::SignedVolume(m), 0);
 }
 
 // The whole pipeline on all 12 armadillo scans (coarser voxel to keep the test quick):

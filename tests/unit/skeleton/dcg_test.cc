@@ -7,6 +7,7 @@
 #include <set>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Dense>
@@ -259,6 +260,27 @@ TEST(DcgTest, RepeatedRunsAndOtherThreadsGiveTheSameSkeleton) {
       }
     }
   }
+}
+
+TEST(DcgTest, InsideOutMeshGivesTheSameSkeleton) {
+  // tetrahedron.off winds its faces inwards; eight.off turned inside out must give the
+  // skeleton of eight.off itself.
+  const mesh::TriangleMesh tet = Load("tetrahedron.off");
+  ASSERT_LT(mesh::SignedVolume(tet), 0);
+  absl::StatusOr<Skeleton> t = ExtractDcgSkeleton(tet);
+  ASSERT_TRUE(t.ok()) << t.status();
+  EXPECT_FALSE(t->nodes.empty());
+  const mesh::TriangleMesh eight = Load("eight.off");
+  mesh::TriangleMesh inverted = eight;
+  for (mesh::Face& f : inverted.faces) std::swap(f[1], f[2]);
+  absl::StatusOr<Skeleton> a = ExtractDcgSkeleton(eight);
+  absl::StatusOr<Skeleton> b = ExtractDcgSkeleton(inverted);
+  ASSERT_TRUE(a.ok()) << a.status();
+  ASSERT_TRUE(b.ok()) << b.status();
+  ASSERT_EQ(a->nodes.size(), b->nodes.size());
+  for (size_t i = 0; i < a->nodes.size(); ++i) EXPECT_EQ(a->nodes[i].position, b->nodes[i].position);
+  ASSERT_EQ(a->edges.size(), b->edges.size());
+  for (size_t i = 0; i < a->edges.size(); ++i) EXPECT_EQ(a->edges[i].polyline, b->edges[i].polyline);
 }
 
 TEST(DcgTest, OpenPigIsAccepted) {

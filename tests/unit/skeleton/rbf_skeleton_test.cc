@@ -1,6 +1,7 @@
 #include "common/skeleton/rbf_skeleton.h"
 
 #include <cmath>
+#include <utility>
 #include <vector>
 
 #include "common/mesh/perturb.h"
@@ -72,6 +73,19 @@ TEST(RbfSkeleton, EightHasTwoCyclesInBothModes) {
     EXPECT_EQ(q.cycles, 2) << "stop mode " << static_cast<int>(stop);
     EXPECT_DOUBLE_EQ(q.inside_fraction, 1.0);
   }
+}
+
+TEST(RbfSkeleton, InsideOutMeshGivesTheSameSkeleton) {
+  const mesh::TriangleMesh eight = testing::LoadCgal("eight.off");
+  mesh::TriangleMesh inverted = eight;
+  for (mesh::Face& f : inverted.faces) std::swap(f[1], f[2]);
+  ASSERT_LT(mesh::SignedVolume(inverted), 0);
+  auto a = ExtractRbfSkeleton(eight, {});
+  auto b = ExtractRbfSkeleton(inverted, {});
+  ASSERT_TRUE(a.ok()) << a.status();
+  ASSERT_TRUE(b.ok()) << b.status();
+  EXPECT_EQ(SkeletonToJson(*a), SkeletonToJson(*b));
+  EXPECT_EQ(Evaluate(eight, *b).cycles, 2);
 }
 
 TEST(RbfSkeleton, HandHasThumbAndWristBranches) {
