@@ -360,14 +360,10 @@ class MatrixBuffer {
   double* data_ = nullptr;
 };
 
-// The (n + 4) system with a positive definite basis (IMQ, Gaussian; W + Lambda is then
-// positive definite): Cholesky of W and the 4x4 Schur complement of the polynomial block (half the flops of
-// LU on the whole system): s = (P^T W^-1 P)^-1 P^T W^-1 h, d = W^-1 (h - P s). Only W's
-// lower triangle is filled, and it is factored in place: one n x n buffer (page faults on
-// fresh buffers cost as much as the fill here). False when W is not numerically positive
-// definite (the caller then falls back to LU on the whole system).
-bool SolveCholeskySchur(const std::vector<Constraint>& cons, const Kernel& kernel,
-                        const Vector3d& origin, double pscale, int threads, Eigen::VectorXd* x) {
+// The lower triangle of W + Lambda into the column-major n x n matrix at `w` (column i
+// holds rows i..n-1), one IMQ column per constraint with AVX2, on `threads` threads.
+void FillLowerTriangle(const std::vector<Constraint>& cons, const Kernel& kernel, int threads,
+                       double* w) {
   const size_t n = cons.size();
   std::vector<double> px(n), py(n), pz(n);
   for (size_t i = 0; i < n; ++i) {
@@ -375,12 +371,10 @@ bool SolveCholeskySchur(const std::vector<Constraint>& cons, const Kernel& kerne
     py[i] = cons[i].p.y();
     pz[i] = cons[i].p.z();
   }
-  MatrixBuffer buffer(n * n);
-  Eigen::Map<Eigen::MatrixXd> W(buffer.data(), n, n);
   const bool imq_avx2 = kernel.basis == RbfBasis::kInverseMultiquadric && CpuHasAvx2Fma();
   ParallelFor(n, threads, 64, [&](size_t begin, size_t end) {
     for (size_t i = begin; i < end; ++i) {
-      double* col = W.data() + i * n;  // rows i..n-1 of column i
+      double* col = w + i * n;
       if (imq_avx2) {
         ImqColumnAvx2(kernel.c2, px.data() + i, py.data() + i, pz.data() + i, n - i, cons[i].p,
                       col + i);
@@ -390,6 +384,20 @@ bool SolveCholeskySchur(const std::vector<Constraint>& cons, const Kernel& kerne
       col[i] += cons[i].lambda;
     }
   });
+}
+
+// The (n + 4) system with a positive definite basis (IMQ, Gaussian; W + Lambda is then
+// positive definite): Cholesky of W and the 4x4 Schur complement of the polynomial block (half the flops of
+// LU on the whole system): s = (P^T W^-1 P)^-1 P^T W^-1 h, d = W^-1 (h - P s). Only W's
+// lower triangle is filled, and it is factored in place: one n x n buffer (page faults on
+// fresh buffers cost as much as the fill here). False when W is not numerically positive
+// definite (the caller then falls back to LU on the whole system).
+bool SolveCholeskySchur(const std::vector<Constraint>& cons, const Kernel& kernel,
+                        const Vector3d& origin, double pscale, int threads, Eigen::VectorXd* x) {
+  const size_t n = cons.size();
+  MatrixBuffer buffer(n * n);
+  Eigen::Map<Eigen::MatrixXd> W(buffer.data(), n, n);
+  FillLowerTriangle(cons, kernel, threads, W.data());
   Eigen::MatrixXd P(n, 4);
   Eigen::VectorXd h(n);
   for (size_t i = 0; i < n; ++i) {
@@ -425,26 +433,10 @@ bool SolveCholeskySchur(const std::vector<Constraint>& cons, const Kernel& kerne
 bool SolveCholeskyNoPoly(const std::vector<Constraint>& cons, const Kernel& kernel,
                          Eigen::VectorXd* x) {
   const size_t n = cons.size();
-  std::vector<double> px(n), py(n), pz(n);
-  for (size_t i = 0; i < n; ++i) {
-    px[i] = cons[i].p.x();
-    py[i] = cons[i].p.y();
-    pz[i] = cons[i].p.z();
-  }
   Eigen::MatrixXd W(n, n);
-  const bool imq_avx2 = kernel.basis == RbfBasis::kInverseMultiquadric && CpuHasAvx2Fma();
+  FillLowerTriangle(cons, kernel, 1, W.data());
   Eigen::VectorXd h(n);
-  for (size_t i = 0; i < n; ++i) {
-    double* col = W.data() + i * n;  // rows i..n-1 of column i
-    if (imq_avx2) {
-      ImqColumnAvx2(kernel.c2, px.data() + i, py.data() + i, pz.data() + i, n - i, cons[i].p,
-                    col + i);
-    } else {
-      for (size_t j = i; j < n; ++j) col[j] = kernel.Phi((cons[i].p - cons[j].p).squaredNorm());
-    }
-    col[i] += cons[i].lambda;
-    h(i) = cons[i].h;
-  }
+  for (size_t i = 0; i < n; ++i) h(i) = cons[i].h;
   Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>, Eigen::Lower> llt(W);
   if (llt.info() != Eigen::Success) return false;
   *x = llt.solve(h);

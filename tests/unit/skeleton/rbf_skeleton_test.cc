@@ -111,19 +111,27 @@ TEST(RbfSkeleton, HandHasThumbAndWristBranches) {
 // long legs, a head at the end of its neck and a hanging tail, and no other part longer
 // than it is wide (its ears and hump are not); the cow has the same six limbs and two
 // horns, thin and longer than wide, which are limbs by the same rule.
+struct EndRange {
+  const char* mesh;
+  int min_ends, max_ends;
+};
+
+// The default RBF skeleton of `c.mesh` with its stats and quality; its end points must be
+// in the range.
+void ExtractWithEnds(const EndRange& c, RbfSkeletonStats* st, SkeletonQuality* q) {
+  const mesh::TriangleMesh m = testing::LoadCgal(c.mesh);
+  auto s = ExtractRbfSkeleton(m, RbfSkeletonOptions{}, {}, st);
+  ASSERT_TRUE(s.ok()) << c.mesh << ": " << s.status();
+  *q = Evaluate(m, *s);
+  EXPECT_GE(q->end_points, c.min_ends) << c.mesh;
+  EXPECT_LE(q->end_points, c.max_ends) << c.mesh;
+}
+
 TEST(RbfSkeleton, OneEndPointPerLimb) {
-  struct Case {
-    const char* mesh;
-    int min_ends, max_ends;
-  };
-  for (const Case& c : {Case{"camel.off", 6, 6}, Case{"cow.off", 6, 8}}) {
-    const mesh::TriangleMesh m = testing::LoadCgal(c.mesh);
+  for (const EndRange& c : {EndRange{"camel.off", 6, 6}, EndRange{"cow.off", 6, 8}}) {
     RbfSkeletonStats st;
-    auto s = ExtractRbfSkeleton(m, RbfSkeletonOptions{}, {}, &st);
-    ASSERT_TRUE(s.ok()) << c.mesh << ": " << s.status();
-    const SkeletonQuality q = Evaluate(m, *s);
-    EXPECT_GE(q.end_points, c.min_ends) << c.mesh;
-    EXPECT_LE(q.end_points, c.max_ends) << c.mesh;
+    SkeletonQuality q;
+    ExtractWithEnds(c, &st, &q);
     EXPECT_GT(st.pruned_spurs, 0) << c.mesh;  // both have spurs to prune
     EXPECT_EQ(q.cycles, 0) << c.mesh;
     EXPECT_DOUBLE_EQ(q.inside_fraction, 1.0) << c.mesh;
@@ -136,18 +144,11 @@ TEST(RbfSkeleton, OneEndPointPerLimb) {
 // dino 8, elephant 11 with the ears' fans); each limb now has one. The camel's and cow's
 // limbs are thicker than the resolution and keep their ends (above).
 TEST(RbfSkeleton, UnresolvedForksAreOneLimb) {
-  struct Case {
-    const char* mesh;
-    int min_ends, max_ends;
-  };
-  for (const Case& c : {Case{"armadillo.off", 6, 8}, Case{"dino.off", 6, 6}, Case{"elephant.off", 6, 8}}) {
-    const mesh::TriangleMesh m = testing::LoadCgal(c.mesh);
+  for (const EndRange& c : {EndRange{"armadillo.off", 6, 8}, EndRange{"dino.off", 6, 6},
+                            EndRange{"elephant.off", 6, 8}}) {
     RbfSkeletonStats st;
-    auto s = ExtractRbfSkeleton(m, RbfSkeletonOptions{}, {}, &st);
-    ASSERT_TRUE(s.ok()) << c.mesh << ": " << s.status();
-    const SkeletonQuality q = Evaluate(m, *s);
-    EXPECT_GE(q.end_points, c.min_ends) << c.mesh;
-    EXPECT_LE(q.end_points, c.max_ends) << c.mesh;
+    SkeletonQuality q;
+    ExtractWithEnds(c, &st, &q);
     EXPECT_GT(st.merged_prongs, 0) << c.mesh;
     EXPECT_LE(st.merged_prongs, st.pruned_spurs) << c.mesh;
     EXPECT_EQ(q.cycles, q.genus) << c.mesh;
