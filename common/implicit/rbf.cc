@@ -775,13 +775,19 @@ absl::Status FitPuLevel(const std::vector<Constraint>& cons, const RbfOptions& o
     bool split = static_cast<int>(pnd.idx.size()) > options.pu_max_points;
     Vector3d ctr = Vector3d::Zero();
     double radius = 0;
-    if (!split) {
+    // The ball around the cell's constraints (centroid, pu_overlap x their spread, at
+    // least a tenth of the cell) and the constraints it holds, into `buf`.
+    const auto data_ball = [&] {
+      ctr.setZero();
       for (uint32_t i : pnd.idx) ctr += cons[i].p;
       ctr /= static_cast<double>(pnd.idx.size());
       double spread = 0.1 * half;
       for (uint32_t i : pnd.idx) spread = std::max(spread, (cons[i].p - ctr).norm());
       radius = options.pu_overlap * spread;
       grid.Query(ctr, radius, &buf);
+    };
+    if (!split) {
+      data_ball();
       for (int grow = 0; static_cast<int>(buf.size()) < options.pu_min_points &&
                          buf.size() < cons.size() && grow < 60;
            ++grow) {
@@ -816,15 +822,7 @@ absl::Status FitPuLevel(const std::vector<Constraint>& cons, const RbfOptions& o
       level->nodes[pnd.node].child_count = count;
       continue;
     }
-    if (split) {  // at pu_max_depth: the ball of all the cell's constraints
-      ctr.setZero();
-      for (uint32_t i : pnd.idx) ctr += cons[i].p;
-      ctr /= static_cast<double>(pnd.idx.size());
-      double spread = 0.1 * half;
-      for (uint32_t i : pnd.idx) spread = std::max(spread, (cons[i].p - ctr).norm());
-      radius = options.pu_overlap * spread;
-      grid.Query(ctr, radius, &buf);
-    }
+    if (split) data_ball();  // at pu_max_depth: the ball of all the cell's constraints
     level->nodes[pnd.node].centre = ctr;
     level->nodes[pnd.node].leaf = static_cast<int>(leaf_points.size());
     leaf_points.push_back(buf);
