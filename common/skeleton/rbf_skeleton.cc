@@ -203,6 +203,7 @@ absl::Status ValidateOptions(const RbfSkeletonOptions& o) {
   if (!(o.snake_spacing > 0 && o.snake_spacing <= 1)) return bad("snake_spacing");
   if (!(o.inside_spacing >= 1e-4 && o.inside_spacing <= 1)) return bad("inside_spacing [1e-4, 1]");
   if (o.threads < 0 || o.threads > 1024) return bad("threads");
+  if (!(o.field_perturbation >= 0 && o.field_perturbation <= 1e-2)) return bad("field_perturbation [0, 1e-2]");
   return absl::OkStatus();
 }
 
@@ -317,7 +318,11 @@ int CutExtraCycles(const std::vector<Eigen::Vector3d>& pos, int genus, ClusterGr
           }
         }
       }
-      if (dist[dst] + elen < best_len) {
+      // A cycle replaces the best only when shorter by more than a relative 1e-9: the
+      // same cycle found from each of its links sums its lengths in another order, and
+      // rounding must not decide which discovery (or which of two cycles of equal length)
+      // is cut; among cycles of equal length the first in link order is kept.
+      if (dist[dst] + elen < best_len * (1 - 1e-9)) {
         best_len = dist[dst] + elen;
         best_cycle.clear();
         best_cycle.push_back(e);
@@ -325,9 +330,11 @@ int CutExtraCycles(const std::vector<Eigen::Vector3d>& pos, int genus, ClusterGr
       }
     }
     if (best_cycle.empty()) return cut;
+    // The weakest link; among equally weak links the smallest key (not the first along
+    // the cycle, whose order depends on the link the cycle was found from).
     std::pair<int, int> weakest = best_cycle[0];
     for (const auto& e : best_cycle)
-      if (g->links[e] < g->links[weakest]) weakest = e;
+      if (g->links[e] < g->links[weakest] || (g->links[e] == g->links[weakest] && e < weakest)) weakest = e;
     g->links.erase(weakest);
     ++cut;
   }
@@ -538,6 +545,17 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
   const double total_wall0 = Wall();
   const double total_cpu0 = threaded ? ProcessCpu() : ThreadCpu();
   st.rbf = f.stats();
+  // The field the skeleton follows: f, or f (1 + e s(p)) for the stability probe.
+  const double eps = o.field_perturbation;
+  Eigen::Vector3d wave = Eigen::Vector3d::Zero();
+  auto value_and_gradient = [&](const Eigen::Vector3d& p, Eigen::Vector3d* g) -> double {
+    const double v = f.ValueAndGradient(p, g);
+    if (!(eps > 0)) return v;
+    const double a = wave.dot(p) + 0.7;
+    const double s = std::sin(a), c = std::cos(a);
+    if (g != nullptr) *g = *g * (1 + eps * s) + (v * eps * c) * wave;
+    return v * (1 + eps * s);
+  };
 
   // ---- Ascent.
   StageTimer ascent_timer(threaded);
@@ -548,6 +566,7 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
   for (const Eigen::Vector3d& p : w.pos) box.extend(p);
   const double diag = box.diagonal().norm();
   if (!(diag > 0)) return absl::InvalidArgumentError("mesh has no extent");
+  wave = Eigen::Vector3d(3.1, -1.7, 2.3) / diag;
   absl::StatusOr<std::unique_ptr<MeshQuery>> query_or = MeshQuery::Create(mesh);
   if (!query_or.ok()) return query_or.status();
   const MeshQuery& query = **query_or;
@@ -577,7 +596,7 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
     for (size_t i = b; i < e; ++i) {
       Eigen::Vector3d p = w.pos[seeds[i]];
       Eigen::Vector3d g;
-      double fp = f.ValueAndGradient(p, &g);
+      double fp = value_and_gradient(p, &g);
       ++my_evals;
       double gn = g.norm();
       if (!(gn > 0) || !std::isfinite(fp)) continue;
@@ -586,7 +605,7 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
       for (int s = 0; s < o.max_ascent_steps; ++s) {
         const Eigen::Vector3d q = p + h * (g / gn);
         Eigen::Vector3d gq;
-        const double fq = f.ValueAndGradient(q, &gq);
+        const double fq = value_and_gradient(q, &gq);
         ++my_evals;
         if (!std::isfinite(fq)) break;
         if (fq < fp) {
@@ -601,7 +620,7 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
           for (int k = 0; k < 5; ++k) {
             const Eigen::Vector3d mid = 0.5 * (lo + hi);
             Eigen::Vector3d gm;
-            f.ValueAndGradient(mid, &gm);
+            value_and_gradient(mid, &gm);
             ++my_evals;
             if (gm.dot(d0) < cos_ridge * gm.norm()) hi = mid; else lo = mid;
           }
@@ -954,9 +973,9 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
     pieces.push_back(piece);
   }
   // Gradient scale for the snakes: median |grad f| over the cluster centres.
-  const ScalarField field = [&f](const Eigen::Vector3d& p, Eigen::Vector3d* grad) {
-    if (grad == nullptr) return f.Value(p);
-    return f.ValueAndGradient(p, grad);
+  const ScalarField field = [&](const Eigen::Vector3d& p, Eigen::Vector3d* grad) {
+    if (grad == nullptr && !(eps > 0)) return f.Value(p);
+    return value_and_gradient(p, grad);
   };
   SnakeOptions so;
   so.w1 = o.w1;
@@ -995,7 +1014,11 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
       poly.push_back(chain.back());
       if (poly.size() > 2) {
         std::vector<double> gn;
-        for (size_t i = 1; i + 1 < poly.size(); ++i) gn.push_back(f.Gradient(poly[i]).norm());
+        for (size_t i = 1; i + 1 < poly.size(); ++i) {
+          Eigen::Vector3d gi;
+          value_and_gradient(poly[i], &gi);
+          gn.push_back(gi.norm());
+        }
         std::nth_element(gn.begin(), gn.begin() + gn.size() / 2, gn.end());
         const double scale = std::max(gn[gn.size() / 2], 1e-12);
         const std::vector<Eigen::Vector3d> before = poly;

@@ -132,6 +132,12 @@ struct RbfSkeletonOptions {
   // meshes, modelled upright, it costs quality (cow 99.75 % inside, camel 4 ends for 6,
   // armadillo's Appendix B median above CGAL MCF's; BENCHMARKS.md).
   bool principal_frame = false;
+  // Stability probe (tests and benchmarks): if > 0, the skeleton is extracted from
+  // f (1 + e sin(w . p + phi)) instead of f, with e this relative amount and a fixed
+  // smooth pattern (w ~ 3 / diagonal): a perturbation of the fit as a different but
+  // equally accurate factorization would give (relative residuals ~1e-15 .. 1e-12 move f
+  // by about that much). A stable skeleton does not change under e = 1e-9. In [0, 1e-2].
+  double field_perturbation = 0;
 };
 
 struct RbfSkeletonStats {

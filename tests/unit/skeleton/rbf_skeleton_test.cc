@@ -298,6 +298,35 @@ TEST(RbfSkeleton, LazyContractedDistancesGiveTheSameSkeleton) {
   }
 }
 
+// The skeleton's discrete decisions do not hang on rounding: f (1 + e s(p)) with e far
+// above a factorization's rounding gives the same graph, its nodes moved by about e. The
+// hand (1e-6; a cycle cut that followed the order a cycle was found in changed it from 4
+// ends to 5 there, and under a blocked Cholesky of the same residual) and the elephant,
+// whose three genus cycles are kept by the cuts (1e-9).
+TEST(RbfSkeleton, StableUnderTinyPerturbationsOfTheFit) {
+  for (const auto& [name, e] : {std::pair<const char*, double>{"hand.off", 1e-6},
+                                std::pair<const char*, double>{"elephant.off", 1e-9}}) {
+    const mesh::TriangleMesh m = testing::LoadCgal(name);
+    RbfSkeletonOptions o;
+    auto a = ExtractRbfSkeleton(m, o);
+    o.field_perturbation = e;
+    auto b = ExtractRbfSkeleton(m, o);
+    ASSERT_TRUE(a.ok() && b.ok()) << name;
+    const SkeletonQuality qa = Evaluate(m, *a), qb = Evaluate(m, *b);
+    EXPECT_EQ(qa.end_points, qb.end_points) << name;
+    EXPECT_EQ(qa.joints, qb.joints) << name;
+    EXPECT_EQ(qa.cycles, qb.cycles) << name;
+    ASSERT_EQ(a->nodes.size(), b->nodes.size()) << name;
+    ASSERT_EQ(a->edges.size(), b->edges.size()) << name;
+    for (size_t i = 0; i < a->edges.size(); ++i) {
+      EXPECT_EQ(a->edges[i].a, b->edges[i].a) << name;
+      EXPECT_EQ(a->edges[i].b, b->edges[i].b) << name;
+    }
+    for (size_t i = 0; i < a->nodes.size(); ++i)
+      EXPECT_LT((a->nodes[i].position - b->nodes[i].position).norm(), 1e-4 * qa.diagonal) << name;
+  }
+}
+
 TEST(RbfSkeleton, BadInputAndCancellation) {
   RbfSkeletonOptions o;
   EXPECT_EQ(ExtractRbfSkeleton(mesh::TriangleMesh{}, o).status().code(),
@@ -314,6 +343,9 @@ TEST(RbfSkeleton, BadInputAndCancellation) {
   EXPECT_EQ(ExtractRbfSkeleton(m, small).status().code(), absl::StatusCode::kInvalidArgument);
   small = o;
   small.w1 = std::nan("");
+  EXPECT_EQ(ExtractRbfSkeleton(m, small).status().code(), absl::StatusCode::kInvalidArgument);
+  small = o;
+  small.field_perturbation = 0.5;
   EXPECT_EQ(ExtractRbfSkeleton(m, small).status().code(), absl::StatusCode::kInvalidArgument);
   small = o;
   small.max_ascent_steps = 1'000'000'000;
