@@ -25,6 +25,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "common/mesh/principal_frame.h"
+#include "common/skeleton/dcg_bvh.h"
 #include "common/skeleton/mesh_query.h"
 #include "common/skeleton/point_grid.h"
 #include "common/skeleton/quality.h"
@@ -367,7 +368,8 @@ int CutExtraCycles(const std::vector<Eigen::Vector3d>& pos, int genus, ClusterGr
 // Returns the spurs removed (both kinds).
 int PruneInsignificantBranches(const std::vector<Eigen::Vector3d>& cpos,
                                const std::vector<double>& crad, double limb_extrusion,
-                               double resolution, const MeshQuery& query,
+                               double resolution,
+                               const std::function<double(const Eigen::Vector3d&)>& distance,
                                std::vector<std::set<int>>* adj_io, std::vector<char>* alive,
                                int* unresolved_forks) {
   std::vector<std::set<int>>& adj = *adj_io;
@@ -439,7 +441,7 @@ int PruneInsignificantBranches(const std::vector<Eigen::Vector3d>& cpos,
           const int n = std::max(1, static_cast<int>(std::ceil(len / (0.25 * resolution))));
           for (int j = 1; j <= n; ++j) {
             const Eigen::Vector3d p = poly[i] + (poly[i + 1] - poly[i]) * (double(j) / n);
-            if ((p - cpos[cur]).norm() > crad[cur]) it->second = std::max(it->second, query.Distance(p));
+            if ((p - cpos[cur]).norm() > crad[cur]) it->second = std::max(it->second, distance(p));
           }
         }
       }
@@ -570,6 +572,29 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
   absl::StatusOr<std::unique_ptr<MeshQuery>> query_or = MeshQuery::Create(mesh);
   if (!query_or.ok()) return query_or.status();
   const MeshQuery& query = **query_or;
+  // Closest points and distances to the surface on a BVH of the welded triangles
+  // (dcg_bvh.h; several times faster per query than the AABB tree behind MeshQuery, and
+  // its ties between triangles do not depend on the tree's layout); MeshQuery answers
+  // the inside tests.
+  std::unique_ptr<dcg_internal::TriangleBvh> bvh;
+  {
+    std::vector<Eigen::Vector3d> ta, tb, tc;
+    std::vector<uint32_t> tid;
+    for (size_t t = 0; t < w.faces.size(); ++t) {
+      ta.push_back(w.pos[w.faces[t][0]]);
+      tb.push_back(w.pos[w.faces[t][1]]);
+      tc.push_back(w.pos[w.faces[t][2]]);
+      tid.push_back(static_cast<uint32_t>(t));
+    }
+    bvh = std::make_unique<dcg_internal::TriangleBvh>(ta, tb, tc, tid);
+  }
+  auto closest_point = [&bvh](const Eigen::Vector3d& p) {
+    Eigen::Vector3d q = p;
+    bvh->Closest(p, &q, nullptr);
+    return q;
+  };
+  const std::function<double(const Eigen::Vector3d&)> surface_distance =
+      [&bvh](const Eigen::Vector3d& p) { return bvh->Closest(p, nullptr, nullptr); };
 
   size_t max_seeds = o.max_seeds;
   if (o.seeds_per_centre > 0) {
@@ -644,8 +669,8 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
   }
   st.ascent_evaluations = evals.load();
   // Acceptance and radii of the end points. The closest surface point is kept: it bounds
-  // the distance of the point after the contraction below. (The distance is computed as
-  // CGAL's squared_distance computes it from the same closest point.)
+  // the distance of the point after the contraction below (the radius is the distance
+  // surface_distance gives).
   std::vector<double> radius(seeds.size(), 0);
   std::vector<Eigen::Vector3d> foot(seeds.size(), Eigen::Vector3d::Zero());
   for (size_t i = 0; i < seeds.size(); ++i) {
@@ -654,12 +679,7 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
       ok[i] = 0;
       continue;
     }
-    foot[i] = query.ClosestPoint(end[i]);
-    {
-      const double dx = end[i].x() - foot[i].x(), dy = end[i].y() - foot[i].y(),
-                   dz = end[i].z() - foot[i].z();
-      radius[i] = std::sqrt(dx * dx + dy * dy + dz * dz);
-    }
+    radius[i] = bvh->Closest(end[i], &foot[i], nullptr);
     if (ridge) {
       const double travel = (end[i] - w.pos[seeds[i]]).norm();
       if (travel > o.max_travel_ratio * radius[i] + 0.5 * o.min_cluster_radius * diag) ok[i] = 0;
@@ -790,7 +810,7 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
       // the measured distance.
       depth[k] = (radius[accepted[k]] + moved) * (1 + 1e-9);
       if (!o.lazy_contracted_distances) {
-        depth[k] = query.Distance(pts[k]);
+        depth[k] = surface_distance(pts[k]);
         measured[k] = 1;
         ++st.contracted_distances;
       }
@@ -818,7 +838,7 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
     heap.pop();
     if (cluster_of[k] >= 0) continue;
     if (!measured[k]) {
-      depth[k] = query.Distance(pts[k]);
+      depth[k] = surface_distance(pts[k]);
       measured[k] = 1;
       ++st.contracted_distances;
       heap.push({depth[k], -k});
@@ -878,7 +898,7 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
 
   // Cluster radii (distance to the surface).
   std::vector<double> crad(nc);
-  for (int c = 0; c < nc; ++c) crad[c] = query.Distance(cpos[c]);
+  for (int c = 0; c < nc; ++c) crad[c] = surface_distance(cpos[c]);
 
   // Adjacency and spur pruning.
   std::vector<std::set<int>> adj(nc);
@@ -899,7 +919,7 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
     // The clustering's scale: no cluster is smaller than this (see rho above).
     const double resolution =
         (ridge ? o.min_cluster_radius : std::max(o.min_cluster_radius, o.paper_cluster_radius)) * diag;
-    st.pruned_spurs = PruneInsignificantBranches(cpos, crad, o.limb_extrusion, resolution, query, &adj,
+    st.pruned_spurs = PruneInsignificantBranches(cpos, crad, o.limb_extrusion, resolution, surface_distance, &adj,
                                                  &alive, &st.merged_prongs);
   }
   graph_timer.Stop(&st.graph_seconds, &st.graph_cpu);
@@ -1040,7 +1060,7 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
         auto push_inside = [&](Eigen::Vector3d* x, const Eigen::Vector3d& fallback) {
           if (query.Inside(*x)) return false;
           ++pushed;
-          const Eigen::Vector3d c = query.ClosestPoint(*x);
+          const Eigen::Vector3d c = closest_point(*x);
           Eigen::Vector3d out = *x - c;
           if (out.norm() > 0) {
             out.normalize();
