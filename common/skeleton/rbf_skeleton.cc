@@ -12,6 +12,7 @@
 #include <functional>
 #include <limits>
 #include <map>
+#include <mutex>
 #include <memory>
 #include <numeric>
 #include <queue>
@@ -494,6 +495,74 @@ int PruneInsignificantBranches(const std::vector<Eigen::Vector3d>& cpos,
   }
 }
 
+// Inside tests for a closed mesh by the crossing parity of a ray on the BVH (as the
+// DCG's oracle does), falling back to MeshQuery (CGAL's Side_of_triangle_mesh: on the
+// surface counts as inside) when a ray grazes an edge or a plane, or when the point lies
+// on the surface; MeshQuery answers every test of an open mesh (an edge without an even
+// number of faces), where parity is undefined. MeshQuery's AABB tree is built only when
+// a test needs it. Thread-safe.
+class InsideTest {
+ public:
+  InsideTest(const mesh::TriangleMesh& mesh, const Welded& w, const dcg_internal::TriangleBvh* bvh)
+      : mesh_(mesh), bvh_(bvh) {
+    std::vector<uint64_t> keys;
+    for (const auto& f : w.faces)
+      for (int k = 0; k < 3; ++k) {
+        const uint32_t u = std::min(f[k], f[(k + 1) % 3]), v = std::max(f[k], f[(k + 1) % 3]);
+        keys.push_back((static_cast<uint64_t>(u) << 32) | v);
+      }
+    std::sort(keys.begin(), keys.end());
+    for (size_t i = 0; i < keys.size();) {
+      size_t j = i;
+      while (j < keys.size() && keys[j] == keys[i]) ++j;
+      if ((j - i) % 2 != 0) even_edges_ = false;
+      i = j;
+    }
+  }
+
+  // The fallback's status (the mesh was validated before; kept for the error path).
+  absl::Status Prepare() {
+    if (even_edges_) return absl::OkStatus();
+    const MeshQuery* q = Query();
+    return q != nullptr ? absl::OkStatus() : status_;
+  }
+
+  bool operator()(const Eigen::Vector3d& p) const {
+    if (even_edges_) {
+      // Directions off the axes and diagonals (axis-aligned meshes have edges along them).
+      static const Eigen::Vector3d kDirs[3] = {Eigen::Vector3d(0.2672612, 0.5345225, 0.8017837),
+                                               Eigen::Vector3d(-0.7071068, 0.1414214, 0.6928203),
+                                               Eigen::Vector3d(0.3015113, -0.9045340, 0.3015113)};
+      for (const Eigen::Vector3d& d : kDirs) {
+        int count = 0;
+        if (bvh_->Crossings(p, d, &count)) return count % 2 == 1;
+      }
+    }
+    const MeshQuery* q = Query();
+    return q != nullptr && q->Inside(p);
+  }
+
+ private:
+  const MeshQuery* Query() const {
+    std::call_once(once_, [this] {
+      absl::StatusOr<std::unique_ptr<MeshQuery>> q = MeshQuery::Create(mesh_);
+      if (q.ok()) {
+        query_ = std::move(*q);
+      } else {
+        status_ = q.status();
+      }
+    });
+    return query_.get();
+  }
+
+  const mesh::TriangleMesh& mesh_;
+  const dcg_internal::TriangleBvh* bvh_;
+  bool even_edges_ = true;
+  mutable std::once_flag once_;
+  mutable std::unique_ptr<MeshQuery> query_;
+  mutable absl::Status status_;
+};
+
 }  // namespace
 
 namespace internal {
@@ -569,13 +638,10 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
   const double diag = box.diagonal().norm();
   if (!(diag > 0)) return absl::InvalidArgumentError("mesh has no extent");
   wave = Eigen::Vector3d(3.1, -1.7, 2.3) / diag;
-  absl::StatusOr<std::unique_ptr<MeshQuery>> query_or = MeshQuery::Create(mesh);
-  if (!query_or.ok()) return query_or.status();
-  const MeshQuery& query = **query_or;
   // Closest points and distances to the surface on a BVH of the welded triangles
   // (dcg_bvh.h; several times faster per query than the AABB tree behind MeshQuery, and
-  // its ties between triangles do not depend on the tree's layout); MeshQuery answers
-  // the inside tests.
+  // its ties between triangles do not depend on the tree's layout), and inside tests by
+  // ray parity on it (InsideTest).
   std::unique_ptr<dcg_internal::TriangleBvh> bvh;
   {
     std::vector<Eigen::Vector3d> ta, tb, tc;
@@ -587,6 +653,11 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
       tid.push_back(static_cast<uint32_t>(t));
     }
     bvh = std::make_unique<dcg_internal::TriangleBvh>(ta, tb, tc, tid);
+  }
+  InsideTest inside(mesh, w, bvh.get());
+  {
+    absl::Status s = inside.Prepare();
+    if (!s.ok()) return s;
   }
   auto closest_point = [&bvh](const Eigen::Vector3d& p) {
     Eigen::Vector3d q = p;
@@ -675,7 +746,7 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
   std::vector<Eigen::Vector3d> foot(seeds.size(), Eigen::Vector3d::Zero());
   for (size_t i = 0; i < seeds.size(); ++i) {
     if (!ok[i]) continue;
-    if (!query.Inside(end[i])) {
+    if (!inside(end[i])) {
       ok[i] = 0;
       continue;
     }
@@ -778,7 +849,7 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
         if (move < clearance[k]) {
           clearance[k] -= move;
           pts[k] = next[k];
-        } else if (query.Inside(next[k])) {
+        } else if (inside(next[k])) {
           clearance[k] = 0;
           pts[k] = next[k];
         }
@@ -1047,7 +1118,7 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
         RefineSnake(field, scale, local, &poly);
         // A candidate the snake moved outside goes back to its start.
         for (size_t i = 1; i + 1 < poly.size(); ++i) {
-          if (!query.Inside(poly[i]) && query.Inside(before[i])) poly[i] = before[i];
+          if (!inside(poly[i]) && inside(before[i])) poly[i] = before[i];
         }
       }
       // Every point of the polyline inside the mesh: resample at inside_spacing and push
@@ -1058,7 +1129,7 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
         const double depth = 0.25 * std::min(crad[piece.front()], crad[piece.back()]);
         // Moves *x inside; when the normal push fails, onto `fallback` (an inside point).
         auto push_inside = [&](Eigen::Vector3d* x, const Eigen::Vector3d& fallback) {
-          if (query.Inside(*x)) return false;
+          if (inside(*x)) return false;
           ++pushed;
           const Eigen::Vector3d c = closest_point(*x);
           Eigen::Vector3d out = *x - c;
@@ -1066,7 +1137,7 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
             out.normalize();
             for (double d = depth; d > 1e-6 * diag; d *= 0.5) {
               const Eigen::Vector3d q = c - out * d;
-              if (query.Inside(q)) {
+              if (inside(q)) {
                 *x = q;
                 return true;
               }
