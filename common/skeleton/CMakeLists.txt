@@ -1,7 +1,8 @@
 # lightbone_skeleton: skeleton types, exports (JSON, Maya ASCII, OBJ, PNG), quality measures
 # (Appendix B error, inside fraction, cycles vs genus) and the RBF skeleton of Ma et al.
 # CGAL (AABB tree, Side_of_triangle_mesh) is confined to mesh_query.cc.
-add_library(lightbone_skeleton export.cc quality.cc mesh_query.cc rbf_skeleton.cc snake.cc)
+add_library(lightbone_skeleton export.cc quality.cc mesh_query.cc rbf_skeleton.cc snake.cc
+            winding_number.cc)
 target_include_directories(lightbone_skeleton PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(lightbone_skeleton
   PUBLIC lightbone_mesh lightbone_implicit Eigen3::Eigen absl::status absl::statusor

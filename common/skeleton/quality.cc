@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <memory>
 #include <numeric>
 #include <random>
 #include <unordered_map>
@@ -15,6 +16,7 @@
 #include "common/skeleton/export.h"
 #include "common/skeleton/mesh_query.h"
 #include "common/skeleton/kd_tree.h"
+#include "common/skeleton/winding_number.h"
 
 namespace lightbone::skeleton {
 namespace {
@@ -254,7 +256,8 @@ double SkeletonDistance(const Skeleton& a, const Skeleton& b, double diagonal, d
 
 absl::StatusOr<SkeletonQuality> EvaluateSkeleton(const mesh::TriangleMesh& m,
                                                  const Skeleton& s,
-                                                 const QualityOptions& options) {
+                                                 const QualityOptions& options,
+                                                 const ProgressFn& progress) {
   if (options.surface_samples < 1 || options.surface_samples > 10'000'000) {
     return absl::InvalidArgumentError(
         absl::StrCat("surface_samples ", options.surface_samples, " not in [1, 10000000]"));
@@ -295,33 +298,48 @@ absl::StatusOr<SkeletonQuality> EvaluateSkeleton(const mesh::TriangleMesh& m,
   // On an open mesh the crossing parity of a ray depends on whether the ray leaves
   // through a hole; the generalized winding number (the solid angle of the surface seen
   // from the point over 4 pi) does not: it is 1 inside and 0 outside a closed surface,
-  // and a hole only lowers it by the solid angle the hole subtends. Inside is >= 1/2.
+  // and a hole only lowers it by the solid angle the hole subtends. Inside is >= 1/2,
+  // evaluated hierarchically (winding_number.h), exactly near 1/2.
   const bool open = q.mesh_boundary_loops > 0;
-  const auto winding_inside = [&m](const Eigen::Vector3d& p) {
-    double sum = 0;
-    for (const mesh::Face& f : m.faces) {
-      const Eigen::Vector3d a = V(m.vertices[f[0]]) - p;
-      const Eigen::Vector3d b = V(m.vertices[f[1]]) - p;
-      const Eigen::Vector3d c = V(m.vertices[f[2]]) - p;
-      const double la = a.norm(), lb = b.norm(), lc = c.norm();
-      const double det = a.dot(b.cross(c));
-      const double den = la * lb * lc + a.dot(b) * lc + a.dot(c) * lb + b.dot(c) * la;
-      sum += 2 * std::atan2(det, den);
-    }
-    return std::abs(sum) >= 2 * M_PI;  // |winding number| = |sum| / (4 pi) >= 1/2
-  };
+  std::unique_ptr<WindingNumber> winding;
+  if (open && !options.exact_winding) winding = std::make_unique<WindingNumber>(m);
+  if (absl::Status st = ReportProgress(progress, 0.05, "quality"); !st.ok()) return st;
   int inside = 0;
-  for (const Eigen::Vector3d& k : ks) {
-    if (open ? winding_inside(k) : (*query)->Inside(k)) {
+  // Progress (and a chance to cancel) every kReportEvery samples and after every
+  // brute-force winding number (O(faces) each).
+  constexpr int kReportEvery = 2048;
+  int since_report = 0;
+  for (size_t i = 0; i < ks.size(); ++i) {
+    const Eigen::Vector3d& k = ks[i];
+    bool in = false, exact = false;
+    if (!open) {
+      in = (*query)->Inside(k);
+    } else if (options.exact_winding) {
+      in = std::abs(BruteForceWindingNumber(m, k)) >= 0.5;
+      exact = true;
+    } else {
+      in = winding->Inside(k, &exact);
+    }
+    if (exact) ++q.exact_winding_samples;
+    since_report += exact ? kReportEvery : 1;
+    if (in) {
       ++inside;
     } else {
       q.max_outside_distance = std::max(q.max_outside_distance, (*query)->Distance(k));
+    }
+    if (since_report >= kReportEvery) {
+      since_report = 0;
+      if (absl::Status st = ReportProgress(progress, 0.05 + 0.85 * (i + 1) / ks.size(), "quality");
+          !st.ok()) {
+        return st;
+      }
     }
   }
   q.inside_fraction = ks.empty() ? 0 : static_cast<double>(inside) / ks.size();
   q.max_outside_distance /= q.diagonal;
 
   // Appendix B.
+  if (absl::Status st = ReportProgress(progress, 0.9, "quality"); !st.ok()) return st;
   const std::vector<Eigen::Vector3d> vs = SampleSurface(m, options.surface_samples, options.seed);
   KdTree grid(&ks);
   std::vector<int> owner(vs.size());
@@ -348,6 +366,7 @@ absl::StatusOr<SkeletonQuality> EvaluateSkeleton(const mesh::TriangleMesh& m,
   q.appendix_b_rms = e.empty() ? 0 : std::sqrt(sum2 / e.size());
   q.appendix_b_median = Quantile(e, 0.5);
   q.appendix_b_p95 = Quantile(e, 0.95);
+  if (absl::Status st = ReportProgress(progress, 1.0, "quality"); !st.ok()) return st;
   return q;
 }
 

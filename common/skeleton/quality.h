@@ -24,7 +24,10 @@
 // largest distance to the surface of an outside sample (relative to the diagonal).
 // On an open mesh (boundary loops > 0), where a ray's crossing parity depends on whether
 // it leaves through a hole, inside is |generalized winding number| >= 1/2 instead (the
-// surface's solid angle seen from k over 4 pi; O(faces) per sample).
+// surface's solid angle seen from k over 4 pi), evaluated hierarchically (winding_number.h:
+// Barill et al.'s fast winding number, O(log faces) per sample away from the surface)
+// and by brute force (O(faces)) for the few samples whose |w| comes within
+// WindingNumber::kExactBand of 1/2; QualityOptions::exact_winding = brute force for all.
 //
 // Cycles versus genus: skeleton cycles = E - V + C (first Betti number of the skeleton
 // graph, C its connected components); mesh genus = sum over connected components of
@@ -37,6 +40,7 @@
 
 #include "absl/status/statusor.h"
 #include "common/mesh/mesh.h"
+#include "common/mesh/progress.h"
 #include "common/skeleton/skeleton.h"
 
 namespace lightbone::skeleton {
@@ -45,6 +49,9 @@ struct QualityOptions {
   int surface_samples = 20000;    // n of Appendix B, in [1, 10'000'000]
   double skeleton_spacing = 0.002;  // skeleton resampling step, x diagonal, in (0, 1]
   uint64_t seed = 1;
+  // Open meshes: the brute-force winding number for every skeleton sample (the
+  // reference the hierarchical one is checked against; O(faces) per sample).
+  bool exact_winding = false;
 };
 
 struct SkeletonQuality {
@@ -63,6 +70,7 @@ struct SkeletonQuality {
   int genus = 0;                // mesh genus (sum over components)
   int mesh_components = 0;
   int mesh_boundary_loops = 0;  // 0 for a closed mesh
+  int exact_winding_samples = 0;  // open mesh: samples judged by the brute force
   int skeleton_components = 0;
   // Counts.
   int nodes = 0;
@@ -74,10 +82,13 @@ struct SkeletonQuality {
 };
 
 // InvalidArgument for an invalid mesh, an invalid skeleton (ValidateSkeleton), an empty
-// skeleton (no nodes) or options out of range.
+// skeleton (no nodes) or options out of range. Progress is reported under "quality"
+// (every 2,048 skeleton samples and after every brute-force winding number);
+// CancelledError promptly when `progress` returns false.
 absl::StatusOr<SkeletonQuality> EvaluateSkeleton(const mesh::TriangleMesh& mesh,
                                                  const Skeleton& skeleton,
-                                                 const QualityOptions& options = {});
+                                                 const QualityOptions& options = {},
+                                                 const ProgressFn& progress = {});
 
 // Genus of a mesh: sum over connected components of (2 - chi - b) / 2 (see above).
 // `components` and `boundary_loops` receive the counts when not null.

@@ -258,7 +258,8 @@ absl::Status HandleExtractSkeleton(const v1::ExtractSkeletonRequest& request,
     LB_RETURN_IF_ERROR(ReportProgress(progress, 0.92, "quality"));
     skeleton::QualityOptions qo;
     if (request.quality_samples() > 0) qo.surface_samples = static_cast<int>(request.quality_samples());
-    LB_ASSIGN_OR_RETURN(skeleton::SkeletonQuality q, skeleton::EvaluateSkeleton(m, sk, qo));
+    LB_ASSIGN_OR_RETURN(skeleton::SkeletonQuality q,
+                        skeleton::EvaluateSkeleton(m, sk, qo, Sub(progress, 0.92, 0.99)));
     v1::SkeletonQuality* out = response->mutable_quality();
     out->set_appendix_b_rms(q.appendix_b_rms);
     out->set_appendix_b_median(q.appendix_b_median);

@@ -1,8 +1,15 @@
 #include "common/skeleton/quality.h"
 
 #include <cmath>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
 
 #include "gtest/gtest.h"
+#include "common/skeleton/mesh_query.h"
+#include "common/skeleton/winding_number.h"
 #include "tests/unit/skeleton/skeleton_test_util.h"
 
 namespace lightbone::skeleton {
@@ -101,6 +108,145 @@ TEST(EvaluateSkeleton, OpenTubeIsJudgedByWindingNumber) {
   EXPECT_EQ(qa->mesh_boundary_loops, 2);
   EXPECT_DOUBLE_EQ(qa->inside_fraction, 1.0);
   EXPECT_DOUBLE_EQ(qx->inside_fraction, 0.0);
+}
+
+// Query points for a winding-number check: uniform in the mesh's box grown by 10 %, and
+// beside the surface (each vertex moved along its normal by +-0.2 % and +-2 % of the
+// diagonal), where |w| passes through 1/2 and the near field matters most.
+std::vector<Eigen::Vector3d> WindingQueries(const mesh::TriangleMesh& m, int count, uint64_t seed) {
+  const mesh::Bounds b = mesh::ComputeBounds(m);
+  const Eigen::Vector3d lo(b.min[0], b.min[1], b.min[2]), hi(b.max[0], b.max[1], b.max[2]);
+  const double diag = (hi - lo).norm();
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<Eigen::Vector3d> out;
+  for (int i = 0; i < count; ++i) {
+    out.push_back(lo - 0.1 * (hi - lo) +
+                  Eigen::Vector3d(u(rng), u(rng), u(rng)).cwiseProduct(1.2 * (hi - lo)));
+  }
+  std::vector<Eigen::Vector3d> normal(m.vertices.size(), Eigen::Vector3d::Zero());
+  for (const mesh::Face& f : m.faces) {
+    const Eigen::Vector3d p0(m.vertices[f[0]][0], m.vertices[f[0]][1], m.vertices[f[0]][2]);
+    const Eigen::Vector3d p1(m.vertices[f[1]][0], m.vertices[f[1]][1], m.vertices[f[1]][2]);
+    const Eigen::Vector3d p2(m.vertices[f[2]][0], m.vertices[f[2]][1], m.vertices[f[2]][2]);
+    const Eigen::Vector3d n = (p1 - p0).cross(p2 - p0);
+    for (uint32_t v : f) normal[v] += n;
+  }
+  std::uniform_int_distribution<size_t> pick(0, m.vertices.size() - 1);
+  for (int i = 0; i < count; ++i) {
+    const size_t v = pick(rng);
+    if (!(normal[v].norm() > 0)) continue;
+    const Eigen::Vector3d p(m.vertices[v][0], m.vertices[v][1], m.vertices[v][2]);
+    const double off = (i % 2 == 0 ? 0.002 : 0.02) * diag * (i % 4 < 2 ? 1 : -1);
+    out.push_back(p + off * normal[v].normalized());
+  }
+  return out;
+}
+
+TEST(WindingNumber, HierarchicalMatchesBruteForceOnOpenCgalMeshes) {
+  // The open meshes of CGAL's set with a volume (boundary loops in brackets): pig (7),
+  // elephant-with-holes (106), holes (7), head (3), lion (5), mushroom (1),
+  // mannequin-devil (1), nefertiti (1), mech-holes-shark (4), blobby_3cc (4, three
+  // components). The expansion errs by a few 1e-4 (2.7e-3 at most on these); Inside()
+  // re-evaluates the band around 1/2 exactly, so it agrees with the brute force on
+  // every point.
+  for (const char* name : {"pig.off", "elephant-with-holes.off", "holes.off", "head.off",
+                           "lion.off", "mushroom.off", "mannequin-devil.off", "nefertiti.off",
+                           "mech-holes-shark.off", "blobby_3cc.off"}) {
+    SCOPED_TRACE(name);
+    const mesh::TriangleMesh m = testing::LoadCgal(name);
+    ASSERT_FALSE(m.faces.empty());
+    int loops = 0;
+    ASSERT_TRUE(MeshGenus(m, nullptr, &loops).ok());
+    EXPECT_GT(loops, 0);
+    const WindingNumber winding(m);
+    double worst = 0;
+    int in = 0, out = 0;
+    for (const Eigen::Vector3d& p : WindingQueries(m, 150, 7)) {
+      const double exact = BruteForceWindingNumber(m, p);
+      const double fast = winding.Evaluate(p);
+      worst = std::max(worst, std::abs(fast - exact));
+      EXPECT_EQ(winding.Inside(p), std::abs(exact) >= 0.5) << p.transpose() << " w " << exact;
+      (std::abs(exact) >= 0.5 ? in : out) += 1;
+    }
+    EXPECT_LT(worst, 0.01);
+    EXPECT_GT(in, 10);  // both sides are exercised
+    EXPECT_GT(out, 10);
+  }
+}
+
+TEST(WindingNumber, ClosedMeshIsOneInsideAndZeroOutside) {
+  const mesh::TriangleMesh m = testing::LoadCgal("elephant.off");
+  const WindingNumber winding(m);
+  auto query = MeshQuery::Create(m);
+  ASSERT_TRUE(query.ok()) << query.status();
+  for (const Eigen::Vector3d& p : WindingQueries(m, 200, 3)) {
+    const double w = winding.Evaluate(p);
+    EXPECT_NEAR(std::abs(w), std::round(std::abs(w)), 0.01) << p.transpose();
+    EXPECT_EQ(winding.Inside(p), (*query)->Inside(p)) << p.transpose();
+  }
+}
+
+TEST(EvaluateSkeleton, HierarchicalWindingEqualsBruteForceOnAnOpenMesh) {
+  // A skeleton sampled densely through the open elephant's body and out of it (a line
+  // through the bounding box): the quality step's inside fraction is the brute force's.
+  const mesh::TriangleMesh m = testing::LoadCgal("elephant-with-holes.off");
+  const mesh::Bounds b = mesh::ComputeBounds(m);
+  const Skeleton line = Segment({b.min[0] - 0.1, 0.5 * (b.min[1] + b.max[1]), 0.5 * (b.min[2] + b.max[2])},
+                                {b.max[0] + 0.1, 0.5 * (b.min[1] + b.max[1]), 0.5 * (b.min[2] + b.max[2])}, 40);
+  QualityOptions o;
+  o.surface_samples = 1000;
+  auto fast = EvaluateSkeleton(m, line, o);
+  o.exact_winding = true;
+  auto brute = EvaluateSkeleton(m, line, o);
+  ASSERT_TRUE(fast.ok()) << fast.status();
+  ASSERT_TRUE(brute.ok()) << brute.status();
+  EXPECT_GT(fast->inside_fraction, 0.02);  // through the body, and out of it
+  EXPECT_LT(fast->inside_fraction, 0.98);
+  EXPECT_EQ(fast->inside_fraction, brute->inside_fraction);
+  EXPECT_EQ(fast->max_outside_distance, brute->max_outside_distance);
+  EXPECT_EQ(brute->exact_winding_samples, brute->skeleton_samples);
+  EXPECT_LT(fast->exact_winding_samples, fast->skeleton_samples / 10);
+}
+
+TEST(EvaluateSkeleton, ProgressIsReportedAndCancellationStopsTheInsideLoop) {
+  // A long skeleton (~11,000 samples) on an open mesh: the inside loop reports progress
+  // every 2,048 samples; a false return ends the evaluation at once with Cancelled.
+  const mesh::TriangleMesh m = testing::LoadCgal("pig.off");
+  const mesh::Bounds b = mesh::ComputeBounds(m);
+  Skeleton zigzag;
+  for (int i = 0; i < 50; ++i) {
+    SkeletonNode n;
+    n.position = Eigen::Vector3d(i % 2 ? b.min[0] : b.max[0], b.min[1] + (b.max[1] - b.min[1]) * i / 49.0,
+                                 0.5 * (b.min[2] + b.max[2]));
+    zigzag.nodes.push_back(n);
+    if (i > 0) zigzag.edges.push_back({i - 1, i, {zigzag.nodes[i - 1].position, n.position}});
+  }
+  QualityOptions o;
+  o.surface_samples = 1000;
+  std::vector<double> seen;
+  auto q = EvaluateSkeleton(m, zigzag, o, [&](double f, std::string_view stage) {
+    EXPECT_EQ(stage, "quality");
+    seen.push_back(f);
+    return true;
+  });
+  ASSERT_TRUE(q.ok()) << q.status();
+  EXPECT_GT(q->skeleton_samples, 10000);
+  EXPECT_GE(seen.size(), 6u);
+  for (size_t i = 1; i < seen.size(); ++i) EXPECT_GE(seen[i], seen[i - 1]);
+  EXPECT_EQ(seen.back(), 1.0);
+  for (int stop_after : {0, 1, 4}) {
+    int calls = 0;
+    auto c = EvaluateSkeleton(m, zigzag, o, [&](double, std::string_view) { return calls++ < stop_after; });
+    EXPECT_EQ(c.status().code(), absl::StatusCode::kCancelled) << stop_after;
+    EXPECT_EQ(calls, stop_after + 1);  // nothing after the refusal
+  }
+  // The brute force reports after every sample.
+  o.exact_winding = true;
+  int calls = 0;
+  auto c = EvaluateSkeleton(m, zigzag, o, [&](double, std::string_view) { return calls++ < 3; });
+  EXPECT_EQ(c.status().code(), absl::StatusCode::kCancelled);
+  EXPECT_EQ(calls, 4);
 }
 
 TEST(EvaluateSkeleton, BadInput) {

@@ -1,0 +1,225 @@
+// File: winding_number.cc
+#include "common/skeleton/winding_number.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include <Eigen/Geometry>
+
+namespace lightbone::skeleton {
+namespace {
+
+constexpr int kLeafSize = 8;
+
+Eigen::Vector3d V(const mesh::Vec3& v) { return Eigen::Vector3d(v[0], v[1], v[2]); }
+
+// Signed solid angle of triangle (a, b, c) seen from the origin (Van Oosterom and
+// Strackee): positive when the triangle's normal (b - a) x (c - a) points away from it.
+inline double SolidAngle(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                         const Eigen::Vector3d& c) {
+  const double la = a.norm(), lb = b.norm(), lc = c.norm();
+  const double det = a.dot(b.cross(c));
+  const double den = la * lb * lc + a.dot(b) * lc + a.dot(c) * lb + b.dot(c) * la;
+  return 2 * std::atan2(det, den);
+}
+
+// Symmetric 3x3 storage: xx yy zz xy xz yz.
+inline int Sym(int j, int k) {
+  static constexpr int kIndex[3][3] = {{0, 3, 4}, {3, 1, 5}, {4, 5, 2}};
+  return kIndex[j][k];
+}
+
+}  // namespace
+
+double BruteForceWindingNumber(const mesh::TriangleMesh& m, const Eigen::Vector3d& p) {
+  double sum = 0;
+  for (const mesh::Face& f : m.faces) {
+    sum += SolidAngle(V(m.vertices[f[0]]) - p, V(m.vertices[f[1]]) - p, V(m.vertices[f[2]]) - p);
+  }
+  return sum / (4 * M_PI);
+}
+
+WindingNumber::WindingNumber(const mesh::TriangleMesh& mesh, double beta)
+    : mesh_(&mesh), beta_(beta > 1 ? beta : 2.0) {
+  const size_t nf = mesh.faces.size();
+  a_.resize(nf);
+  b_.resize(nf);
+  c_.resize(nf);
+  for (size_t f = 0; f < nf; ++f) {
+    a_[f] = V(mesh.vertices[mesh.faces[f][0]]);
+    b_[f] = V(mesh.vertices[mesh.faces[f][1]]);
+    c_[f] = V(mesh.vertices[mesh.faces[f][2]]);
+  }
+  order_.resize(nf);
+  std::iota(order_.begin(), order_.end(), 0u);
+  if (nf == 0) return;
+  centroid_.resize(nf);
+  for (size_t f = 0; f < nf; ++f) centroid_[f] = (a_[f] + b_[f] + c_[f]) / 3;
+  nodes_.reserve(2 * (nf / kLeafSize + 1));
+  Build(0, static_cast<int>(nf));
+  centroid_.clear();
+  centroid_.shrink_to_fit();
+}
+
+int WindingNumber::Build(int begin, int end) {
+  const int index = static_cast<int>(nodes_.size());
+  nodes_.emplace_back();
+  if (end - begin <= kLeafSize) {
+    Node node;
+    node.first = begin;
+    node.count = end - begin;
+    // Area-weighted centre (the plain mean of the centroids if every triangle is
+    // degenerate).
+    Eigen::Vector3d weighted = Eigen::Vector3d::Zero(), plain = Eigen::Vector3d::Zero();
+    double area = 0;
+    for (int i = begin; i < end; ++i) {
+      const uint32_t f = order_[i];
+      const Eigen::Vector3d centroid = (a_[f] + b_[f] + c_[f]) / 3;
+      const double af = 0.5 * (b_[f] - a_[f]).cross(c_[f] - a_[f]).norm();
+      weighted += af * centroid;
+      plain += centroid;
+      area += af;
+    }
+    node.area = area;
+    node.centre = area > 0 ? Eigen::Vector3d(weighted / area)
+                           : Eigen::Vector3d(plain / std::max(1, end - begin));
+    std::fill(std::begin(node.n), std::end(node.n), 0.0);
+    std::fill(std::begin(node.m), std::end(node.m), 0.0);
+    std::fill(std::begin(node.q), std::end(node.q), 0.0);
+    for (int i = begin; i < end; ++i) {
+      const uint32_t f = order_[i];
+      const Eigen::Vector3d e[3] = {a_[f] - node.centre, b_[f] - node.centre, c_[f] - node.centre};
+      for (const Eigen::Vector3d& x : e) node.radius = std::max(node.radius, x.norm());
+      // Area vector a_t n_t; int_t d = a_t (centroid - p); int_t d d^T = (a_t / 12)
+      // (sum_v e_v e_v^T + s s^T) with e_v = v - p and s = sum_v e_v.
+      const Eigen::Vector3d an = 0.5 * (e[1] - e[0]).cross(e[2] - e[0]);
+      const Eigen::Vector3d s = e[0] + e[1] + e[2];
+      Eigen::Matrix3d c2 = s * s.transpose();
+      for (const Eigen::Vector3d& x : e) c2 += x * x.transpose();
+      const double af = an.norm();
+      c2 *= af / 12;
+      const Eigen::Vector3d first = (af / 3) * s;  // a_t (centroid - p)
+      for (int j = 0; j < 3; ++j) {
+        node.n[j] += an[j];
+        for (int k = 0; k < 3; ++k) node.m[3 * j + k] += first[j] * (af > 0 ? an[k] / af : 0);
+      }
+      if (af > 0) {
+        const Eigen::Vector3d unit = an / af;
+        for (int i2 = 0; i2 < 3; ++i2)
+          for (int j = 0; j < 3; ++j)
+            for (int k = j; k < 3; ++k) node.q[6 * i2 + Sym(j, k)] += unit[i2] * c2(j, k);
+      }
+    }
+    nodes_[index] = node;
+    return index;
+  }
+  // Median split of the centroids along the longest axis of their box.
+  Eigen::AlignedBox3d box;
+  for (int i = begin; i < end; ++i) box.extend(centroid_[order_[i]]);
+  int axis = 0;
+  box.diagonal().maxCoeff(&axis);
+  const int mid = begin + (end - begin) / 2;
+  std::nth_element(order_.begin() + begin, order_.begin() + mid, order_.begin() + end,
+                   [&](uint32_t x, uint32_t y) { return centroid_[x][axis] < centroid_[y][axis]; });
+  const int left = Build(begin, mid);
+  const int right = Build(mid, end);
+  const Node& l = nodes_[left];
+  const Node& r = nodes_[right];
+  Node node;
+  node.first = right;
+  node.count = 0;
+  node.area = l.area + r.area;
+  node.centre = node.area > 0 ? Eigen::Vector3d((l.area * l.centre + r.area * r.centre) / node.area)
+                              : Eigen::Vector3d(0.5 * (l.centre + r.centre));
+  node.radius = std::max((l.centre - node.centre).norm() + l.radius,
+                         (r.centre - node.centre).norm() + r.radius);
+  std::fill(std::begin(node.n), std::end(node.n), 0.0);
+  std::fill(std::begin(node.m), std::end(node.m), 0.0);
+  std::fill(std::begin(node.q), std::end(node.q), 0.0);
+  // Moments about the new centre: with delta = child centre - centre,
+  //   M'_jk = M_jk + delta_j N_k,
+  //   Q'_ijk = Q_ijk + delta_k M_ji + delta_j M_ki + delta_j delta_k N_i.
+  for (const Node* child : {&l, &r}) {
+    const Eigen::Vector3d delta = child->centre - node.centre;
+    for (int i = 0; i < 3; ++i) node.n[i] += child->n[i];
+    for (int j = 0; j < 3; ++j)
+      for (int k = 0; k < 3; ++k) node.m[3 * j + k] += child->m[3 * j + k] + delta[j] * child->n[k];
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j)
+        for (int k = j; k < 3; ++k) {
+          node.q[6 * i + Sym(j, k)] += child->q[6 * i + Sym(j, k)] +
+                                       delta[k] * child->m[3 * j + i] +
+                                       delta[j] * child->m[3 * k + i] +
+                                       delta[j] * delta[k] * child->n[i];
+        }
+  }
+  nodes_[index] = node;
+  return index;
+}
+
+double WindingNumber::Evaluate(const Eigen::Vector3d& p) const {
+  if (nodes_.empty()) return 0;
+  double sum = 0;  // solid angle
+  // Median splits: depth <= log2(faces) + 1, and the stack holds at most depth + 1.
+  int stack[256];
+  int top = 0;
+  stack[top++] = 0;
+  const double beta2 = beta_ * beta_;
+  while (top > 0) {
+    const Node& node = nodes_[stack[--top]];
+    const Eigen::Vector3d r = node.centre - p;  // from the point to the cluster
+    const double d2 = r.squaredNorm();
+    if (d2 > beta2 * node.radius * node.radius) {
+      // Far field: Taylor expansion of g(r + d) = (r + d) / |r + d|^3 about d = 0, dotted
+      // with the normals and integrated: g(r).N + Dg(r) : M + 1/2 D2g(r) : Q.
+      const double inv = 1 / std::sqrt(d2);
+      const double inv2 = inv * inv;
+      const double inv3 = inv2 * inv;
+      const double inv5 = inv3 * inv2;
+      const double inv7 = inv5 * inv2;
+      const double rn = r[0] * node.n[0] + r[1] * node.n[1] + r[2] * node.n[2];
+      double trace_m = node.m[0] + node.m[4] + node.m[8];
+      double rmr = 0;
+      for (int j = 0; j < 3; ++j)
+        for (int k = 0; k < 3; ++k) rmr += r[j] * node.m[3 * j + k] * r[k];
+      double diag = 0, trace_q = 0, rqr = 0;
+      for (int i = 0; i < 3; ++i) {
+        const double* q = node.q + 6 * i;
+        const double qr[3] = {q[0] * r[0] + q[3] * r[1] + q[4] * r[2],
+                              q[3] * r[0] + q[1] * r[1] + q[5] * r[2],
+                              q[4] * r[0] + q[5] * r[1] + q[2] * r[2]};
+        diag += qr[i];
+        trace_q += r[i] * (q[0] + q[1] + q[2]);
+        rqr += r[i] * (r[0] * qr[0] + r[1] * qr[1] + r[2] * qr[2]);
+      }
+      // With r = centre - p and d = x - centre, x - p = r + d.
+      sum += rn * inv3 + (trace_m * inv3 - 3 * rmr * inv5) +
+             0.5 * (-3 * inv5 * (2 * diag + trace_q) + 15 * inv7 * rqr);
+      continue;
+    }
+    if (node.count > 0) {
+      for (int i = node.first; i < node.first + node.count; ++i) {
+        const uint32_t f = order_[i];
+        sum += SolidAngle(a_[f] - p, b_[f] - p, c_[f] - p);
+      }
+      continue;
+    }
+    const int index = static_cast<int>(&node - nodes_.data());
+    stack[top++] = node.first;
+    stack[top++] = index + 1;
+  }
+  return sum / (4 * M_PI);
+}
+
+bool WindingNumber::Inside(const Eigen::Vector3d& p, bool* exact) const {
+  const double w = std::abs(Evaluate(p));
+  if (std::abs(w - 0.5) >= kExactBand) {
+    if (exact != nullptr) *exact = false;
+    return w >= 0.5;
+  }
+  if (exact != nullptr) *exact = true;
+  return std::abs(Exact(p)) >= 0.5;
+}
+
+}  // namespace lightbone::skeleton

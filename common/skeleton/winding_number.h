@@ -1,0 +1,84 @@
+// File: winding_number.h
+//
+// The generalized winding number of a triangle mesh (the solid angle the oriented
+// surface subtends at a point, over 4 pi): 1 inside and 0 outside a closed surface, and
+// on an open one it degrades smoothly by the solid angle of the holes, so |w| >= 1/2 is
+// a robust inside test where a ray's crossing parity depends on whether it leaves
+// through a hole. Used by the quality measures (quality.h) on open meshes.
+//
+// Evaluation is hierarchical, after Barill, Dickson, Schmidt, Levin and Jacobson, "Fast
+// Winding Numbers for Soups and Clouds" (SIGGRAPH 2018): a bounding hierarchy over the
+// triangles (median splits of the centroids) stores for every cluster its area-weighted
+// centre p, a radius R bounding its triangles about p, and the moments of its area-
+// weighted normals about p up to second order:
+//   N = sum_t a_t n_t,   M = sum_t int_t (x - p) n_t^T,   Q_i = sum_t n_t,i int_t (x - p)(x - p)^T.
+// A cluster seen from q at a distance |p - q| > beta R contributes the Taylor expansion
+// of the dipole kernel (x - q).n / (4 pi |x - q|^3) about p to second order; nearer
+// clusters are opened, and a near leaf sums the exact solid angles of its triangles
+// (Van Oosterom and Strackee's formula, the one the brute force uses). Cost: O(log F)
+// per point for a far point, more near the surface; the build is O(F log F).
+//
+// The expansion's error is a few 1e-4 at beta = 2 on the CGAL meshes (measured against
+// the brute force on every skeleton sample, see BENCHMARKS.md); Inside() re-evaluates
+// exactly (brute force) any point whose fast |w| lies within kExactBand of 1/2, so its
+// answer equals the brute force's wherever the expansion errs by less than kExactBand.
+#ifndef LIGHTBONE_COMMON_SKELETON_WINDING_NUMBER_H_
+#define LIGHTBONE_COMMON_SKELETON_WINDING_NUMBER_H_
+
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "common/mesh/mesh.h"
+
+namespace lightbone::skeleton {
+
+// Winding number by brute force: the sum of every face's signed solid angle, O(faces).
+// The reference the hierarchical evaluation is tested against.
+double BruteForceWindingNumber(const mesh::TriangleMesh& mesh, const Eigen::Vector3d& p);
+
+class WindingNumber {
+ public:
+  // Points whose fast |w| is within this of 1/2 are re-evaluated exactly by Inside().
+  static constexpr double kExactBand = 0.02;
+
+  // `mesh` must be valid (mesh::Validate) and outlive this object. beta > 1 is the
+  // acceptance ratio (distance / cluster radius) of the far-field expansion.
+  explicit WindingNumber(const mesh::TriangleMesh& mesh, double beta = 2.0);
+
+  // Hierarchical (approximate) winding number at p.
+  double Evaluate(const Eigen::Vector3d& p) const;
+  // Exact winding number (the brute force over every face).
+  double Exact(const Eigen::Vector3d& p) const { return BruteForceWindingNumber(*mesh_, p); }
+  // |w| >= 1/2, by Evaluate, or by Exact when Evaluate's |w| is within kExactBand of 1/2
+  // (then *exact, when not null, is set to true).
+  bool Inside(const Eigen::Vector3d& p, bool* exact = nullptr) const;
+
+  size_t node_count() const { return nodes_.size(); }
+
+ private:
+  struct Node {
+    Eigen::Vector3d centre;  // area-weighted centre p
+    double radius = 0;       // every triangle of the cluster lies within radius of p
+    double area = 0;
+    int32_t first = 0;       // leaf: first triangle in order_; inner: right child
+    int32_t count = 0;       // leaf: triangle count; inner: 0 (left child = index + 1)
+    double n[3];             // N
+    double m[9];             // M, row-major: m[3 j + k] = int d_j n_k
+    double q[18];            // Q_i (symmetric), q[6 i + s], s over xx yy zz xy xz yz
+  };
+  int Build(int begin, int end);
+
+  const mesh::TriangleMesh* mesh_;
+  double beta_;
+  std::vector<Node> nodes_;
+  std::vector<uint32_t> order_;  // face indices in leaf order
+  // Per face: vertices (in double).
+  std::vector<Eigen::Vector3d> a_, b_, c_;
+  std::vector<Eigen::Vector3d> centroid_;  // during the build only
+};
+
+}  // namespace lightbone::skeleton
+
+#endif  // LIGHTBONE_COMMON_SKELETON_WINDING_NUMBER_H_
