@@ -19,6 +19,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "common/meshopt/prongs.h"
+#include "common/skeleton/dcg_bvh.h"
 #include "common/skeleton/dcg_internal.h"
 
 namespace lightbone::skeleton {
@@ -401,17 +402,15 @@ absl::StatusOr<Skeleton> ExtractOutward(const mesh::TriangleMesh& mesh, const Dc
     for (Cut& cut : cuts) cut.normal.normalize();
   }
   // Distance from y to the nearest cut's disc on the solid's side (-1 when y lies past
-  // a disc, within a disc radius of it; +inf without cuts).
-  const auto cut_distance = [&cuts](const Vector3d& y) {
-    double best = kInf;
-    for (const Cut& cut : cuts) {
-      const Vector3d r = y - cut.centre;
-      const double h = r.dot(cut.normal);
-      if ((r - h * cut.normal).norm() > cut.radius || h > cut.radius) continue;
-      if (h >= 0) return -1.0;
-      best = std::min(best, -h);
-    }
-    return best;
+  // a disc, within a disc radius of it; +inf without cuts), exact whenever it is <= limit
+  // (every use compares it with a limit): a sphere tree over the discs (dcg_bvh.h), so an
+  // open scan with thousands of holes does not scan every disc for every pole.
+  std::vector<dcg_internal::CutDisc> discs;
+  discs.reserve(cuts.size());
+  for (const Cut& cut : cuts) discs.push_back({cut.centre, cut.normal, cut.radius});
+  const dcg_internal::DiscTree disc_tree(std::move(discs));
+  const auto cut_distance = [&disc_tree](const Vector3d& y, double limit) {
+    return disc_tree.DistanceBelow(y, limit);
   };
   // ---- 1. Samples and inner poles.
   std::vector<Vector3d> samples, normals;
@@ -541,7 +540,7 @@ absl::StatusOr<Skeleton> ExtractOutward(const mesh::TriangleMesh& mesh, const Dc
       if (!(b.radius > 1e-6 * diagonal)) continue;
       if (!oracle.Inside(pc.centre)) continue;
       if (!cuts.empty()) {
-        const double dc = cut_distance(pc.centre);
+        const double dc = cut_distance(pc.centre, 1e-6 * diagonal);
         if (!(dc > 1e-6 * diagonal)) continue;
       }
       const mesh::Face& f = mesh.faces[b.face];
@@ -679,7 +678,8 @@ absl::StatusOr<Skeleton> ExtractOutward(const mesh::TriangleMesh& mesh, const Dc
           const Vector3d y = b.centre + s * u;
           if (oracle.Distance(y) < options.end_radius_fraction * b.radius) break;
           if (!oracle.Inside(y)) break;
-          if (cut_distance(y) < options.end_radius_fraction * b.radius) break;
+          const double limit = options.end_radius_fraction * b.radius;
+          if (cut_distance(y, limit) < limit) break;
           x = y;
         }
       }

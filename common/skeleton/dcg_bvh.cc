@@ -463,4 +463,100 @@ double TriangleBvh::Closest(const Vector3d& p, Vector3d* closest, uint32_t* id) 
   return std::sqrt(best);
 }
 
+namespace {
+
+// One disc's term of the cut distance (see CutDisc): +inf when y is not in its cylinder.
+inline double DiscTerm(const CutDisc& cut, const Vector3d& y) {
+  const Vector3d r = y - cut.centre;
+  const double h = r.dot(cut.normal);
+  if ((r - h * cut.normal).norm() > cut.radius || h > cut.radius) return kInf;
+  return h >= 0 ? -1.0 : -h;
+}
+
+constexpr int kDiscLeafSize = 4;
+
+}  // namespace
+
+DiscTree::DiscTree(std::vector<CutDisc> discs) : discs_(std::move(discs)) {
+  if (discs_.empty()) return;
+  nodes_.reserve(2 * (discs_.size() / kDiscLeafSize + 1));
+  Build(0, static_cast<int>(discs_.size()));
+}
+
+int DiscTree::Build(int begin, int end) {
+  const int index = static_cast<int>(nodes_.size());
+  nodes_.emplace_back();
+  Eigen::AlignedBox3d box;
+  double max_radius = 0;
+  for (int i = begin; i < end; ++i) {
+    box.extend(discs_[i].centre);
+    max_radius = std::max(max_radius, discs_[i].radius);
+  }
+  Node node;
+  node.centre = box.center();
+  node.max_radius = max_radius;
+  for (int i = begin; i < end; ++i) {
+    node.spread = std::max(node.spread, (discs_[i].centre - node.centre).norm());
+  }
+  if (end - begin <= kDiscLeafSize) {
+    node.first = begin;
+    node.count = end - begin;
+    nodes_[index] = node;
+    return index;
+  }
+  int axis = 0;
+  box.diagonal().maxCoeff(&axis);
+  const int mid = begin + (end - begin) / 2;
+  std::nth_element(discs_.begin() + begin, discs_.begin() + mid, discs_.begin() + end,
+                   [axis](const CutDisc& a, const CutDisc& b) {
+                     return a.centre[axis] < b.centre[axis];
+                   });
+  Build(begin, mid);
+  node.first = Build(mid, end);
+  node.count = 0;
+  nodes_[index] = node;
+  return index;
+}
+
+double DiscTree::LinearDistance(const Vector3d& y) const {
+  double best = kInf;
+  for (const CutDisc& cut : discs_) {
+    const double t = DiscTerm(cut, y);
+    if (t < 0) return -1.0;
+    best = std::min(best, t);
+  }
+  return best;
+}
+
+double DiscTree::DistanceBelow(const Vector3d& y, double limit) const {
+  if (nodes_.empty()) return kInf;
+  const double lim = std::max(limit, 0.0);
+  double best = kInf;
+  // Median splits: depth <= log2(discs) + 1; the stack holds at most depth + 1.
+  int stack[128];
+  int top = 0;
+  stack[top++] = 0;
+  while (top > 0) {
+    const Node& node = nodes_[stack[--top]];
+    // A disc of this node within reach of y has |y - c| <= sqrt(r^2 + max(r, lim)^2);
+    // |y - c| >= |y - centre| - spread. Padded by a relative 1e-9 against rounding (an
+    // extra disc visited is harmless: DiscTerm decides).
+    const double r = node.max_radius;
+    const double reach = std::sqrt(r * r + std::max(r, lim) * std::max(r, lim)) * (1 + 1e-9);
+    const double gap = (y - node.centre).norm() - node.spread;
+    if (gap > reach + 1e-12 * (reach + node.spread)) continue;
+    if (node.count > 0) {
+      for (int i = node.first; i < node.first + node.count; ++i) {
+        const double t = DiscTerm(discs_[i], y);
+        if (t < 0) return -1.0;
+        best = std::min(best, t);
+      }
+      continue;
+    }
+    stack[top++] = node.first;
+    stack[top++] = static_cast<int>(&node - nodes_.data()) + 1;
+  }
+  return best;
+}
+
 }  // namespace lightbone::skeleton::dcg_internal

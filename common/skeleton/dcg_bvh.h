@@ -68,6 +68,47 @@ class TriangleBvh {
   double scale_ = 0;  // largest coordinate magnitude or extent
 };
 
+// The discs spanned by the boundary loops of an open mesh (dcg.h: each loop's centroid,
+// the outward normal of the fan that would close it, the distance to its farthest
+// vertex), for the DCG's "distance to the nearest cut" of every pole and end-point step.
+// A disc matters to y when y lies in its half-infinite cylinder: lateral distance
+// |r - h n| <= radius and height h = (y - centre).n <= radius; then it gives -1 when
+// h >= 0 (y past the disc) and -h otherwise.
+struct CutDisc {
+  Eigen::Vector3d centre, normal;  // normal of unit length
+  double radius = 0;
+};
+
+class DiscTree {
+ public:
+  explicit DiscTree(std::vector<CutDisc> discs);
+
+  // -1 when y lies past a disc it is within a radius of, else the smallest -h over the
+  // discs whose cylinder holds y (+inf if none): the linear scan over every disc.
+  double LinearDistance(const Eigen::Vector3d& y) const;
+  // The same value as LinearDistance(y) whenever that is <= limit; otherwise some value
+  // > limit. Only discs whose centre is within sqrt(r^2 + max(r, limit)^2) of y can give
+  // a value <= limit, so a sphere tree over the centres prunes the rest: O(log discs)
+  // per query for small limits, instead of O(discs).
+  double DistanceBelow(const Eigen::Vector3d& y, double limit) const;
+
+  bool empty() const { return discs_.empty(); }
+  size_t size() const { return discs_.size(); }
+
+ private:
+  struct Node {
+    Eigen::Vector3d centre;  // of the disc centres' box
+    double spread = 0;       // max distance of a disc centre from `centre`
+    double max_radius = 0;
+    int32_t first = 0;       // leaf: first disc; inner: right child (left = index + 1)
+    int32_t count = 0;       // leaf: disc count; inner: 0
+  };
+  int Build(int begin, int end);
+
+  std::vector<CutDisc> discs_;  // in leaf order
+  std::vector<Node> nodes_;
+};
+
 }  // namespace lightbone::skeleton::dcg_internal
 
 #endif  // LIGHTBONE_COMMON_SKELETON_DCG_BVH_H_

@@ -5,6 +5,9 @@
 
 #include <cmath>
 #include <limits>
+#include <map>
+#include <set>
+#include <utility>
 #include <random>
 #include <string>
 #include <vector>
@@ -219,6 +222,126 @@ TEST(DcgBvhTest, OracleInsideAgreesWithCgal) {
       EXPECT_TRUE((*oracle)->Inside(s.a[i])) << name << " " << s.a[i].transpose();
     }
   }
+}
+
+// The boundary-loop discs of an open mesh, as the DCG builds them (dcg.h): centroid of
+// the loop's vertices, normal of the closing fan, radius to the farthest vertex.
+std::vector<CutDisc> LoopDiscs(const mesh::TriangleMesh& m) {
+  std::map<std::pair<uint32_t, uint32_t>, int> uses;
+  for (const mesh::Face& f : m.faces)
+    for (int k = 0; k < 3; ++k) ++uses[{std::min(f[k], f[(k + 1) % 3]), std::max(f[k], f[(k + 1) % 3])}];
+  std::vector<uint32_t> parent(m.vertices.size());
+  for (size_t i = 0; i < parent.size(); ++i) parent[i] = static_cast<uint32_t>(i);
+  auto find = [&](uint32_t x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  for (const auto& [e, n] : uses)
+    if (n == 1) parent[find(e.first)] = find(e.second);
+  std::map<uint32_t, std::set<uint32_t>> loop_vertices;
+  for (const auto& [e, n] : uses)
+    if (n == 1) loop_vertices[find(e.first)].insert({e.first, e.second});
+  std::map<uint32_t, CutDisc> disc;
+  auto at = [&](uint32_t v) { return Vector3d(m.vertices[v][0], m.vertices[v][1], m.vertices[v][2]); };
+  for (const auto& [root, vs] : loop_vertices) {
+    CutDisc d;
+    d.centre = Vector3d::Zero();
+    d.normal = Vector3d::Zero();
+    for (uint32_t v : vs) d.centre += at(v);
+    d.centre /= static_cast<double>(vs.size());
+    for (uint32_t v : vs) d.radius = std::max(d.radius, (at(v) - d.centre).norm());
+    disc[root] = d;
+  }
+  for (const mesh::Face& f : m.faces)
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t p = f[k], q = f[(k + 1) % 3];
+      if (uses[{std::min(p, q), std::max(p, q)}] != 1) continue;
+      CutDisc& d = disc[find(p)];
+      d.normal += (at(p) - at(q)).cross(d.centre - at(q));
+    }
+  std::vector<CutDisc> out;
+  for (auto& [root, d] : disc) {
+    if (!(d.normal.norm() > 0)) continue;
+    d.normal.normalize();
+    out.push_back(d);
+  }
+  return out;
+}
+
+// DistanceBelow(y, limit) must give LinearDistance(y) whenever that is <= limit, and a
+// value above the limit otherwise: the DCG only compares the distance with a limit.
+void ExpectDiscTreeMatches(const std::vector<CutDisc>& discs, const std::vector<Vector3d>& queries) {
+  const DiscTree tree(discs);
+  ASSERT_EQ(tree.size(), discs.size());
+  int checked = 0, within = 0, past = 0;
+  for (const Vector3d& y : queries) {
+    const double linear = tree.LinearDistance(y);
+    if (linear < 0) ++past;
+    for (double limit : {0.0, 1e-6, 1e-3, 1e-2, 0.1, 1.0, kInf}) {
+      const double fast = tree.DistanceBelow(y, limit);
+      if (linear <= limit) {
+        EXPECT_EQ(fast, linear) << y.transpose() << " limit " << limit;
+        ++within;
+      } else {
+        EXPECT_GT(fast, limit) << y.transpose() << " linear " << linear;
+      }
+      ++checked;
+    }
+  }
+  EXPECT_GT(within, checked / 20);
+  EXPECT_GT(past, 0);
+}
+
+TEST(DcgBvhTest, DiscTreeMatchesTheLinearScanOnRealHoles) {
+  // elephant-with-holes (106 loops) and pig (7): queries in the box and beside each disc
+  // (on its axis, either side, and just off its rim).
+  for (const char* name : {"elephant-with-holes.off", "pig.off"}) {
+    SCOPED_TRACE(name);
+    const mesh::TriangleMesh m = Load(name);
+    const std::vector<CutDisc> discs = LoopDiscs(m);
+    ASSERT_GE(discs.size(), 5u);
+    std::vector<Vector3d> queries = QueryPoints(MakeSoup(m), 2000, 5);
+    std::mt19937_64 rng(9);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    for (const CutDisc& d : discs) {
+      for (int i = 0; i < 20; ++i) {
+        const Vector3d side = Vector3d(u(rng), u(rng), u(rng)).cross(d.normal);
+        const double along = 1.5 * d.radius * u(rng);
+        const Vector3d lateral =
+            side.norm() > 0 ? Vector3d(1.2 * d.radius * std::abs(u(rng)) * side.normalized())
+                            : Vector3d::Zero();
+        queries.push_back(d.centre + along * d.normal + lateral);
+      }
+    }
+    ExpectDiscTreeMatches(discs, queries);
+  }
+}
+
+TEST(DcgBvhTest, DiscTreeMatchesTheLinearScanOnThousandsOfDiscs) {
+  // 5,000 discs of radii from 1e-3 to 0.1 on a unit sphere, normals near the outward
+  // radial direction; queries uniform in [-1.5, 1.5]^3 and near the sphere.
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<CutDisc> discs;
+  while (discs.size() < 5000) {
+    const Vector3d p(u(rng), u(rng), u(rng));
+    if (!(p.norm() > 0.1 && p.norm() <= 1)) continue;
+    CutDisc d;
+    d.centre = p.normalized();
+    d.normal = (d.centre + 0.3 * Vector3d(u(rng), u(rng), u(rng))).normalized();
+    d.radius = std::pow(10.0, -2 + u(rng));
+    discs.push_back(d);
+  }
+  std::vector<Vector3d> queries;
+  for (int i = 0; i < 3000; ++i) queries.push_back(1.5 * Vector3d(u(rng), u(rng), u(rng)));
+  for (int i = 0; i < 3000; ++i) {
+    const CutDisc& d = discs[i % discs.size()];
+    queries.push_back(d.centre + d.radius * Vector3d(u(rng), u(rng), u(rng)));
+  }
+  ExpectDiscTreeMatches(discs, queries);
+  const DiscTree none({});
+  EXPECT_EQ(none.DistanceBelow(Vector3d::Zero(), 1.0), kInf);
+  EXPECT_EQ(none.LinearDistance(Vector3d::Zero()), kInf);
 }
 
 }  // namespace
