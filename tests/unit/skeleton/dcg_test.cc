@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <random>
 #include <set>
 #include <string>
 #include <thread>
@@ -15,6 +16,7 @@
 #include "common/mesh/mesh_io.h"
 #include "common/mesh/perturb.h"
 #include "common/skeleton/quality.h"
+#include "tests/bench/meshopt/subdivide.h"
 #include "gtest/gtest.h"
 #include "tests/util/test_data.h"
 
@@ -302,8 +304,8 @@ TEST(DcgTest, OpenPigIsAccepted) {
 
 TEST(DcgTest, OpenMeshesStayInsideTheirClosedSolid) {
   // Other open meshes of CGAL's set (a head with an open neck, a lion, an elephant with
-  // holes cut in its skin): the skeleton stays in the solid (by winding number, O(faces)
-  // per sample; elephant-with-holes was at 92 % before the discs).
+  // holes cut in its skin): the skeleton stays in the solid (by winding number;
+  // elephant-with-holes was at 92 % before the discs).
   for (const char* name : {"nefertiti.off", "lion.off"}) {
     const mesh::TriangleMesh m = Load(name);
     DcgStats stats;
@@ -320,6 +322,59 @@ TEST(DcgTest, OpenMeshesStayInsideTheirClosedSolid) {
   absl::StatusOr<SkeletonQuality> q = EvaluateSkeleton(holes, *s, FastQuality());
   ASSERT_TRUE(q.ok()) << q.status();
   EXPECT_GE(q->inside_fraction, 0.98) << "max outside " << q->max_outside_distance;
+}
+
+TEST(DcgTest, QualityOnOpenMeshesIsTheBruteForceWindingNumbers) {
+  // The quality step's hierarchical winding number classifies every skeleton sample of
+  // these DCG skeletons as the brute force does (QualityOptions::exact_winding).
+  for (const char* name : {"pig.off", "elephant-with-holes.off", "head.off", "mushroom.off"}) {
+    SCOPED_TRACE(name);
+    const mesh::TriangleMesh m = Load(name);
+    absl::StatusOr<Skeleton> s = ExtractDcgSkeleton(m, {});
+    ASSERT_TRUE(s.ok()) << s.status();
+    QualityOptions o = FastQuality();
+    absl::StatusOr<SkeletonQuality> fast = EvaluateSkeleton(m, *s, o);
+    o.exact_winding = true;
+    absl::StatusOr<SkeletonQuality> brute = EvaluateSkeleton(m, *s, o);
+    ASSERT_TRUE(fast.ok() && brute.ok());
+    EXPECT_GT(fast->mesh_boundary_loops, 0);
+    EXPECT_EQ(fast->inside_fraction, brute->inside_fraction);
+    EXPECT_EQ(fast->max_outside_distance, brute->max_outside_distance);
+    EXPECT_EQ(brute->exact_winding_samples, brute->skeleton_samples);
+  }
+}
+
+TEST(DcgTest, ManyHolesKeepTheShapeAndItsGenus) {
+  // eight.off Loop-subdivided twice with 1,200 random faces deleted, no two sharing a
+  // vertex: 1,200 triangular boundary loops, each a disc the poles are tested against
+  // (through the disc tree). The shape is still the eight: a skeleton inside the solid
+  // (by winding number) with its two genus cycles.
+  mesh::TriangleMesh m = Load("eight.off");
+  for (int k = 0; k < 2; ++k) m = meshopt::bench::LoopSubdivide(m);
+  std::vector<char> drop(m.faces.size(), 0), touched(m.vertices.size(), 0);
+  std::mt19937_64 rng(4);
+  for (int deleted = 0, tries = 0; deleted < 1200 && tries < 1'000'000; ++tries) {
+    const mesh::Face& f = m.faces[rng() % m.faces.size()];
+    if (touched[f[0]] || touched[f[1]] || touched[f[2]]) continue;
+    touched[f[0]] = touched[f[1]] = touched[f[2]] = 1;
+    drop[&f - m.faces.data()] = 1;
+    ++deleted;
+  }
+  mesh::TriangleMesh holes;
+  holes.vertices = m.vertices;
+  for (size_t f = 0; f < m.faces.size(); ++f)
+    if (!drop[f]) holes.faces.push_back(m.faces[f]);
+  DcgStats stats;
+  absl::StatusOr<Skeleton> s = ExtractDcgSkeleton(holes, {}, {}, &stats);
+  ASSERT_TRUE(s.ok()) << s.status();
+  EXPECT_EQ(stats.boundary_edges, 3 * 1200);
+  absl::StatusOr<SkeletonQuality> q = EvaluateSkeleton(holes, *s, FastQuality());
+  ASSERT_TRUE(q.ok()) << q.status();
+  EXPECT_EQ(q->mesh_boundary_loops, 1200);
+  EXPECT_EQ(q->genus, 2);
+  EXPECT_EQ(q->cycles, 2);
+  EXPECT_GE(q->inside_fraction, 0.995) << "max outside " << q->max_outside_distance;
+  EXPECT_LT(q->max_outside_distance, 0.005);  // 99.88 % and 0.29 % of the diagonal
 }
 
 TEST(DcgTest, OpenPigHasAnEndPointPerLeg) {
