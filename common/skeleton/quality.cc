@@ -299,7 +299,7 @@ absl::StatusOr<SkeletonQuality> EvaluateSkeleton(const mesh::TriangleMesh& m,
   // through a hole; the generalized winding number (the solid angle of the surface seen
   // from the point over 4 pi) does not: it is 1 inside and 0 outside a closed surface,
   // and a hole only lowers it by the solid angle the hole subtends. Inside is >= 1/2,
-  // evaluated hierarchically (winding_number.h), exactly near 1/2.
+  // evaluated hierarchically (winding_number.h), more finely and then exactly near 1/2.
   const bool open = q.mesh_boundary_loops > 0;
   std::unique_ptr<WindingNumber> winding;
   if (open && !options.exact_winding) winding = std::make_unique<WindingNumber>(m);
@@ -318,7 +318,9 @@ absl::StatusOr<SkeletonQuality> EvaluateSkeleton(const mesh::TriangleMesh& m,
       in = std::abs(BruteForceWindingNumber(m, k)) >= 0.5;
       exact = true;
     } else {
-      in = winding->Inside(k, &exact);
+      bool refined = false;
+      in = winding->Inside(k, &exact, &refined);
+      if (refined) since_report += kReportEvery / 16;
     }
     if (exact) ++q.exact_winding_samples;
     since_report += exact ? kReportEvery : 1;

@@ -25,9 +25,10 @@
 // On an open mesh (boundary loops > 0), where a ray's crossing parity depends on whether
 // it leaves through a hole, inside is |generalized winding number| >= 1/2 instead (the
 // surface's solid angle seen from k over 4 pi), evaluated hierarchically (winding_number.h:
-// Barill et al.'s fast winding number, O(log faces) per sample away from the surface)
-// and by brute force (O(faces)) for the few samples whose |w| comes within
-// WindingNumber::kExactBand of 1/2; QualityOptions::exact_winding = brute force for all.
+// Barill et al.'s fast winding number, O(log faces) per sample away from the surface),
+// more finely for the few samples whose |w| comes within WindingNumber::kExactBand of 1/2
+// and by brute force (O(faces)) for those within kFineBand; QualityOptions::exact_winding
+// = brute force for all.
 //
 // Cycles versus genus: skeleton cycles = E - V + C (first Betti number of the skeleton
 // graph, C its connected components); mesh genus = sum over connected components of

@@ -10,7 +10,7 @@
 namespace lightbone::skeleton {
 namespace {
 
-constexpr int kLeafSize = 8;
+constexpr int kLeafSize = 16;
 
 Eigen::Vector3d V(const mesh::Vec3& v) { return Eigen::Vector3d(v[0], v[1], v[2]); }
 
@@ -56,7 +56,8 @@ WindingNumber::WindingNumber(const mesh::TriangleMesh& mesh, double beta)
   if (nf == 0) return;
   centroid_.resize(nf);
   for (size_t f = 0; f < nf; ++f) centroid_[f] = (a_[f] + b_[f] + c_[f]) / 3;
-  nodes_.reserve(2 * (nf / kLeafSize + 1));
+  // Median splits leave at least kLeafSize / 2 faces in a leaf.
+  nodes_.reserve(2 * (nf / (kLeafSize / 2) + 1));
   Build(0, static_cast<int>(nf));
   centroid_.clear();
   centroid_.shrink_to_fit();
@@ -158,14 +159,16 @@ int WindingNumber::Build(int begin, int end) {
   return index;
 }
 
-double WindingNumber::Evaluate(const Eigen::Vector3d& p) const {
+double WindingNumber::Evaluate(const Eigen::Vector3d& p) const { return Evaluate(p, beta_); }
+
+double WindingNumber::Evaluate(const Eigen::Vector3d& p, double beta) const {
   if (nodes_.empty()) return 0;
   double sum = 0;  // solid angle
   // Median splits: depth <= log2(faces) + 1, and the stack holds at most depth + 1.
   int stack[256];
   int top = 0;
   stack[top++] = 0;
-  const double beta2 = beta_ * beta_;
+  const double beta2 = beta * beta;
   while (top > 0) {
     const Node& node = nodes_[stack[--top]];
     const Eigen::Vector3d r = node.centre - p;  // from the point to the cluster
@@ -212,12 +215,16 @@ double WindingNumber::Evaluate(const Eigen::Vector3d& p) const {
   return sum / (4 * M_PI);
 }
 
-bool WindingNumber::Inside(const Eigen::Vector3d& p, bool* exact) const {
+bool WindingNumber::Inside(const Eigen::Vector3d& p, bool* exact, bool* refined) const {
+  if (exact != nullptr) *exact = false;
+  if (refined != nullptr) *refined = false;
   const double w = std::abs(Evaluate(p));
-  if (std::abs(w - 0.5) >= kExactBand) {
-    if (exact != nullptr) *exact = false;
-    return w >= 0.5;
-  }
+  if (std::abs(w - 0.5) >= kExactBand) return w >= 0.5;
+  // Near 1/2: again with the stricter acceptance ratio (error ~ beta^-4 smaller), then,
+  // if still within kFineBand of 1/2, by brute force.
+  if (refined != nullptr) *refined = true;
+  const double fine = std::abs(Evaluate(p, std::max(kFineBeta, beta_)));
+  if (std::abs(fine - 0.5) >= kFineBand) return fine >= 0.5;
   if (exact != nullptr) *exact = true;
   return std::abs(Exact(p)) >= 0.5;
 }

@@ -18,10 +18,13 @@
 // (Van Oosterom and Strackee's formula, the one the brute force uses). Cost: O(log F)
 // per point for a far point, more near the surface; the build is O(F log F).
 //
-// The expansion's error is a few 1e-4 at beta = 2 on the CGAL meshes (measured against
-// the brute force on every skeleton sample, see BENCHMARKS.md); Inside() re-evaluates
-// exactly (brute force) any point whose fast |w| lies within kExactBand of 1/2, so its
-// answer equals the brute force's wherever the expansion errs by less than kExactBand.
+// The expansion's error falls like beta^-4 (measured against the brute force on every
+// skeleton sample of the open CGAL meshes: at most 9e-3 at beta = 1.5, 2.7e-3 at 2,
+// 4.5e-4 at 3; see BENCHMARKS.md). Inside() evaluates at beta = 2; a point whose |w|
+// lies within kExactBand of 1/2 is evaluated again at kFineBeta = 8, and one still
+// within kFineBand of 1/2 by brute force. Its answer is the brute force's wherever the
+// beta = 2 error is below kExactBand and the beta = 8 error below kFineBand (7x and,
+// by the beta^-4 law, ~100x the largest errors measured).
 #ifndef LIGHTBONE_COMMON_SKELETON_WINDING_NUMBER_H_
 #define LIGHTBONE_COMMON_SKELETON_WINDING_NUMBER_H_
 
@@ -40,8 +43,11 @@ double BruteForceWindingNumber(const mesh::TriangleMesh& mesh, const Eigen::Vect
 
 class WindingNumber {
  public:
-  // Points whose fast |w| is within this of 1/2 are re-evaluated exactly by Inside().
+  // Inside(): points whose fast |w| is within kExactBand of 1/2 are evaluated again with
+  // the acceptance ratio kFineBeta, and those still within kFineBand of 1/2 exactly.
   static constexpr double kExactBand = 0.02;
+  static constexpr double kFineBeta = 8.0;
+  static constexpr double kFineBand = 1e-3;
 
   // `mesh` must be valid (mesh::Validate) and outlive this object. beta > 1 is the
   // acceptance ratio (distance / cluster radius) of the far-field expansion.
@@ -51,9 +57,11 @@ class WindingNumber {
   double Evaluate(const Eigen::Vector3d& p) const;
   // Exact winding number (the brute force over every face).
   double Exact(const Eigen::Vector3d& p) const { return BruteForceWindingNumber(*mesh_, p); }
-  // |w| >= 1/2, by Evaluate, or by Exact when Evaluate's |w| is within kExactBand of 1/2
-  // (then *exact, when not null, is set to true).
-  bool Inside(const Eigen::Vector3d& p, bool* exact = nullptr) const;
+  // |w| >= 1/2, by Evaluate; within kExactBand of 1/2 by the finer evaluation (*refined
+  // set), and within kFineBand of 1/2 after that by Exact (*exact set).
+  bool Inside(const Eigen::Vector3d& p, bool* exact = nullptr, bool* refined = nullptr) const;
+  // Hierarchical evaluation with another acceptance ratio (> 1).
+  double Evaluate(const Eigen::Vector3d& p, double beta) const;
 
   size_t node_count() const { return nodes_.size(); }
 
