@@ -290,8 +290,12 @@ absl::StatusOr<SkeletonQuality> EvaluateSkeleton(const mesh::TriangleMesh& m,
   if (!genus.ok()) return genus.status();
   q.genus = *genus;
 
+  // Bounded O(F log F) set-up (genus, AABB tree, winding hierarchy), with a chance to
+  // cancel between its parts.
+  if (absl::Status st = ReportProgress(progress, 0.0, "quality"); !st.ok()) return st;
   absl::StatusOr<std::unique_ptr<MeshQuery>> query = MeshQuery::Create(m);
   if (!query.ok()) return query.status();
+  if (absl::Status st = ReportProgress(progress, 0.03, "quality"); !st.ok()) return st;
 
   const std::vector<Eigen::Vector3d> ks = SampleSkeleton(s, options.skeleton_spacing * q.diagonal);
   q.skeleton_samples = static_cast<int>(ks.size());
