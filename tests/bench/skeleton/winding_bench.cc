@@ -2,7 +2,7 @@
 //
 // lightbone-bench-winding: the quality step's inside test on open meshes, hierarchical
 // winding number (common/skeleton/winding_number.h) against the brute force, and the
-// quality step's process CPU both ways.
+// quality step's CPU both ways.
 //
 //   lightbone-bench-winding [--meshes pig,elephant-with-holes,/path/to.off,...]
 //                           [--methods rbf,dcg,cgal_mcf] [--subdivide K] [--holes N]
@@ -15,7 +15,7 @@
 //     the fast |w| alone would classify differently from the brute force (raw flips),
 //     how many lie within WindingNumber::kExactBand of 1/2, and how many Inside()
 //     classifies differently (0 expected: the band is re-evaluated exactly);
-//   - EvaluateSkeleton's process CPU, hierarchical and (unless --no-brute) brute force.
+//   - EvaluateSkeleton's CPU (thread), hierarchical and (unless --no-brute) brute force.
 // --write DIR saves each derived mesh as DIR/NAME_sK_hN.off (for other benchmarks) and
 // --methods none skips the skeletons.
 #include <time.h>
@@ -42,9 +42,11 @@
 namespace lightbone::skeleton::bench {
 namespace {
 
+// CPU of this thread: the quality step is single-threaded, and a method's worker threads
+// may still spin after it returned (OpenMP), which process CPU would count.
 double Cpu() {
   timespec t;
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
   return t.tv_sec + 1e-9 * t.tv_nsec;
 }
 
