@@ -19,12 +19,13 @@
 // per point for a far point, more near the surface; the build is O(F log F).
 //
 // The expansion's error falls like beta^-4 (measured against the brute force on every
-// skeleton sample of the open CGAL meshes: at most 9e-3 at beta = 1.5, 2.7e-3 at 2,
-// 4.5e-4 at 3; see BENCHMARKS.md). Inside() evaluates at beta = 2; a point whose |w|
-// lies within kExactBand of 1/2 is evaluated again at kFineBeta = 8, and one still
-// within kFineBand of 1/2 by brute force. Its answer is the brute force's wherever the
-// beta = 2 error is below kExactBand and the beta = 8 error below kFineBand (7x and,
-// by the beta^-4 law, ~100x the largest errors measured).
+// skeleton sample of the rbf, dcg and CGAL MCF skeletons of 15 open CGAL meshes: at
+// most 3.1e-3 at beta = 2 and 7e-6 at beta = 8; on elephant-with-holes 9e-3 at 1.5,
+// 2.3e-3 at 2, 4.5e-4 at 3). Inside() evaluates at beta = 2; a point whose |w| lies
+// within kExactBand of 1/2 is evaluated again at kFineBeta = 8, and one still within
+// kFineBand of 1/2 by brute force. Its answer is the brute force's wherever the beta = 2
+// error is below kExactBand and the beta = 8 error below kFineBand (6x and 140x the
+// largest errors measured); no sample of those skeletons is classified differently.
 #ifndef LIGHTBONE_COMMON_SKELETON_WINDING_NUMBER_H_
 #define LIGHTBONE_COMMON_SKELETON_WINDING_NUMBER_H_
 

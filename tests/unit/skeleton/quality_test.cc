@@ -147,8 +147,8 @@ TEST(WindingNumber, HierarchicalMatchesBruteForceOnOpenCgalMeshes) {
   // The open meshes of CGAL's set with a volume (boundary loops in brackets): pig (7),
   // elephant-with-holes (106), holes (7), head (3), lion (5), mushroom (1),
   // mannequin-devil (1), nefertiti (1), mech-holes-shark (4), blobby_3cc (4, three
-  // components). The expansion errs by a few 1e-4 (2.7e-3 at most on these); Inside()
-  // re-evaluates the band around 1/2 exactly, so it agrees with the brute force on
+  // components). The expansion errs by 1e-3 to 3e-3 at most; Inside() re-evaluates the
+  // band around 1/2 more finely and then exactly, so it agrees with the brute force on
   // every point.
   for (const char* name : {"pig.off", "elephant-with-holes.off", "holes.off", "head.off",
                            "lion.off", "mushroom.off", "mannequin-devil.off", "nefertiti.off",
