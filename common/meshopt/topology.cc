@@ -7,19 +7,12 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "common/mesh/union_find.h"
 
 namespace lightbone::meshopt {
 namespace {
 
-struct UnionFind {
-  std::vector<uint32_t> parent;
-  explicit UnionFind(size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0u); }
-  uint32_t Find(uint32_t x) {
-    while (parent[x] != x) x = parent[x] = parent[parent[x]];
-    return x;
-  }
-  void Union(uint32_t a, uint32_t b) { parent[Find(a)] = Find(b); }
-};
+using mesh::UnionFind;
 
 }  // namespace
 

@@ -18,6 +18,8 @@
 #include <Eigen/Geometry>
 
 #include "absl/strings/str_cat.h"
+#include "common/mesh/topology.h"
+#include "common/mesh/union_find.h"
 #include "common/meshopt/prongs.h"
 #include "common/skeleton/dcg_bvh.h"
 #include "common/skeleton/dcg_internal.h"
@@ -31,21 +33,7 @@ using Clock = std::chrono::steady_clock;
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-struct UnionFind {
-  std::vector<int> parent;
-  explicit UnionFind(size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
-  int Find(int x) {
-    while (parent[x] != x) x = parent[x] = parent[parent[x]];
-    return x;
-  }
-  bool Union(int a, int b) {
-    a = Find(a);
-    b = Find(b);
-    if (a == b) return false;
-    parent[b] = a;
-    return true;
-  }
-};
+using mesh::UnionFind;
 
 absl::Status CheckOptions(const DcgOptions& o) {
   auto bad = [](const std::string& what) { return absl::InvalidArgumentError(what); };
@@ -267,46 +255,10 @@ absl::StatusOr<Skeleton> ExtractOutward(const mesh::TriangleMesh& mesh, const Dc
     face_neighbours[p.f].push_back(p.g);
     face_neighbours[p.g].push_back(p.f);
   }
-  int genus = 0;
   UnionFind comps(nf);
   for (const FacePair& p : adjacent) comps.Union(p.f, p.g);
-  {
-    std::vector<char> used(nv, 0);
-    size_t used_vertices = 0, good_faces = 0;
-    std::vector<char> root(nf, 0);
-    int components = 0;
-    for (uint32_t i = 0; i < nf; ++i) {
-      const mesh::Face& f = mesh.faces[i];
-      if (f[0] == f[1] || f[1] == f[2] || f[0] == f[2]) continue;
-      ++good_faces;
-      for (int k = 0; k < 3; ++k) {
-        if (!used[f[k]]) {
-          used[f[k]] = 1;
-          ++used_vertices;
-        }
-      }
-      const int r = comps.Find(i);
-      if (!root[r]) {
-        root[r] = 1;
-        ++components;
-      }
-    }
-    const long chi = static_cast<long>(used_vertices) - static_cast<long>(edges) +
-                     static_cast<long>(good_faces);
-    // Boundary loops: connected pieces of the boundary edges.
-    UnionFind loops(nv);
-    for (const auto& e : boundary_pairs) loops.Union(e.first, e.second);
-    long boundary_loops = 0;
-    std::vector<char> seen(nv, 0);
-    for (const auto& e : boundary_pairs) {
-      const int r = loops.Find(e.first);
-      if (!seen[r]) {
-        seen[r] = 1;
-        ++boundary_loops;
-      }
-    }
-    genus = static_cast<int>(std::max<long>(0, (2 * components - chi - boundary_loops) / 2));
-  }
+  // Genus from the surface's Euler characteristic, pinched vertices split (topology.h).
+  const int genus = mesh::ComputeSurfaceTopology(mesh, mesh::VertexIdentity::kIndex).genus;
   stats->genus = genus;
 
   const mesh::Bounds bounds = mesh::ComputeBounds(mesh);

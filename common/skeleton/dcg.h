@@ -64,7 +64,8 @@
 // the fan that would close it, its farthest vertex) that bounds the solid: a domain
 // ball's centre past a disc is dropped, and an end point stays end_radius_fraction x its
 // radius away from it (the discs near a point are found through a sphere tree over them,
-// dcg_bvh.h DiscTree: O(log loops) per pole, not O(loops)). The genus counts boundary loops ((2C - chi - b) / 2). A surface without
+// dcg_bvh.h DiscTree: O(log loops) per pole, not O(loops)). The genus counts boundary
+// loops ((2C - chi - b) / 2, pinched vertices split: common/mesh/topology.h). A surface without
 // interior (a single sheet) fails with InvalidArgument (no Voronoi pole inside). Several
 // components are allowed (each gets its own skeleton component).
 // Speed: O(N log N) for the Delaunay triangulation of the samples, K Dijkstras (K =

@@ -3,16 +3,16 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <limits>
 #include <memory>
 #include <numeric>
 #include <random>
-#include <unordered_map>
 
 #include <Eigen/Geometry>
 
 #include "absl/strings/str_cat.h"
+#include "common/mesh/topology.h"
+#include "common/mesh/union_find.h"
 #include "common/skeleton/export.h"
 #include "common/skeleton/mesh_query.h"
 #include "common/skeleton/kd_tree.h"
@@ -20,22 +20,6 @@
 
 namespace lightbone::skeleton {
 namespace {
-
-struct UnionFind {
-  explicit UnionFind(size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
-  int Find(int x) {
-    while (parent[x] != x) x = parent[x] = parent[parent[x]];
-    return x;
-  }
-  bool Union(int a, int b) {
-    a = Find(a);
-    b = Find(b);
-    if (a == b) return false;
-    parent[a] = b;
-    return true;
-  }
-  std::vector<int> parent;
-};
 
 double Uniform01(std::mt19937_64& rng) { return (rng() >> 11) * (1.0 / 9007199254740992.0); }
 
@@ -116,7 +100,7 @@ std::vector<Eigen::Vector3d> SampleSkeleton(const Skeleton& s, double step) {
 }
 
 int SkeletonCycles(const Skeleton& s, int* components) {
-  UnionFind uf(s.nodes.size());
+  mesh::UnionFind uf(s.nodes.size());
   int comps = static_cast<int>(s.nodes.size());
   int valid_edges = 0;
   for (const SkeletonEdge& e : s.edges) {
@@ -134,95 +118,12 @@ int SkeletonCycles(const Skeleton& s, int* components) {
 absl::StatusOr<int> MeshGenus(const mesh::TriangleMesh& m, int* components, int* boundary_loops) {
   absl::Status valid = mesh::Validate(m);
   if (!valid.ok()) return valid;
-  // Vertices referenced by faces, merged by exact position (CGAL .off files are indexed,
-  // but exported meshes often repeat corners).
-  std::unordered_map<uint64_t, std::vector<std::pair<mesh::Vec3, int>>> by_pos;
-  std::vector<int> id(m.vertices.size(), -1);
-  int nv = 0;
-  for (const mesh::Face& f : m.faces)
-    for (uint32_t vi : f) {
-      if (id[vi] >= 0) continue;
-      const mesh::Vec3& p = m.vertices[vi];
-      uint64_t h = 1469598103934665603ull;
-      for (float c : p) {
-        uint32_t bits;
-        std::memcpy(&bits, &c, 4);
-        h = (h ^ bits) * 1099511628211ull;
-      }
-      auto& bucket = by_pos[h];
-      int found = -1;
-      for (auto& [q, k] : bucket)
-        if (q == p) found = k;
-      if (found < 0) {
-        found = nv++;
-        bucket.push_back({p, found});
-      }
-      id[vi] = found;
-    }
-  // Edges with their face counts.
-  std::unordered_map<uint64_t, int> edge_count;
-  edge_count.reserve(m.faces.size() * 2);
-  int nf = 0;
-  UnionFind uf(nv);
-  for (const mesh::Face& f : m.faces) {
-    const int a = id[f[0]], b = id[f[1]], c = id[f[2]];
-    if (a == b || b == c || a == c) continue;  // degenerate
-    ++nf;
-    const int t[3] = {a, b, c};
-    for (int k = 0; k < 3; ++k) {
-      const int u = std::min(t[k], t[(k + 1) % 3]);
-      const int w = std::max(t[k], t[(k + 1) % 3]);
-      ++edge_count[(static_cast<uint64_t>(u) << 32) | static_cast<uint32_t>(w)];
-      uf.Union(u, w);
-    }
-  }
-  // Per component: V, E, F, boundary loops (components of the boundary-edge graph).
-  std::vector<int> root_index(nv, -1);
-  int nc = 0;
-  std::vector<long> cv, ce, cf;
-  std::vector<char> used(nv, 0);
-  for (const mesh::Face& f : m.faces)
-    for (uint32_t vi : f) used[id[vi]] = 1;
-  for (int v = 0; v < nv; ++v) {
-    if (!used[v]) continue;
-    const int r = uf.Find(v);
-    if (root_index[r] < 0) {
-      root_index[r] = nc++;
-      cv.push_back(0);
-      ce.push_back(0);
-      cf.push_back(0);
-    }
-    ++cv[root_index[r]];
-  }
-  for (const mesh::Face& f : m.faces) {
-    const int a = id[f[0]], b = id[f[1]], c = id[f[2]];
-    if (a == b || b == c || a == c) continue;
-    ++cf[root_index[uf.Find(a)]];
-  }
-  UnionFind boundary(nv);
-  std::vector<char> on_boundary(nv, 0);
-  for (const auto& [key, count] : edge_count) {
-    const int u = static_cast<int>(key >> 32), w = static_cast<int>(key & 0xffffffffu);
-    ++ce[root_index[uf.Find(u)]];
-    if (count == 1) {
-      boundary.Union(u, w);
-      on_boundary[u] = on_boundary[w] = 1;
-    }
-  }
-  std::vector<long> cb(nc, 0);
-  for (int v = 0; v < nv; ++v) {
-    if (on_boundary[v] && boundary.Find(v) == v) ++cb[root_index[uf.Find(v)]];
-  }
-  int genus = 0, loops = 0;
-  for (int c = 0; c < nc; ++c) {
-    const long chi = cv[c] - ce[c] + cf[c];
-    genus += static_cast<int>(std::max<long>(0, (2 - chi - cb[c]) / 2));
-    loops += static_cast<int>(cb[c]);
-  }
-  (void)nf;
-  if (components != nullptr) *components = nc;
-  if (boundary_loops != nullptr) *boundary_loops = loops;
-  return genus;
+  // Welded by exact position: CGAL .off files are indexed, but exported meshes often
+  // repeat corners.
+  const mesh::SurfaceTopology t = mesh::ComputeSurfaceTopology(m, mesh::VertexIdentity::kPosition);
+  if (components != nullptr) *components = t.components;
+  if (boundary_loops != nullptr) *boundary_loops = t.boundary_loops;
+  return t.genus;
 }
 
 double SkeletonDistance(const Skeleton& a, const Skeleton& b, double diagonal, double spacing,

@@ -32,7 +32,8 @@
 //
 // Cycles versus genus: skeleton cycles = E - V + C (first Betti number of the skeleton
 // graph, C its connected components); mesh genus = sum over connected components of
-// (2 - chi - b) / 2 with chi = V - E + F of the component and b its boundary loops.
+// (2 - chi - b) / 2 with chi = V - E + F of the component and b its boundary loops,
+// vertices welded by position and pinched vertices split (common/mesh/topology.h).
 #ifndef LIGHTBONE_COMMON_SKELETON_QUALITY_H_
 #define LIGHTBONE_COMMON_SKELETON_QUALITY_H_
 

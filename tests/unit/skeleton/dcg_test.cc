@@ -15,6 +15,7 @@
 
 #include "common/mesh/mesh_io.h"
 #include "common/mesh/perturb.h"
+#include "common/mesh/topology.h"
 #include "common/skeleton/quality.h"
 #include "tests/bench/meshopt/subdivide.h"
 #include "gtest/gtest.h"
@@ -375,6 +376,42 @@ TEST(DcgTest, ManyHolesKeepTheShapeAndItsGenus) {
   EXPECT_EQ(q->cycles, 2);
   EXPECT_GE(q->inside_fraction, 0.995) << "max outside " << q->max_outside_distance;
   EXPECT_LT(q->max_outside_distance, 0.005);  // 99.88 % and 0.29 % of the diagonal
+}
+
+TEST(DcgTest, HolesTouchingAtCornersKeepTheGenusCycles) {
+  // As above, but deleted faces may share a corner (not an edge): the shared corners are
+  // pinched vertices, where holes touch. The genus the cycle pruning keeps must still be
+  // the eight's 2 (counting each pinched vertex once made it hundreds).
+  mesh::TriangleMesh m = Load("eight.off");
+  for (int k = 0; k < 2; ++k) m = meshopt::bench::LoopSubdivide(m);
+  std::vector<char> drop(m.faces.size(), 0);
+  std::set<std::pair<uint32_t, uint32_t>> cut;
+  auto key = [](uint32_t a, uint32_t b) { return std::make_pair(std::min(a, b), std::max(a, b)); };
+  std::mt19937_64 rng(5);
+  for (int deleted = 0, tries = 0; deleted < 1200 && tries < 1'000'000; ++tries) {
+    const size_t f = rng() % m.faces.size();
+    const mesh::Face& t = m.faces[f];
+    if (drop[f] || cut.count(key(t[0], t[1])) || cut.count(key(t[1], t[2])) ||
+        cut.count(key(t[2], t[0]))) {
+      continue;
+    }
+    for (int k = 0; k < 3; ++k) cut.insert(key(t[k], t[(k + 1) % 3]));
+    drop[f] = 1;
+    ++deleted;
+  }
+  mesh::TriangleMesh holes;
+  holes.vertices = m.vertices;
+  for (size_t f = 0; f < m.faces.size(); ++f)
+    if (!drop[f]) holes.faces.push_back(m.faces[f]);
+  ASSERT_GT(mesh::ComputeSurfaceTopology(holes).pinched_vertices, 100);
+  DcgStats stats;
+  absl::StatusOr<Skeleton> s = ExtractDcgSkeleton(holes, {}, {}, &stats);
+  ASSERT_TRUE(s.ok()) << s.status();
+  EXPECT_EQ(stats.genus, 2);
+  absl::StatusOr<SkeletonQuality> q = EvaluateSkeleton(holes, *s, FastQuality());
+  ASSERT_TRUE(q.ok()) << q.status();
+  EXPECT_EQ(q->genus, 2);
+  EXPECT_EQ(q->cycles, 2);
 }
 
 TEST(DcgTest, OpenPigHasAnEndPointPerLeg) {
