@@ -596,6 +596,18 @@ absl::Status ValidateOptions(const RbfOptions& o) {
   if (!std::isfinite(o.pu_level_ratio) || o.pu_level_ratio < 2 || o.pu_level_ratio > 1e9)
     return absl::InvalidArgumentError(
         absl::StrCat("pu_level_ratio must be in [2, 1e9], got ", o.pu_level_ratio));
+  if (o.pu_far_probes != 0 && (o.pu_far_probes < 2 || o.pu_far_probes > 64))
+    return absl::InvalidArgumentError(
+        absl::StrCat("pu_far_probes must be 0 (off) or in [2, 64], got ", o.pu_far_probes));
+  if (!std::isfinite(o.pu_far_distance) || o.pu_far_distance < 0.01 || o.pu_far_distance > 1)
+    return absl::InvalidArgumentError(
+        absl::StrCat("pu_far_distance must be in [0.01, 1], got ", o.pu_far_distance));
+  if (!finite_nonneg(o.pu_far_margin) || o.pu_far_margin > 100)
+    return absl::InvalidArgumentError(
+        absl::StrCat("pu_far_margin must be in [0, 100], got ", o.pu_far_margin));
+  if (!std::isfinite(o.pu_far_value) || o.pu_far_value <= 0 || o.pu_far_value > 100)
+    return absl::InvalidArgumentError(
+        absl::StrCat("pu_far_value must be in (0, 100], got ", o.pu_far_value));
   if (o.pu_max_depth < 1 || o.pu_max_depth > 16)
     return absl::InvalidArgumentError(
         absl::StrCat("pu_max_depth must be in [1, 16], got ", o.pu_max_depth));
@@ -730,6 +742,68 @@ absl::Status PrepareCentres(const mesh::TriangleMesh& mesh, const RbfOptions& o,
     return absl::InvalidArgumentError(
         absl::StrCat("mesh has ", out->size(), " distinct vertices; an RBF fit needs at least 4"));
   return absl::OkStatus();
+}
+
+// A point far from the data whose side (inside / outside) the winding number tells.
+struct FarProbe {
+  Vector3d p;
+  bool inside;
+};
+
+// Lattice points over the frame box [-1.2, 1.2]^3 (`per_axis` per axis) at least `distance`
+// (frame units) from every centre, with their side by the generalized winding number of
+// the oriented centres: the centres are summed into voxels of a third of `distance` (area
+// vector and area-weighted position; each centre's n is 6x its share of the surface's area
+// vector), and each voxel acts as one dipole, accurate at three voxels and more. Probes
+// whose winding number is between 0.2 and 0.8 (open meshes, near holes) are not used.
+std::vector<FarProbe> FarFieldProbes(const std::vector<Centre>& centres, int per_axis,
+                                     double distance) {
+  const double cell = distance / 3;
+  struct Cell {
+    Vector3d area = Vector3d::Zero();  // sum of the centres' area vectors
+    Vector3d sum_p = Vector3d::Zero();
+    size_t count = 0;
+  };
+  std::unordered_map<uint64_t, Cell> cells;
+  for (const Centre& c : centres) {
+    const Eigen::Array3d q = ((c.p.array() + 2.0) / cell).floor();
+    const uint64_t k = (static_cast<uint64_t>(q.x()) << 42) ^ (static_cast<uint64_t>(q.y()) << 21) ^
+                       static_cast<uint64_t>(q.z());
+    Cell& cl = cells[k];
+    cl.area += c.n / 6.0;
+    cl.sum_p += c.p;
+    ++cl.count;
+  }
+  std::vector<Vector3d> cp, ca;
+  cp.reserve(cells.size());
+  ca.reserve(cells.size());
+  for (const auto& [k, cl] : cells) {
+    cp.push_back(cl.sum_p / static_cast<double>(cl.count));
+    ca.push_back(cl.area);
+  }
+  // A cell's mean lies in the cell, so a probe `distance` from every mean is at least
+  // distance - sqrt(3) cell = 0.42 distance from every centre.
+  std::vector<FarProbe> out;
+  const double lo = -1.2, step = 2.4 / (per_axis - 1);
+  const double d2 = distance * distance;
+  for (int z = 0; z < per_axis; ++z)
+    for (int y = 0; y < per_axis; ++y)
+      for (int x = 0; x < per_axis; ++x) {
+        const Vector3d q(lo + x * step, lo + y * step, lo + z * step);
+        double w = 0;
+        bool near = false;
+        for (size_t i = 0; i < cp.size() && !near; ++i) {
+          const Vector3d r = cp[i] - q;
+          const double r2 = r.squaredNorm();
+          near = r2 < d2;
+          w += ca[i].dot(r) / (r2 * std::sqrt(r2));
+        }
+        if (near) continue;
+        w /= 4 * M_PI;
+        if (w > 0.2 && w < 0.8) continue;
+        out.push_back({q, w >= 0.8});
+      }
+  return out;
 }
 
 // One partition-of-unity level fitted to the residuals cons[i].h: an octree split until no
@@ -1062,11 +1136,50 @@ absl::StatusOr<RbfImplicit> RbfImplicit::FitOnce(const mesh::TriangleMesh& mesh,
     size_t coarse_normals = 0;
     const std::vector<Constraint> coarse_cons = BuildConstraints(
         coarse_centres, options.normal_offset, lambda_s, lambda_n, &coarse_normals);
-    if (absl::Status s = SolveDense(coarse_cons, MakeKernel(options.basis, c_user), Vector3d::Zero(),
+    std::vector<Constraint> coarse_all = coarse_cons;
+    if (absl::Status s = SolveDense(coarse_all, MakeKernel(options.basis, c_user), Vector3d::Zero(),
                                     1.0, threads, true, impl.get(), &impl->coarse);
         !s.ok())
       return s;
-    st.coarse_constraints = coarse_cons.size();
+    // 1b. The coarse fit alone decides the field away from the data, where nothing
+    //     constrains it: its degree-one polynomial can rise through zero towards a corner
+    //     of the frame, or an interior region can dip below it. Probes on a lattice over
+    //     the frame that lie far from every vertex get their side from the winding number
+    //     of the oriented vertices; where the coarse field has the wrong sign (or is within
+    //     a margin of zero) there, a constraint of the right sign is added and the coarse
+    //     level refitted (a few rounds, only where needed: fits that are already right
+    //     stay bit-identical).
+    if (options.pu_far_probes > 0) {
+      const std::vector<FarProbe> probes =
+          FarFieldProbes(centres, options.pu_far_probes, options.pu_far_distance);
+      std::vector<char> constrained(probes.size(), 0);
+      for (int round = 0; round < 4; ++round) {
+        std::vector<double> f0(probes.size());
+        ParallelFor(probes.size(), threads, 64, [&](size_t begin, size_t end) {
+          for (size_t i = begin; i < end; ++i) f0[i] = impl->EvalFit(impl->coarse, probes[i].p, nullptr);
+        });
+        size_t added = 0;
+        for (size_t i = 0; i < probes.size(); ++i) {
+          const double want = probes[i].inside ? 1.0 : -1.0;
+          if (constrained[i] || want * f0[i] >= options.pu_far_margin) continue;
+          constrained[i] = 1;
+          coarse_all.push_back({probes[i].p, options.pu_far_value * want, lambda_s});
+          ++added;
+        }
+        if (added == 0) break;
+        impl->cx.clear();
+        impl->cy.clear();
+        impl->cz.clear();
+        impl->d.clear();
+        if (absl::Status s = SolveDense(coarse_all, MakeKernel(options.basis, c_user),
+                                        Vector3d::Zero(), 1.0, threads, true, impl.get(),
+                                        &impl->coarse);
+            !s.ok())
+          return s;
+        st.far_constraints += added;
+      }
+    }
+    st.coarse_constraints = coarse_all.size();
     if (absl::Status s = ReportProgress(progress, 0.1, "rbf: octree"); !s.ok()) return s;
     // 2. Residual levels, coarse to fine. Level k fits, on a voxel-decimated subset of the
     //    vertices (all of them at the last level), the residuals of the coarse fit and of

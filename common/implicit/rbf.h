@@ -98,6 +98,15 @@ struct RbfOptions {
   // Residual levels between the coarse fit and the full vertex set: their vertex subsets
   // grow by at most this factor per level (1,000 -> 104,000 vertices: three levels).
   double pu_level_ratio = 8;
+  // Far-field sign check of the coarse level: a pu_far_probes^3 lattice over the frame;
+  // probes at least pu_far_distance (frame units) from every vertex whose winding number
+  // says outside (inside) must have f0 <= -pu_far_margin (>= pu_far_margin); where not,
+  // a constraint h = -pu_far_value (+pu_far_value) is added and the coarse level refitted.
+  // 0 probes = off.
+  int pu_far_probes = 16;
+  double pu_far_distance = 0.15;
+  double pu_far_margin = 0.05;
+  double pu_far_value = 1.0;
 
   // Threads for fitting and batched evaluation; 0 = std::thread::hardware_concurrency().
   int threads = 0;
@@ -124,6 +133,7 @@ struct RbfFitStats {
   size_t blocks = 0;                     // partition of unity: leaves with a local fit
   size_t levels = 0;                     // partition of unity: residual levels
   size_t coarse_constraints = 0;         // partition of unity: constraints of the coarse level
+  size_t far_constraints = 0;            // partition of unity: far-field sign constraints added
   double mean_block_size = 0;            // partition of unity: mean constraints per leaf
   size_t max_block_size = 0;             // partition of unity: most constraints in a leaf
   double control_radius = 0;             // c actually used (frame units; dense / PU max)

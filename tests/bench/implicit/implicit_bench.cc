@@ -117,6 +117,7 @@ int main(int argc, char** argv) {
   int subdivide = 0, grid_res = 128, probes_n = 300;
   std::vector<std::string> meshes;
   std::string png_dir;
+  double report_far = -1;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&]() -> std::string { return i + 1 < argc ? argv[++i] : ""; };
@@ -136,6 +137,11 @@ int main(int argc, char** argv) {
     else if (a == "--min-points") base.pu_min_points = std::stoi(next());
     else if (a == "--max-points") base.pu_max_points = std::stoi(next());
     else if (a == "--level-ratio") base.pu_level_ratio = std::stod(next());
+    else if (a == "--far-probes") base.pu_far_probes = std::stoi(next());
+    else if (a == "--far-distance") base.pu_far_distance = std::stod(next());
+    else if (a == "--far-margin") base.pu_far_margin = std::stod(next());
+    else if (a == "--far-value") base.pu_far_value = std::stod(next());
+    else if (a == "--report-far") report_far = std::stod(next());
     else meshes.push_back(a);
   }
   std::printf("mesh\tvertices\tsolver\tconstraints\tblocks\tfit_wall_s\tfit_cpu_s\tmax|f|\trms|f|\t"
@@ -207,6 +213,12 @@ int main(int argc, char** argv) {
           for (size_t i = 0; i < iso->vertices.size(); ++i) {
             const double d = 100 * to_mesh(testing_util::V(*iso, static_cast<uint32_t>(i))) / diag;
             zs_all_max = std::max(zs_all_max, d);
+            if (report_far >= 0 && d > report_far && i % 7 == 0) {
+              const Vector3d w = testing_util::V(*iso, static_cast<uint32_t>(i));
+              const Vector3d q = fit->frame().ToFrame(w);
+              std::fprintf(stderr, "far %s %.3f%% frame (%.3f %.3f %.3f)\n", name.c_str(), d,
+                           q.x(), q.y(), q.z());
+            }
             if (i % stride == 0) dist.push_back(d);
           }
           MeshDistance to_zero_set(*iso);

@@ -220,6 +220,34 @@ TEST(RbfTest, PartitionOfUnityLevelsRepairAPoorCoarseFit) {
   EXPECT_LT(mean(multi), 0.5 * mean(one)) << mean(multi) << " vs " << mean(one);
 }
 
+// Far from the data only the coarse fit speaks, and its degree-one polynomial made the
+// field of turbine.off rise through zero along an edge of the frame box: a zero-level
+// sheet 35 % of the diagonal off the blades. The far-field sign check (probes on a lattice
+// far from every vertex, their side by the winding number) adds the constraints that keep
+// it negative there; without it the sheet is back.
+TEST(RbfTest, PartitionOfUnityHasNoZeroLevelFarFromTheSurface) {
+  const mesh::TriangleMesh turbine = Load("turbine.off");
+  RbfOptions o;
+  o.solver = RbfSolver::kPartitionOfUnity;
+  RbfOptions unchecked = o;
+  unchecked.pu_far_probes = 0;
+  auto fit = FitRbf(turbine, o);
+  auto bare = FitRbf(turbine, unchecked);
+  ASSERT_TRUE(fit.ok() && bare.ok());
+  EXPECT_GT(fit->stats().far_constraints, 0u);
+  EXPECT_EQ(bare->stats().far_constraints, 0u);
+  EXPECT_LT(fit->stats().max_abs_surface_value, 0.05);
+  const std::vector<double> checked = ZeroSetDistances(*fit, turbine, 3000);
+  const std::vector<double> plain = ZeroSetDistances(*bare, turbine, 3000);
+  ASSERT_FALSE(checked.empty() || plain.empty());
+  // Measured (64^3 grid, 3,000 zero-set vertices): 35 % without the check, 3 % with it.
+  EXPECT_LT(checked.back(), 0.06) << checked.back();
+  EXPECT_GT(plain.back(), 0.2) << plain.back();
+  // The check changes nothing near the surface.
+  const double checked_p95 = checked[static_cast<size_t>(0.95 * (checked.size() - 1))];
+  EXPECT_LT(checked_p95, 0.015) << checked_p95;
+}
+
 TEST(RbfTest, PartitionOfUnityBlendIsContinuousAcrossLeaves) {
   const mesh::TriangleMesh bull = Load("bull.off");
   RbfOptions o;
@@ -337,6 +365,10 @@ TEST(RbfTest, BadInput) {
            [](RbfOptions* o) { o->pu_max_points = 1; },
            [](RbfOptions* o) { o->pu_level_ratio = 1; },
            [](RbfOptions* o) { o->pu_level_ratio = std::nan(""); },
+           [](RbfOptions* o) { o->pu_far_probes = 1; },
+           [](RbfOptions* o) { o->pu_far_distance = 0; },
+           [](RbfOptions* o) { o->pu_far_margin = std::nan(""); },
+           [](RbfOptions* o) { o->pu_far_value = -1; },
            [](RbfOptions* o) { o->threads = -3; }}) {
     RbfOptions o;
     mutate(&o);
