@@ -744,6 +744,35 @@ absl::Status PrepareCentres(const mesh::TriangleMesh& mesh, const RbfOptions& o,
   return absl::OkStatus();
 }
 
+// True when every edge of `mesh` (vertices identified by position, so that seams count
+// as joined) is shared by at least two faces: a closed surface, whose winding number is 0
+// or 1 away from it.
+bool IsClosed(const mesh::TriangleMesh& mesh) {
+  std::unordered_map<uint64_t, uint32_t> id_of;
+  std::vector<uint32_t> id(mesh.vertices.size());
+  for (size_t i = 0; i < mesh.vertices.size(); ++i) {
+    uint64_t h = 1469598103934665603ull;
+    for (float x : mesh.vertices[i]) {
+      uint32_t bits;
+      const float y = x == 0.0f ? 0.0f : x;
+      std::memcpy(&bits, &y, 4);
+      h = (h ^ bits) * 1099511628211ull;
+    }
+    id[i] = id_of.emplace(h, static_cast<uint32_t>(id_of.size())).first->second;
+  }
+  std::unordered_map<uint64_t, int> edges;
+  edges.reserve(3 * mesh.faces.size());
+  for (const auto& f : mesh.faces)
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t a = id[f[k]], b = id[f[(k + 1) % 3]];
+      if (a == b) continue;
+      ++edges[(static_cast<uint64_t>(std::min(a, b)) << 32) | std::max(a, b)];
+    }
+  for (const auto& [e, count] : edges)
+    if (count < 2) return false;
+  return !edges.empty();
+}
+
 // A point far from the data whose side (inside / outside) the winding number tells.
 struct FarProbe {
   Vector3d p;
@@ -1149,11 +1178,16 @@ absl::StatusOr<RbfImplicit> RbfImplicit::FitOnce(const mesh::TriangleMesh& mesh,
     //     a margin of zero) there, a constraint of the right sign is added and the coarse
     //     level refitted (a few rounds, only where needed: fits that are already right
     //     stay bit-identical).
-    if (options.pu_far_probes > 0) {
+    if (options.pu_far_probes > 0 && IsClosed(mesh)) {
       const std::vector<FarProbe> probes =
           FarFieldProbes(centres, options.pu_far_probes, options.pu_far_distance);
       std::vector<char> constrained(probes.size(), 0);
-      for (int round = 0; round < 4; ++round) {
+      // The unchecked fit, kept in case the check does not converge.
+      const LocalFit plain_fit = impl->coarse;
+      const std::vector<double> plain_x = impl->cx, plain_y = impl->cy, plain_z = impl->cz,
+                                plain_d = impl->d;
+      bool converged = false;
+      for (int round = 0; round <= 4; ++round) {
         std::vector<double> f0(probes.size());
         ParallelFor(probes.size(), threads, 64, [&](size_t begin, size_t end) {
           for (size_t i = begin; i < end; ++i) f0[i] = impl->EvalFit(impl->coarse, probes[i].p, nullptr);
@@ -1166,7 +1200,11 @@ absl::StatusOr<RbfImplicit> RbfImplicit::FitOnce(const mesh::TriangleMesh& mesh,
           coarse_all.push_back({probes[i].p, options.pu_far_value * want, lambda_s});
           ++added;
         }
-        if (added == 0) break;
+        if (added == 0) {
+          converged = true;
+          break;
+        }
+        if (round == 4) break;
         impl->cx.clear();
         impl->cy.clear();
         impl->cz.clear();
@@ -1177,6 +1215,19 @@ absl::StatusOr<RbfImplicit> RbfImplicit::FitOnce(const mesh::TriangleMesh& mesh,
             !s.ok())
           return s;
         st.far_constraints += added;
+      }
+      // A far field that a few constraints cannot make consistent with the winding number
+      // (seen on open meshes, whose field leaks through the holes, and on meshes with
+      // inconsistent orientation) is left as it was: there the added constraints only
+      // fought the surface constraints and moved the zero level farther off.
+      if (!converged) {
+        impl->coarse = plain_fit;
+        impl->cx = plain_x;
+        impl->cy = plain_y;
+        impl->cz = plain_z;
+        impl->d = plain_d;
+        coarse_all = coarse_cons;
+        st.far_constraints = 0;
       }
     }
     st.coarse_constraints = coarse_all.size();

@@ -24,7 +24,17 @@
 //  - kPartitionOfUnity: scales to millions of constraints (after Ohtake et al. 2003,
 //    multi-level partition of unity implicits). (1) The dense fit above on a
 //    voxel-decimated subset of pu_coarse_vertices vertices gives f0 everywhere (interior
-//    and far field). (2) Residual levels, coarse to fine, on voxel-decimated vertex subsets
+//    and far field). (1b) On a closed mesh (every edge in two or more faces; the winding
+//    number tells no side for an open one) f0's sign away from the data is checked: on a
+//    pu_far_probes^3 lattice over the frame box [-1.2, 1.2]^3, the probes at least
+//    pu_far_distance from every vertex take their side from the winding number of the
+//    oriented vertices (those between 0.2 and 0.8 are skipped); where f0 has the wrong
+//    sign or is within pu_far_margin of zero, a constraint of +-pu_far_value is added there
+//    and the coarse level refitted (at most 4 rounds; a fit that passes is kept as it was,
+//    and so is one the rounds do not settle). Without it the degree-one polynomial could
+//    rise through zero towards the frame box (zero-level sheets 64 % and 35 % of the
+//    diagonal off man and turbine). (2) Residual levels, coarse to fine, on voxel-decimated
+//    vertex subsets
 //    growing by at most pu_level_ratio per level, the last one all vertices (so one level
 //    up to 8x pu_coarse_vertices vertices, three for 104k): each level fits the residual
 //    h - f of everything below it. A level is an octree over the frame split until no cell

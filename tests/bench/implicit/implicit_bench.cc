@@ -17,7 +17,11 @@
 // mesh -> zero set mean / p95 / max over all mesh vertices, the symmetric Hausdorff
 // distance (the larger maximum; vertex-sampled, so from below), the partition of unity's
 // residual levels and its largest block. Partition-of-unity knobs for experiments:
-// --coarse N, --overlap X, --min-points N, --max-points N, --level-ratio X.
+// --coarse N, --overlap X, --min-points N, --max-points N, --level-ratio X; the coarse
+// level's far-field sign check: --far-probes N (0 = off), --far-distance X, --far-margin X,
+// --far-value X (the last column counts the constraints it added). --report-far PCT
+// prints (to stderr) every 7th zero-set vertex farther than PCT % of the diagonal, in
+// frame coordinates.
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -147,7 +151,7 @@ int main(int argc, char** argv) {
   std::printf("mesh\tvertices\tsolver\tconstraints\tblocks\tfit_wall_s\tfit_cpu_s\tmax|f|\trms|f|\t"
               "sign_ok\tzero_set_mean%%\tzero_set_p95%%\tzero_set_max%%\teval_pts_per_s\t"
               "zero_set_all_max%%\tmesh_to_zs_mean%%\tmesh_to_zs_p95%%\tmesh_to_zs_max%%\t"
-              "hausdorff%%\tlevels\tmax_block\n");
+              "hausdorff%%\tlevels\tmax_block\tfar_constraints\n");
   for (const std::string& name : meshes) {
     std::string path = name;
     if (name.find('/') == std::string::npos)
@@ -248,13 +252,13 @@ int main(int argc, char** argv) {
       fit->Evaluate(pts, &f, &gr);
       const double eval = Now() - t0;
       std::printf("%s\t%zu\t%s\t%zu\t%zu\t%.2f\t%.2f\t%.4f\t%.4f\t%d/%zu\t%.3f\t%.3f\t%.3f\t%.0f"
-                  "\t%.3f\t%.3f\t%.3f\t%.3f\t%.3f\t%zu\t%zu\n",
+                  "\t%.3f\t%.3f\t%.3f\t%.3f\t%.3f\t%zu\t%zu\t%zu\n",
                   name.c_str(), m.vertices.size(), RbfSolverName(st.solver), st.constraints,
                   st.blocks, st.fit_seconds, st.fit_cpu_seconds, st.max_abs_surface_value,
                   st.rms_surface_value, ok, probes.size(), mean, Percentile(dist, 0.95),
                   Percentile(dist, 1.0), pts.size() / eval, zs_all_max, mesh_zs_mean,
                   mesh_zs_p95, mesh_zs_max, std::max(zs_all_max, mesh_zs_max), st.levels,
-                  st.max_block_size);
+                  st.max_block_size, st.far_constraints);
       std::fflush(stdout);
       if (!png_dir.empty()) {
         for (int axis = 0; axis < 3; ++axis) {
