@@ -26,6 +26,7 @@
 #include "common/base/huge_pages.h"
 #include "common/implicit/cholesky_avx2.h"
 #include "common/implicit/parallel.h"
+#include "common/mesh/topology.h"
 
 namespace lightbone::implicit {
 
@@ -748,29 +749,8 @@ absl::Status PrepareCentres(const mesh::TriangleMesh& mesh, const RbfOptions& o,
 // as joined) is shared by at least two faces: a closed surface, whose winding number is 0
 // or 1 away from it.
 bool IsClosed(const mesh::TriangleMesh& mesh) {
-  std::unordered_map<uint64_t, uint32_t> id_of;
-  std::vector<uint32_t> id(mesh.vertices.size());
-  for (size_t i = 0; i < mesh.vertices.size(); ++i) {
-    uint64_t h = 1469598103934665603ull;
-    for (float x : mesh.vertices[i]) {
-      uint32_t bits;
-      const float y = x == 0.0f ? 0.0f : x;
-      std::memcpy(&bits, &y, 4);
-      h = (h ^ bits) * 1099511628211ull;
-    }
-    id[i] = id_of.emplace(h, static_cast<uint32_t>(id_of.size())).first->second;
-  }
-  std::unordered_map<uint64_t, int> edges;
-  edges.reserve(3 * mesh.faces.size());
-  for (const auto& f : mesh.faces)
-    for (int k = 0; k < 3; ++k) {
-      const uint32_t a = id[f[k]], b = id[f[(k + 1) % 3]];
-      if (a == b) continue;
-      ++edges[(static_cast<uint64_t>(std::min(a, b)) << 32) | std::max(a, b)];
-    }
-  for (const auto& [e, count] : edges)
-    if (count < 2) return false;
-  return !edges.empty();
+  const mesh::SurfaceTopology t = mesh::ComputeSurfaceTopology(mesh, mesh::VertexIdentity::kPosition);
+  return t.faces > 0 && t.boundary_loops == 0;
 }
 
 // A point far from the data whose side (inside / outside) the winding number tells.
