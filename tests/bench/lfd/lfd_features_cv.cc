@@ -18,7 +18,10 @@
 //         follow-up, seed report): the depth image of each view (nearest surface,
 //         orthographic) is described by its mean and standard deviation of depth over
 //         the silhouette and the Zernike-like magnitudes are not recomputed: the two
-//         moments go into the record's padding.
+//         moments go into the record's padding (depth_views.h);
+//   depthsym the same averaged with the opposite view direction's (a match pairs views up
+//         to sign, so one-sided statistics compare front and back under about half of
+//         the alignments).
 // Candidate features are quantized on their own 99th percentile over the catalogue
 // (unsupervised) and written into the 3 padding bytes of each 48-byte record (or
 // replace the Zernike bytes, for ART), so the joint 6,000-alignment match of
@@ -53,6 +56,7 @@
 #include "common/lfd/match.h"
 #include "common/mesh/mesh_io.h"
 #include "common/render/renderer.h"
+#include "tests/bench/lfd/depth_views.h"
 
 using namespace lightbone;
 
@@ -60,8 +64,10 @@ namespace {
 
 constexpr int kArt = 35;
 constexpr double kPi = 3.14159265358979323846;
-// Per image: ecc, circ, depth mean, depth sd, then kArt ART magnitudes.
-constexpr int kExtra = 4 + kArt;
+// Per image: ecc, circ, depth mean, depth sd, then kArt ART magnitudes, then the
+// antipode-symmetric depth mean and sd (depth_views.h DepthViewStats symmetric).
+constexpr int kSym = 4 + kArt;
+constexpr int kExtra = kSym + 2;
 
 struct Row {
   std::string cls, model;
@@ -146,68 +152,6 @@ void Art(const uint8_t* image, int size, float* out) {
       if (n + m > 0) out[i++] = static_cast<float>(std::abs(f[n][m]) / f00);
 }
 
-// Depth images: nearest surface along each view direction (orthographic, [-1,1]^2 at
-// `size` pixels; depth 0 at the far side of the unit sphere, 1 at the near side).
-// A small z-buffer rasterizer (pixel centers, barycentric interpolation).
-void DepthStats(const mesh::TriangleMesh& m, const std::vector<mesh::Vec3>& dirs, int size,
-                float* mean_out, float* sd_out, int stride) {
-  std::vector<float> z(static_cast<size_t>(size) * size);
-  for (size_t view = 0; view < dirs.size(); ++view) {
-    const mesh::Vec3 d = dirs[view];
-    // Basis: any orthonormal pair (the statistics do not depend on the in-plane angle).
-    mesh::Vec3 a = std::fabs(d[1]) < 0.9f ? mesh::Vec3{0, 1, 0} : mesh::Vec3{0, 0, 1};
-    const float da = a[0] * d[0] + a[1] * d[1] + a[2] * d[2];
-    mesh::Vec3 up = {a[0] - da * d[0], a[1] - da * d[1], a[2] - da * d[2]};
-    const float ul = std::sqrt(up[0] * up[0] + up[1] * up[1] + up[2] * up[2]);
-    for (float& c : up) c /= ul;
-    const mesh::Vec3 right = {up[1] * d[2] - up[2] * d[1], up[2] * d[0] - up[0] * d[2],
-                              up[0] * d[1] - up[1] * d[0]};
-    std::fill(z.begin(), z.end(), -1.f);
-    const size_t nv = m.VertexCount();
-    std::vector<std::array<float, 3>> p(nv);
-    for (size_t i = 0; i < nv; ++i) {
-      const mesh::Vec3& v = m.vertices[i];
-      const float px = v[0] * right[0] + v[1] * right[1] + v[2] * right[2];
-      const float py = v[0] * up[0] + v[1] * up[1] + v[2] * up[2];
-      const float pz = v[0] * d[0] + v[1] * d[1] + v[2] * d[2];
-      p[i] = {(px + 1) * 0.5f * size, (1 - py) * 0.5f * size, (pz + 1) * 0.5f};
-    }
-    for (const auto& f : m.faces) {
-      const auto& A = p[f[0]];
-      const auto& B = p[f[1]];
-      const auto& C = p[f[2]];
-      const float area = (B[0] - A[0]) * (C[1] - A[1]) - (B[1] - A[1]) * (C[0] - A[0]);
-      if (std::fabs(area) < 1e-12f) continue;
-      const int x0 = std::max(0, static_cast<int>(std::floor(std::min({A[0], B[0], C[0]}))));
-      const int x1 = std::min(size - 1, static_cast<int>(std::ceil(std::max({A[0], B[0], C[0]}))));
-      const int y0 = std::max(0, static_cast<int>(std::floor(std::min({A[1], B[1], C[1]}))));
-      const int y1 = std::min(size - 1, static_cast<int>(std::ceil(std::max({A[1], B[1], C[1]}))));
-      for (int y = y0; y <= y1; ++y) {
-        for (int x = x0; x <= x1; ++x) {
-          const float qx = x + 0.5f, qy = y + 0.5f;
-          const float w0 = ((B[0] - qx) * (C[1] - qy) - (B[1] - qy) * (C[0] - qx)) / area;
-          const float w1 = ((C[0] - qx) * (A[1] - qy) - (C[1] - qy) * (A[0] - qx)) / area;
-          const float w2 = 1 - w0 - w1;
-          if (w0 < 0 || w1 < 0 || w2 < 0) continue;
-          const float depth = w0 * A[2] + w1 * B[2] + w2 * C[2];
-          float& cell = z[static_cast<size_t>(y) * size + x];
-          cell = std::max(cell, depth);
-        }
-      }
-    }
-    double s = 0, s2 = 0, c = 0;
-    for (float v : z) {
-      if (v < 0) continue;
-      s += v;
-      s2 += double{v} * v;
-      ++c;
-    }
-    const double mean = c > 0 ? s / c : 0;
-    mean_out[view * stride] = static_cast<float>(mean);
-    sd_out[view * stride] = c > 0 ? static_cast<float>(std::sqrt(std::max(0.0, s2 / c - mean * mean))) : 0.f;
-  }
-}
-
 struct Model {
   lfd::DescriptorBytes record;              // the stored descriptor
   std::vector<float> extra;                 // kImages x kExtra
@@ -289,7 +233,13 @@ int main(int argc, char** argv) {
         Shape2(img, lfd::kImageSize, &e[0], &e[1]);
         Art(img, lfd::kImageSize, e + 4);
       }
-      DepthStats(*norm, dirs, lfd::kImageSize, out.extra.data() + 2, out.extra.data() + 3, kExtra);
+      lfd::bench::DepthStats(*norm, dirs, lfd::kImageSize, out.extra.data() + 2, out.extra.data() + 3, kExtra);
+      auto sym = lfd::bench::DepthViewStats(*m, lfd::ViewFrame::kModel, 0, /*symmetric=*/true);
+      if (!sym.ok()) return;
+      for (int v = 0; v < lfd::kImages; ++v) {
+        out.extra[size_t{kExtra} * v + kSym] = (*sym)[2 * v];
+        out.extra[size_t{kExtra} * v + kSym + 1] = (*sym)[2 * v + 1];
+      }
       ok[i] = 1;
     });
     if (!cache.empty()) {
@@ -438,6 +388,23 @@ int main(int argc, char** argv) {
                              uint8_t* dst = o + size_t{lfd::kImageStride} * im;
                              dst[45] = q8(e[2], scale[2], w);
                              dst[46] = q8(e[3], scale[3], w);
+                           }
+                         }});
+    }
+  }
+  // The antipode-symmetric depth statistics: the same grid as "depth".
+  for (float w : {0.25f, 0.5f, 1.0f}) {
+    for (float zf : {1.0f, 0.5f, 0.33f, 0.25f}) {
+      if (w < 1 && zf < 0.5f) continue;
+      char name[64];
+      std::snprintf(name, sizeof name, "depthsym w%.2g (Z,F x%.2g)", w, zf);
+      configs.push_back({"depthsym", name, [&, w, zf](const Model& md, uint8_t* o) {
+                           scaled_record(md, o, zf, zf);
+                           for (int im = 0; im < lfd::kImages; ++im) {
+                             const float* e = md.extra.data() + size_t{kExtra} * im;
+                             uint8_t* dst = o + size_t{lfd::kImageStride} * im;
+                             dst[45] = q8(e[kSym], scale[kSym], w);
+                             dst[46] = q8(e[kSym + 1], scale[kSym + 1], w);
                            }
                          }});
     }

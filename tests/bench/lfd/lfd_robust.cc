@@ -26,6 +26,14 @@
 // quantized with scales measured on --scale-meshes (default data/cgal/meshes, *.off; the
 // 99th percentile as lightbone-lfd-scales) and printed as "F:name"; tokens joined by '+'
 // combine ("rms1.73+sigma2"); "zonly" / "fonly" keep only the Zernike / Fourier bytes.
+// "depth": the depth mean and sd of each view (depth_views.h; the views of --frame, in
+// the frames RenderModelViews uses) in padding bytes 45, 46, quantized on the 99th
+// percentile over the --scale-meshes' views (never the catalogue's); "zfW": the Zernike
+// and Fourier bytes multiplied by W (rounded), so "depth+zf0.25" is the depth descriptor
+// chosen by lightbone-lfd-features-cv's cross-validation. Variants without other tokens
+// reuse the stored records (no second feature pass). The catalogue's depth statistics
+// are cached in --cache FILE.depth. "depthsym": the same with each view's statistics
+// averaged with those of the opposite direction (DepthViewStats symmetric), its own scales.
 // --query-scale S (< 1): queries drawn S times smaller in the view volume (resolution).
 // --dump DIR: light field 1 of the first 12 queries, clean above perturbed, as PGM.
 // Usage: lightbone-lfd-robust --tsv furniture-dev.tsv --root data/furniture
@@ -37,6 +45,7 @@
 #include <array>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <ctime>
@@ -61,6 +70,7 @@
 #include "common/mesh/mesh_io.h"
 #include "common/mesh/perturb.h"
 #include "common/render/renderer.h"
+#include "tests/bench/lfd/depth_views.h"
 
 using namespace lightbone;
 
@@ -144,6 +154,28 @@ struct FeatureVariant {
   std::vector<float> scales;
   bool ok = true;
   int only = 0;  // diagnostics: 1 = Zernike bytes only, 2 = Fourier bytes only
+  int depth = 0;          // depth mean / sd in padding bytes 45, 46: 1 one-sided, 2 symmetric
+  float zf_weight = 1.f;  // Zernike and Fourier bytes multiplied by this
+  // No feature option other than the default: the stored records serve.
+  bool Plain() const {
+    return only == 0 && options.zernike_rms_radius == 0 && !options.zernike_fill_holes &&
+           options.dilation == 0 && options.contour_sigma == 0;
+  }
+  // The experiment descriptor from a record computed with `options` and the model's depth
+  // statistics (DepthViewStats; unused without depth).
+  lfd::DescriptorBytes Build(const lfd::DescriptorBytes& record,
+                             const std::vector<float>* stats,         // [2]: per kind
+                             const std::vector<float>* depth_scales) const {
+    if (depth) return lfd::bench::WithDepth(record, stats[depth - 1], depth_scales[depth - 1], zf_weight);
+    if (zf_weight == 1.f) return record;
+    lfd::DescriptorBytes out = record;
+    for (int im = 0; im < lfd::kImages; ++im)
+      for (int c = 0; c < lfd::kCoefficients; ++c) {
+        uint8_t& b = out[size_t{lfd::kImageStride} * im + c];
+        b = static_cast<uint8_t>(std::lround(b * zf_weight));
+      }
+    return out;
+  }
 };
 
 FeatureVariant ParseFeatureVariant(const std::string& s) {
@@ -159,6 +191,12 @@ FeatureVariant ParseFeatureVariant(const std::string& s) {
     else if (t.rfind("dilate", 0) == 0) v.options.dilation = std::atoi(t.c_str() + 6);
     else if (t == "zonly") v.only = 1;
     else if (t == "fonly") v.only = 2;
+    else if (t == "depth") v.depth = 1;
+    else if (t == "depthsym") v.depth = 2;
+    else if (t.rfind("zf", 0) == 0 && t.size() > 2) {
+      v.zf_weight = static_cast<float>(std::atof(t.c_str() + 2));
+      v.ok = v.zf_weight > 0 && v.zf_weight <= 1;
+    }
     else v.ok = false;
   }
   return v;
@@ -313,6 +351,21 @@ int main(int argc, char** argv) {
   // Feature variants: scales from the scale meshes, then the catalogue's descriptors.
   const int nf = static_cast<int>(features.size());
   std::vector<std::vector<lfd::DescriptorBytes>> fdesc(nf, std::vector<lfd::DescriptorBytes>(n));
+  bool any_depth = false, any_options = false;
+  std::array<bool, 2> kind_used = {false, false};  // one-sided, symmetric depth
+  for (const FeatureVariant& f : features) {
+    any_depth = any_depth || f.depth;
+    if (f.depth) kind_used[f.depth - 1] = true;
+    any_options = any_options || !f.Plain();
+  }
+  if (any_depth && query_scale != 1.0) {
+    std::fprintf(stderr, "--query-scale is not supported with depth variants\n");
+    return 2;
+  }
+  std::vector<float> depth_scales[2] = {{1.f, 1.f}, {1.f, 1.f}};
+  // Catalogue depth statistics (DepthViewStats) per kind.
+  std::vector<std::vector<float>> dstats[2] = {std::vector<std::vector<float>>(n),
+                                               std::vector<std::vector<float>>(n)};
   if (nf > 0) {
     std::vector<std::string> files;
     {
@@ -329,17 +382,28 @@ int main(int argc, char** argv) {
     std::vector<std::vector<std::vector<float>>> values(
         nf, std::vector<std::vector<float>>(lfd::kCoefficients));
     std::mutex mu;
+    std::vector<float> depth_means[2], depth_sds[2];
     const std::vector<mesh::Vec3> dirs = lfd::AllViewDirections();
     ParallelFor(files.size(), threads, [&](size_t i) {
       auto r = render::ThreadRenderer();
       auto m = mesh::LoadMeshFile(files[i]);
       if (!r.ok() || !m.ok() || !mesh::NormalizeToUnitSphere(&*m).ok()) return;
+      for (int kind = 0; kind < 2; ++kind) {
+        if (!kind_used[kind]) continue;
+        std::vector<float> means, sds;
+        lfd::bench::AppendScaleSamples(*m, &means, &sds, kind == 1);
+        std::lock_guard<std::mutex> lock(mu);
+        depth_means[kind].insert(depth_means[kind].end(), means.begin(), means.end());
+        depth_sds[kind].insert(depth_sds[kind].end(), sds.begin(), sds.end());
+      }
+      if (!any_options) return;
       std::vector<uint8_t> images;
       if (!(*r)->RenderSilhouettes(*m, dirs, lfd::kImageSize, &images).ok()) return;
       const size_t px = size_t{lfd::kImageSize} * lfd::kImageSize;
       std::vector<std::vector<std::vector<float>>> local(
           nf, std::vector<std::vector<float>>(lfd::kCoefficients));
       for (int v = 0; v < nf; ++v) {
+        if (features[v].Plain()) continue;
         for (int k = 0; k < lfd::kImages; ++k) {
           const uint8_t* image = images.data() + px * k;
           cv::Mat dilated;
@@ -360,7 +424,23 @@ int main(int argc, char** argv) {
         for (int c = 0; c < lfd::kCoefficients; ++c)
           values[v][c].insert(values[v][c].end(), local[v][c].begin(), local[v][c].end());
     });
+    for (int kind = 0; kind < 2; ++kind) {
+      if (!kind_used[kind]) continue;
+      for (int k = 0; k < 2; ++k) {
+        std::vector<float>& x = k == 0 ? depth_means[kind] : depth_sds[kind];
+        std::sort(x.begin(), x.end());
+        const float p99 = x.empty() ? 1.f : x[std::min(x.size() - 1, x.size() * 99 / 100)];
+        depth_scales[kind][k] = p99 > 0 ? p99 : 1.f;
+      }
+      std::printf("%s depth scales (99th percentile over %zu views of %s): mean %.4f, sd %.4f\n",
+                  kind ? "symmetric" : "one-sided", depth_means[kind].size(), scale_meshes.c_str(),
+                  depth_scales[kind][0], depth_scales[kind][1]);
+    }
     for (int v = 0; v < nf; ++v) {
+      if (features[v].Plain()) {
+        std::printf("feature variant %s: the stored records and scales\n", features[v].name.c_str());
+        continue;
+      }
       double max_rel = 0;
       for (int c = 0; c < lfd::kCoefficients; ++c) {
         std::vector<float>& x = values[v][c];
@@ -379,14 +459,74 @@ int main(int argc, char** argv) {
                   "difference to the stored scales %.3f\n", features[v].name.c_str(),
                   values[v][0].size(), scale_meshes.c_str(), max_rel);
     }
+    // Catalogue depth statistics, cached beside the descriptors' cache.
+    std::array<bool, 2> depth_cached = {!kind_used[0], !kind_used[1]};
+    std::array<std::string, 2> depth_cache, depth_header;
+    for (int kind = 0; kind < 2; ++kind) {
+      depth_cache[kind] = cache.empty() ? "" : cache + (kind ? ".depthsym" : ".depth");
+      depth_header[kind] = std::string("lightbone-lfd-robust depth cache v1 ") +
+                           (kind ? "symmetric" : "one-sided") + " frame " +
+                           std::to_string(static_cast<int>(options.frame)) + " rows " +
+                           std::to_string(n) + "\n";
+      if (!kind_used[kind] || depth_cache[kind].empty()) continue;
+      std::ifstream c(depth_cache[kind], std::ios::binary);
+      std::string got(depth_header[kind].size(), '\0');
+      if (c) c.read(got.data(), static_cast<std::streamsize>(got.size()));
+      if (c && got == depth_header[kind]) {
+        for (size_t i = 0; i < n && c; ++i) {
+          uint8_t has = 0;
+          c.read(reinterpret_cast<char*>(&has), 1);
+          if (!has) continue;
+          dstats[kind][i].resize(2 * size_t{lfd::kImages});
+          c.read(reinterpret_cast<char*>(dstats[kind][i].data()), dstats[kind][i].size() * sizeof(float));
+        }
+        depth_cached[kind] = static_cast<bool>(c);
+      }
+    }
     ParallelFor(n, threads, [&](size_t i) {
-      auto r = render::ThreadRenderer();
+      if (!ok[i]) return;
+      if (!any_options && depth_cached[0] && depth_cached[1]) return;
       auto m = mesh::LoadMeshFile(root + "/" + rows[i].model);
-      if (!r.ok() || !m.ok()) return;
+      if (!m.ok()) return;
+      for (int kind = 0; kind < 2; ++kind) {
+        if (depth_cached[kind]) continue;
+        auto s = lfd::bench::DepthViewStats(*m, options.frame, 0, kind == 1);
+        if (s.ok()) dstats[kind][i] = std::move(*s);
+      }
+      if (!any_options) return;
+      auto r = render::ThreadRenderer();
+      if (!r.ok()) return;
       auto images = lfd::internal::RenderModelViews(*m, *r, 0, options);
       if (!images.ok()) return;
-      for (int v = 0; v < nf; ++v) fdesc[v][i] = lfd::internal::DescribeViews(*images, features[v].options);
+      for (int v = 0; v < nf; ++v) {
+        if (!features[v].Plain()) fdesc[v][i] = lfd::internal::DescribeViews(*images, features[v].options);
+      }
     });
+    for (int kind = 0; kind < 2; ++kind) {
+      if (depth_cached[kind] || depth_cache[kind].empty()) continue;
+      std::ofstream c(depth_cache[kind], std::ios::binary);
+      c.write(depth_header[kind].data(), static_cast<std::streamsize>(depth_header[kind].size()));
+      for (size_t i = 0; i < n; ++i) {
+        const uint8_t has = dstats[kind][i].empty() ? 0 : 1;
+        c.write(reinterpret_cast<const char*>(&has), 1);
+        if (has) {
+          c.write(reinterpret_cast<const char*>(dstats[kind][i].data()),
+                  dstats[kind][i].size() * sizeof(float));
+        }
+      }
+    }
+    for (size_t i = 0; i < n; ++i) {
+      const std::vector<float> stats[2] = {dstats[0][i], dstats[1][i]};
+      if (!ok[i] || (kind_used[0] && stats[0].empty()) || (kind_used[1] && stats[1].empty())) {
+        for (int v = 0; v < nf; ++v) fdesc[v][i].clear();
+        continue;
+      }
+      for (int v = 0; v < nf; ++v) {
+        const lfd::DescriptorBytes& record = features[v].Plain() ? desc[i] : fdesc[v][i];
+        if (record.empty()) continue;
+        fdesc[v][i] = features[v].Build(record, stats, depth_scales);
+      }
+    }
   }
 
   // Identical duplicates: same file bytes, or a clean descriptor identical to another's.
@@ -494,7 +634,21 @@ int main(int argc, char** argv) {
       ApplyVariant(v, &images);
       qd.push_back(lfd::internal::DescribeViews(images));
     }
-    for (int v = 0; v < nf; ++v) qd.push_back(lfd::internal::DescribeViews(images0, features[v].options));
+    std::vector<float> qstats[2];
+    for (int kind = 0; kind < 2; ++kind) {
+      if (!kind_used[kind]) continue;
+      auto s = lfd::bench::DepthViewStats(query, options.frame, 0, kind == 1);
+      if (!s.ok()) {
+        ++failed;
+        return;
+      }
+      qstats[kind] = std::move(*s);
+    }
+    for (int v = 0; v < nf; ++v) {
+      qd.push_back(features[v].Build(features[v].Plain() ? qd[0]
+                                                         : lfd::internal::DescribeViews(images0, features[v].options),
+                                     qstats, depth_scales));
+    }
     for (size_t b = 0; b < n; ++b) {
       if (!ok[b]) continue;
       for (int c = 0; c < fcol0; ++c) {
