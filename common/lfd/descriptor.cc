@@ -130,18 +130,7 @@ absl::StatusOr<mesh::TriangleMesh> NormalizedForViews(const mesh::TriangleMesh& 
   return normalized;
 }
 
-namespace {
-
-absl::Status CheckOrientation(int orientation) {
-  if (orientation < 0 || orientation >= kMaxQueryOrientations) {
-    return absl::InvalidArgumentError(absl::StrCat("query orientation ", orientation,
-                                                   " outside [0, ", kMaxQueryOrientations, ")"));
-  }
-  return absl::OkStatus();
-}
-
-// The view directions of light fields [first, last) turned by QueryOrientation(orientation).
-std::vector<mesh::Vec3> Directions(int orientation, int first, int last) {
+std::vector<mesh::Vec3> ViewDirections(int orientation, int first, int last) {
   const std::vector<mesh::Vec3> all = AllViewDirections();
   std::vector<mesh::Vec3> dirs(all.begin() + first * kViews, all.begin() + last * kViews);
   if (orientation > 0) {
@@ -153,6 +142,17 @@ std::vector<mesh::Vec3> Directions(int orientation, int first, int last) {
   }
   return dirs;
 }
+
+namespace {
+
+absl::Status CheckOrientation(int orientation) {
+  if (orientation < 0 || orientation >= kMaxQueryOrientations) {
+    return absl::InvalidArgumentError(absl::StrCat("query orientation ", orientation,
+                                                   " outside [0, ", kMaxQueryOrientations, ")"));
+  }
+  return absl::OkStatus();
+}
+
 
 // Scales a normalized mesh about the origin by `s` (study option; 1 leaves it as is).
 void Rescale(double s, mesh::TriangleMesh* m) {
@@ -195,7 +195,7 @@ absl::StatusOr<std::vector<uint8_t>> RenderViews(const mesh::TriangleMesh& norma
   if (!valid.ok()) return valid;
   std::vector<uint8_t> images;
   absl::Status rendered =
-      Render(normalized, Directions(orientation, 0, kLightFields), renderer, options, &images);
+      Render(normalized, ViewDirections(orientation, 0, kLightFields), renderer, options, &images);
   if (!rendered.ok()) return rendered;
   return images;
 }
@@ -219,12 +219,12 @@ absl::StatusOr<std::vector<uint8_t>> RenderModelViews(const mesh::TriangleMesh& 
   Rescale(options.view_scale, &*principal);
   std::vector<uint8_t> images;
   absl::Status rendered =
-      Render(*principal, Directions(orientation, 0, 1), renderer, options, &images);
+      Render(*principal, ViewDirections(orientation, 0, 1), renderer, options, &images);
   if (!rendered.ok()) return rendered;
   auto own = NormalizedForViews(mesh, ViewFrame::kModel);
   if (!own.ok()) return own.status();
   Rescale(options.view_scale, &*own);
-  rendered = Render(*own, Directions(orientation, 1, kLightFields), renderer, options, &images);
+  rendered = Render(*own, ViewDirections(orientation, 1, kLightFields), renderer, options, &images);
   if (!rendered.ok()) return rendered;
   return images;
 }

@@ -103,6 +103,9 @@ absl::StatusOr<std::vector<uint8_t>> RenderModelViews(const mesh::TriangleMesh& 
 // than the default are for studies only (features.h).
 DescriptorBytes DescribeViews(const std::vector<uint8_t>& images,
                               const FeatureOptions& features = {});
+// The view directions of light fields [first, last) of AllViewDirections(), turned by
+// QueryOrientation(orientation) (orientation 0: as stored).
+std::vector<mesh::Vec3> ViewDirections(int orientation, int first, int last);
 }  // namespace internal
 
 // Parses "raster" / "osmesa" (flag values); InvalidArgument otherwise.

@@ -13,6 +13,8 @@
 
 namespace lightbone::lfd::bench {
 
+using internal::ViewDirections;
+
 void DepthStats(const mesh::TriangleMesh& m, const std::vector<mesh::Vec3>& dirs, int size,
                 float* mean_out, float* sd_out, int stride) {
   std::vector<float> z(static_cast<size_t>(size) * size);
@@ -75,20 +77,6 @@ void DepthStats(const mesh::TriangleMesh& m, const std::vector<mesh::Vec3>& dirs
 
 namespace {
 
-// The view directions of light fields [first, last) turned by QueryOrientation(orientation),
-// as descriptor.cc renders them.
-std::vector<mesh::Vec3> Directions(int orientation, int first, int last) {
-  const std::vector<mesh::Vec3> all = AllViewDirections();
-  std::vector<mesh::Vec3> dirs(all.begin() + first * kViews, all.begin() + last * kViews);
-  if (orientation > 0) {
-    const std::array<float, 9> q = QueryOrientation(orientation);
-    for (mesh::Vec3& d : dirs) {
-      const mesh::Vec3 v = d;
-      for (int i = 0; i < 3; ++i) d[i] = q[3 * i] * v[0] + q[3 * i + 1] * v[1] + q[3 * i + 2] * v[2];
-    }
-  }
-  return dirs;
-}
 
 // DepthStats of `dirs`, or (symmetric) the averages of those of dirs and -dirs, into
 // out[2 v], out[2 v + 1].
@@ -114,15 +102,15 @@ absl::StatusOr<std::vector<float>> DepthViewStats(const mesh::TriangleMesh& mesh
   if (frame != ViewFrame::kPrincipalFirst) {
     auto normalized = internal::NormalizedForViews(mesh, frame);
     if (!normalized.ok()) return normalized.status();
-    Stats(*normalized, Directions(orientation, 0, kLightFields), symmetric, out.data());
+    Stats(*normalized, ViewDirections(orientation, 0, kLightFields), symmetric, out.data());
     return out;
   }
   auto principal = internal::NormalizedForViews(mesh, ViewFrame::kPrincipalAxes);
   if (!principal.ok()) return principal.status();
-  Stats(*principal, Directions(orientation, 0, 1), symmetric, out.data());
+  Stats(*principal, ViewDirections(orientation, 0, 1), symmetric, out.data());
   auto own = internal::NormalizedForViews(mesh, ViewFrame::kModel);
   if (!own.ok()) return own.status();
-  Stats(*own, Directions(orientation, 1, kLightFields), symmetric, out.data() + 2 * kViews);
+  Stats(*own, ViewDirections(orientation, 1, kLightFields), symmetric, out.data() + 2 * kViews);
   return out;
 }
 

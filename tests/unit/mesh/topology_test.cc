@@ -119,12 +119,15 @@ TEST(SurfaceTopology, TwoSolidsTouchingAtOneVertex) {
   uint32_t far = 0;
   float best = -1;
   for (uint32_t v = 0; v < m.vertices.size(); ++v) {
-    const float dx = m.vertices[v][0] - a[0], dy = m.vertices[v][1] - a[1], dz = m.vertices[v][2] - a[2];
-    if (dx * dx + dy * dy + dz * dz > best) best = dx * dx + dy * dy + dz * dz, far = v;
+    const float dx = m.vertices[v][0] - a[0], dy = m.vertices[v][1] - a[1];
+    const float dz = m.vertices[v][2] - a[2], d2 = dx * dx + dy * dy + dz * dz;
+    if (d2 > best) best = d2, far = v;
   }
-  const Vec3 shift{a[0] - m.vertices[far][0], a[1] - m.vertices[far][1], a[2] - m.vertices[far][2]};
+  const Vec3& b = m.vertices[far];
+  const Vec3 shift{a[0] - b[0], a[1] - b[1], a[2] - b[2]};
   const uint32_t base = static_cast<uint32_t>(two.vertices.size());
-  for (const Vec3& p : m.vertices) two.vertices.push_back({p[0] + shift[0], p[1] + shift[1], p[2] + shift[2]});
+  for (const Vec3& p : m.vertices)
+    two.vertices.push_back({p[0] + shift[0], p[1] + shift[1], p[2] + shift[2]});
   two.vertices[base + far] = a;  // exactly, whatever the rounding of the shift
   for (const Face& f : m.faces) two.faces.push_back({f[0] + base, f[1] + base, f[2] + base});
   const SurfaceTopology t = ComputeSurfaceTopology(two, VertexIdentity::kPosition);

@@ -345,6 +345,36 @@ TEST(DcgTest, QualityOnOpenMeshesIsTheBruteForceWindingNumbers) {
   }
 }
 
+// `m` with `count` random faces (from `seed`) deleted: no two deleted faces share a
+// vertex, or, when corners_may_touch, no two share an edge (they may share a corner).
+mesh::TriangleMesh CutHoles(const mesh::TriangleMesh& m, int count, uint64_t seed,
+                            bool corners_may_touch) {
+  std::vector<char> drop(m.faces.size(), 0), touched(m.vertices.size(), 0);
+  std::set<std::pair<uint32_t, uint32_t>> cut;
+  auto key = [](uint32_t a, uint32_t b) { return std::make_pair(std::min(a, b), std::max(a, b)); };
+  std::mt19937_64 rng(seed);
+  for (int deleted = 0, tries = 0; deleted < count && tries < 1'000'000; ++tries) {
+    const size_t f = rng() % m.faces.size();
+    const mesh::Face& t = m.faces[f];
+    const bool blocked =
+        corners_may_touch ? drop[f] || cut.count(key(t[0], t[1])) || cut.count(key(t[1], t[2])) ||
+                                cut.count(key(t[2], t[0]))
+                          : touched[t[0]] || touched[t[1]] || touched[t[2]];
+    if (blocked) continue;
+    for (int k = 0; k < 3; ++k) {
+      touched[t[k]] = 1;
+      cut.insert(key(t[k], t[(k + 1) % 3]));
+    }
+    drop[f] = 1;
+    ++deleted;
+  }
+  mesh::TriangleMesh holes;
+  holes.vertices = m.vertices;
+  for (size_t f = 0; f < m.faces.size(); ++f)
+    if (!drop[f]) holes.faces.push_back(m.faces[f]);
+  return holes;
+}
+
 TEST(DcgTest, ManyHolesKeepTheShapeAndItsGenus) {
   // eight.off Loop-subdivided twice with 1,200 random faces deleted, no two sharing a
   // vertex: 1,200 triangular boundary loops, each a disc the poles are tested against
@@ -352,19 +382,7 @@ TEST(DcgTest, ManyHolesKeepTheShapeAndItsGenus) {
   // (by winding number) with its two genus cycles.
   mesh::TriangleMesh m = Load("eight.off");
   for (int k = 0; k < 2; ++k) m = meshopt::bench::LoopSubdivide(m);
-  std::vector<char> drop(m.faces.size(), 0), touched(m.vertices.size(), 0);
-  std::mt19937_64 rng(4);
-  for (int deleted = 0, tries = 0; deleted < 1200 && tries < 1'000'000; ++tries) {
-    const mesh::Face& f = m.faces[rng() % m.faces.size()];
-    if (touched[f[0]] || touched[f[1]] || touched[f[2]]) continue;
-    touched[f[0]] = touched[f[1]] = touched[f[2]] = 1;
-    drop[&f - m.faces.data()] = 1;
-    ++deleted;
-  }
-  mesh::TriangleMesh holes;
-  holes.vertices = m.vertices;
-  for (size_t f = 0; f < m.faces.size(); ++f)
-    if (!drop[f]) holes.faces.push_back(m.faces[f]);
+  const mesh::TriangleMesh holes = CutHoles(m, 1200, 4, /*corners_may_touch=*/false);
   DcgStats stats;
   absl::StatusOr<Skeleton> s = ExtractDcgSkeleton(holes, {}, {}, &stats);
   ASSERT_TRUE(s.ok()) << s.status();
@@ -384,25 +402,7 @@ TEST(DcgTest, HolesTouchingAtCornersKeepTheGenusCycles) {
   // the eight's 2 (counting each pinched vertex once made it hundreds).
   mesh::TriangleMesh m = Load("eight.off");
   for (int k = 0; k < 2; ++k) m = meshopt::bench::LoopSubdivide(m);
-  std::vector<char> drop(m.faces.size(), 0);
-  std::set<std::pair<uint32_t, uint32_t>> cut;
-  auto key = [](uint32_t a, uint32_t b) { return std::make_pair(std::min(a, b), std::max(a, b)); };
-  std::mt19937_64 rng(5);
-  for (int deleted = 0, tries = 0; deleted < 1200 && tries < 1'000'000; ++tries) {
-    const size_t f = rng() % m.faces.size();
-    const mesh::Face& t = m.faces[f];
-    if (drop[f] || cut.count(key(t[0], t[1])) || cut.count(key(t[1], t[2])) ||
-        cut.count(key(t[2], t[0]))) {
-      continue;
-    }
-    for (int k = 0; k < 3; ++k) cut.insert(key(t[k], t[(k + 1) % 3]));
-    drop[f] = 1;
-    ++deleted;
-  }
-  mesh::TriangleMesh holes;
-  holes.vertices = m.vertices;
-  for (size_t f = 0; f < m.faces.size(); ++f)
-    if (!drop[f]) holes.faces.push_back(m.faces[f]);
+  const mesh::TriangleMesh holes = CutHoles(m, 1200, 5, /*corners_may_touch=*/true);
   ASSERT_GT(mesh::ComputeSurfaceTopology(holes).pinched_vertices, 100);
   DcgStats stats;
   absl::StatusOr<Skeleton> s = ExtractDcgSkeleton(holes, {}, {}, &stats);
