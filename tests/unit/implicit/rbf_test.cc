@@ -10,6 +10,7 @@
 #include "common/mesh/mesh_io.h"
 #include "gtest/gtest.h"
 #include "tests/unit/implicit/geometry_util.h"
+#include "tests/util/cgal_mesh.h"
 #include "tests/util/test_data.h"
 
 namespace lightbone::implicit {
@@ -21,9 +22,7 @@ using testing_util::V;
 using testing_util::WindingNumber;
 
 mesh::TriangleMesh Load(const std::string& name) {
-  auto m = mesh::LoadMeshFile(lightbone::testing::CgalMesh(name));
-  EXPECT_TRUE(m.ok()) << m.status() << " " << lightbone::testing::MissingDataHint(lightbone::testing::CgalMesh(name));
-  return m.ok() ? *m : mesh::TriangleMesh{};
+  return lightbone::testing::LoadCgalMesh(name);
 }
 
 // Random points of the mesh's bounding box at least `min_dist` (world) from the surface,

@@ -18,20 +18,14 @@
 #include "common/lfd/query_orientations.h"
 #include "common/mesh/mesh_io.h"
 #include "gtest/gtest.h"
+#include "tests/util/cgal_mesh.h"
 #include "tests/util/test_data.h"
 
 namespace lightbone::lfd {
 namespace {
 
 mesh::TriangleMesh Load(const std::string& name) {
-  const std::string path = testing::CgalMesh(name);
-  if (!testing::Exists(path)) {
-    ADD_FAILURE() << testing::MissingDataHint(path);
-    return {};
-  }
-  auto m = mesh::LoadMeshFile(path);
-  EXPECT_TRUE(m.ok()) << m.status();
-  return m.ok() ? *m : mesh::TriangleMesh{};
+  return lightbone::testing::LoadCgalMesh(name);
 }
 
 render::Renderer* R() {

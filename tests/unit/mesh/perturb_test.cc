@@ -9,6 +9,7 @@
 #include "common/mesh/mesh.h"
 #include "common/mesh/mesh_io.h"
 #include "gtest/gtest.h"
+#include "tests/util/cgal_mesh.h"
 #include "tests/util/test_data.h"
 
 namespace lightbone::mesh {
@@ -25,11 +26,7 @@ const std::vector<std::string>& TestMeshes() {
 }
 
 TriangleMesh Load(const std::string& name) {
-  const std::string path = CgalMesh(name);
-  EXPECT_TRUE(Exists(path)) << MissingDataHint(path);
-  auto mesh = LoadMeshFile(path);
-  EXPECT_TRUE(mesh.ok()) << path << ": " << mesh.status();
-  return mesh.ok() ? *std::move(mesh) : TriangleMesh{};
+  return lightbone::testing::LoadCgalMesh(name);
 }
 
 double Distance(const Vec3& a, const Vec3& b) {

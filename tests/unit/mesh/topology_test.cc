@@ -12,20 +12,14 @@
 
 #include "common/mesh/mesh_io.h"
 #include "gtest/gtest.h"
+#include "tests/util/cgal_mesh.h"
 #include "tests/util/test_data.h"
 
 namespace lightbone::mesh {
 namespace {
 
 TriangleMesh Load(const std::string& name) {
-  const std::string path = testing::CgalMesh(name);
-  if (!testing::Exists(path)) {
-    ADD_FAILURE() << testing::MissingDataHint(path);
-    return {};
-  }
-  auto m = LoadMeshFile(path);
-  EXPECT_TRUE(m.ok()) << m.status();
-  return m.ok() ? *m : TriangleMesh{};
+  return lightbone::testing::LoadCgalMesh(name);
 }
 
 TEST(SurfaceTopology, ClosedCgalMeshes) {

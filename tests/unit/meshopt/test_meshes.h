@@ -6,15 +6,13 @@
 
 #include "common/mesh/mesh_io.h"
 #include "gtest/gtest.h"
+#include "tests/util/cgal_mesh.h"
 #include "tests/util/test_data.h"
 
 namespace lightbone::meshopt {
 
 inline mesh::TriangleMesh Load(const std::string& name) {
-  const std::string path = testing::CgalMesh(name);
-  auto m = mesh::LoadMeshFile(path);
-  EXPECT_TRUE(m.ok()) << testing::MissingDataHint(path) << ": " << m.status();
-  return m.ok() ? *m : mesh::TriangleMesh{};
+  return lightbone::testing::LoadCgalMesh(name);
 }
 
 }  // namespace lightbone::meshopt

@@ -18,6 +18,7 @@
 #include "common/skeleton/dcg_internal.h"
 #include "common/skeleton/mesh_query.h"
 #include "gtest/gtest.h"
+#include "tests/util/cgal_mesh.h"
 #include "tests/util/test_data.h"
 
 namespace lightbone::skeleton::dcg_internal {
@@ -27,10 +28,7 @@ using Eigen::Vector3d;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 mesh::TriangleMesh Load(const std::string& name) {
-  const std::string path = testing::CgalMesh(name);
-  absl::StatusOr<mesh::TriangleMesh> m = mesh::LoadMeshFile(path);
-  EXPECT_TRUE(m.ok()) << testing::MissingDataHint(path) << ": " << m.status();
-  return m.ok() ? *m : mesh::TriangleMesh();
+  return lightbone::testing::LoadCgalMesh(name);
 }
 
 struct Soup {

@@ -19,16 +19,14 @@
 #include "common/skeleton/quality.h"
 #include "tests/bench/meshopt/subdivide.h"
 #include "gtest/gtest.h"
+#include "tests/util/cgal_mesh.h"
 #include "tests/util/test_data.h"
 
 namespace lightbone::skeleton {
 namespace {
 
 mesh::TriangleMesh Load(const std::string& name) {
-  const std::string path = testing::CgalMesh(name);
-  absl::StatusOr<mesh::TriangleMesh> m = mesh::LoadMeshFile(path);
-  EXPECT_TRUE(m.ok()) << testing::MissingDataHint(path) << ": " << m.status();
-  return m.ok() ? *m : mesh::TriangleMesh();
+  return lightbone::testing::LoadCgalMesh(name);
 }
 
 // Only the inside fraction and the topology are asserted here: few Appendix B samples.

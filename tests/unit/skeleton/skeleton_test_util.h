@@ -11,16 +11,13 @@
 #include "common/mesh/mesh.h"
 #include "common/mesh/mesh_io.h"
 #include "gtest/gtest.h"
+#include "tests/util/cgal_mesh.h"
 #include "tests/util/test_data.h"
 
 namespace lightbone::skeleton::testing {
 
 inline mesh::TriangleMesh LoadCgal(const std::string& name) {
-  const std::string path = lightbone::testing::CgalMesh(name);
-  EXPECT_TRUE(lightbone::testing::Exists(path)) << lightbone::testing::MissingDataHint(path);
-  auto m = mesh::LoadMeshFile(path);
-  EXPECT_TRUE(m.ok()) << m.status();
-  return m.ok() ? *m : mesh::TriangleMesh{};
+  return lightbone::testing::LoadCgalMesh(name);
 }
 
 // A closed cylinder of radius r along z from -h/2 to h/2 with flat caps (centre vertices),

@@ -10,16 +10,14 @@
 #include "common/mesh/mesh_io.h"
 #include "common/mesh/perturb.h"
 #include "gtest/gtest.h"
+#include "tests/util/cgal_mesh.h"
 #include "tests/util/test_data.h"
 
 namespace lightbone::meshopt {
 namespace {
 
 mesh::TriangleMesh Load(const std::string& name) {
-  const std::string path = testing::CgalMesh(name);
-  absl::StatusOr<mesh::TriangleMesh> m = mesh::LoadMeshFile(path);
-  EXPECT_TRUE(m.ok()) << testing::MissingDataHint(path);
-  return m.ok() ? *m : mesh::TriangleMesh();
+  return lightbone::testing::LoadCgalMesh(name);
 }
 
 // A strip of 2 x n vertices (columns 0..n-1), triangulated; both vertices of a column

@@ -10,16 +10,14 @@
 #include "common/mesh/mesh_io.h"
 #include "gtest/gtest.h"
 #include "tests/unit/surface_features/shapes.h"
+#include "tests/util/cgal_mesh.h"
 #include "tests/util/test_data.h"
 
 namespace lightbone::meshopt {
 namespace {
 
 mesh::TriangleMesh Load(const std::string& name) {
-  const std::string path = testing::CgalMesh(name);
-  absl::StatusOr<mesh::TriangleMesh> m = mesh::LoadMeshFile(path);
-  EXPECT_TRUE(m.ok()) << testing::MissingDataHint(path);
-  return m.ok() ? *m : mesh::TriangleMesh();
+  return lightbone::testing::LoadCgalMesh(name);
 }
 
 TEST(SilhouetteTest, ClosedMeshSilhouettesAreClosedCurves) {
