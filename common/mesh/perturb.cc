@@ -2,16 +2,27 @@
 #include "common/mesh/perturb.h"
 
 #include <algorithm>
+#include <array>
+#include <cstring>
 #include <cmath>
 #include <numeric>
 #include <random>
 #include <utility>
 #include <vector>
 
+#include "absl/container/flat_hash_map.h"
 #include "absl/strings/str_cat.h"
 
 namespace lightbone::mesh {
 namespace {
+
+// A position's bits, so that -0 and +0 (and distinct NaN payloads, which Validate has
+// refused anyway) are told apart exactly as the file stored them.
+std::array<uint32_t, 3> BitsOf(const Vec3& p) {
+  std::array<uint32_t, 3> bits;
+  for (int k = 0; k < 3; ++k) std::memcpy(&bits[k], &p[k], sizeof(float));
+  return bits;
+}
 
 // Uniform numbers from mt19937_64's fixed output sequence, mapped by our own code.
 class Random {
@@ -127,8 +138,20 @@ absl::StatusOr<TriangleMesh> JitterVertices(const TriangleMesh& mesh, uint64_t s
     a[k] = options.amplitude * (options.per_axis_extent ? double(b.max[k]) - b.min[k] : diagonal);
   }
   TriangleMesh out = mesh;
+  // The offsets are drawn in vertex order, one triple per distinct position (at its first
+  // vertex), so a mesh without coincident vertices gets the same offsets either way.
+  absl::flat_hash_map<std::array<uint32_t, 3>, Vec3> moved;
   for (Vec3& p : out.vertices) {
+    const Vec3 original = p;
+    if (options.move_coincident_together) {
+      auto it = moved.find(BitsOf(original));
+      if (it != moved.end()) {
+        p = it->second;
+        continue;
+      }
+    }
     for (int k = 0; k < 3; ++k) p[k] = static_cast<float>(p[k] + random.Signed() * a[k]);
+    if (options.move_coincident_together) moved.emplace(BitsOf(original), p);
   }
   return out;
 }

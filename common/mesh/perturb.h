@@ -48,9 +48,18 @@ struct SimilarityOptions {
 // diagonal (so every coordinate moves by at most amplitude * diagonal); with
 // `per_axis_extent` the box's extent along that coordinate's axis (gentler on flat and
 // thin models, which stay flat).
+//
+// A vertex is a point of the surface, not an entry of the file: files (and the loader,
+// which keeps corners apart where their normals or texture coordinates differ) often hold
+// several vertices at one position, one per face or per smoothing group. With
+// `move_coincident_together` (the default) vertices at bitwise the same position get the
+// same offset, so the surface stays connected where it was; otherwise each vertex moves
+// on its own and such seams tear open (a model stored as one quad per 4 vertices becomes
+// a cloud of loose quads).
 struct NoiseOptions {
   float amplitude = 0.03f;
   bool per_axis_extent = false;
+  bool move_coincident_together = true;
 };
 
 // Paper: 20% of the polygons chosen at random are deleted.
@@ -75,7 +84,8 @@ absl::StatusOr<TriangleMesh> RandomSimilarity(const TriangleMesh& mesh, uint64_t
                                               const SimilarityOptions& options = {},
                                               SimilarityParams* drawn = nullptr);
 
-// Moves every vertex by independent uniform offsets per coordinate. Faces unchanged.
+// Moves every vertex (every distinct position, see NoiseOptions) by independent uniform
+// offsets per coordinate. Faces unchanged.
 absl::StatusOr<TriangleMesh> JitterVertices(const TriangleMesh& mesh, uint64_t seed,
                                             const NoiseOptions& options = {});
 

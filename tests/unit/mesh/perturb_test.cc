@@ -1,5 +1,6 @@
 #include "common/mesh/perturb.h"
 
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <set>
@@ -8,6 +9,7 @@
 
 #include "common/mesh/mesh.h"
 #include "common/mesh/mesh_io.h"
+#include "common/mesh/topology.h"
 #include "gtest/gtest.h"
 #include "tests/util/cgal_mesh.h"
 #include "tests/util/test_data.h"
@@ -209,6 +211,52 @@ TEST(PerturbTest, JitterIsBoundedAndNotTrivial) {
   auto same = JitterVertices(pig, 1, none);
   ASSERT_TRUE(same.ok());
   EXPECT_TRUE(Same(*same, pig));
+}
+
+// A catalogue model stored with its own vertices per face (office_box.obj: 584 "v" lines
+// for 586 faces, so the loader keeps a copy of each corner per face): the jitter moves
+// the copies of a corner together and the surface stays connected where it was, while
+// moving each copy on its own tears every seam open.
+TEST(PerturbTest, JitterMovesCoincidentVerticesTogether) {
+  const std::string path =
+      lightbone::testing::FurnitureRoot() + "/Scopia/scopia/office_box/office_box.obj";
+  ASSERT_TRUE(lightbone::testing::Exists(path)) << lightbone::testing::MissingDataHint(path);
+  auto loaded = LoadMeshFile(path);
+  ASSERT_TRUE(loaded.ok()) << loaded.status();
+  const TriangleMesh& mesh = *loaded;
+  std::set<std::array<float, 3>> distinct(mesh.vertices.begin(), mesh.vertices.end());
+  ASSERT_LT(distinct.size(), mesh.vertices.size() / 2) << "the model should repeat corners";
+  const SurfaceTopology before = ComputeSurfaceTopology(mesh, VertexIdentity::kPosition);
+
+  auto together = JitterVertices(mesh, 3);
+  ASSERT_TRUE(together.ok()) << together.status();
+  for (size_t a = 0; a < mesh.vertices.size(); ++a) {
+    for (size_t b = a + 1; b < mesh.vertices.size(); ++b) {
+      if (mesh.vertices[a] != mesh.vertices[b]) continue;
+      ASSERT_EQ(together->vertices[a], together->vertices[b]) << a << " " << b;
+    }
+  }
+  std::set<std::array<float, 3>> moved(together->vertices.begin(), together->vertices.end());
+  EXPECT_EQ(moved.size(), distinct.size());  // every corner moved, none merged
+  const SurfaceTopology kept = ComputeSurfaceTopology(*together, VertexIdentity::kPosition);
+  EXPECT_EQ(kept.boundary_loops, before.boundary_loops);
+  EXPECT_EQ(kept.components, before.components);
+  EXPECT_EQ(kept.genus, before.genus);
+
+  NoiseOptions apart;
+  apart.move_coincident_together = false;
+  auto torn = JitterVertices(mesh, 3, apart);
+  ASSERT_TRUE(torn.ok()) << torn.status();
+  const SurfaceTopology soup = ComputeSurfaceTopology(*torn, VertexIdentity::kPosition);
+  EXPECT_GT(soup.components, 10 * before.components);
+  EXPECT_GT(soup.boundary_loops, before.boundary_loops + 100);
+
+  // Without repeated positions both modes draw the same offsets.
+  const TriangleMesh pig = Load("pig.off");
+  auto a = JitterVertices(pig, 5);
+  auto b = JitterVertices(pig, 5, apart);
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_TRUE(Same(*a, *b));
 }
 
 TEST(PerturbTest, DecimationRemovesRoundedFractionAndUnusedVertices) {
