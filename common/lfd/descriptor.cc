@@ -252,19 +252,30 @@ absl::StatusOr<DescriptorBytes> ExtractDescriptor(const mesh::TriangleMesh& mesh
 
 absl::StatusOr<std::vector<DescriptorBytes>> ExtractQueryDescriptors(
     const mesh::TriangleMesh& mesh, render::Renderer* renderer, int orientations,
-    const ExtractOptions& options) {
+    const ExtractOptions& options, int erosion) {
   if (renderer == nullptr) return absl::InvalidArgumentError("no renderer");
   if (orientations < 1 || orientations > kMaxQueryOrientations) {
     return absl::InvalidArgumentError(absl::StrCat("query orientations ", orientations,
                                                    " outside [1, ", kMaxQueryOrientations, "]"));
   }
+  if (erosion < 0 || erosion > kMaxQueryErosion) {
+    return absl::InvalidArgumentError(absl::StrCat("query erosion ", erosion, " pixels outside [0, ",
+                                                   kMaxQueryErosion, "]"));
+  }
   std::vector<DescriptorBytes> out;
-  out.reserve(orientations);
+  out.reserve(orientations + (erosion > 0 ? 1 : 0));
+  std::vector<uint8_t> first;
   for (int o = 0; o < orientations; ++o) {
     // Normalizing again per orientation costs one pass over the mesh against 100 renders.
     auto images = internal::RenderModelViews(mesh, renderer, o, options);
     if (!images.ok()) return images.status();
     out.push_back(internal::DescribeViews(*images));
+    if (o == 0 && erosion > 0) first = std::move(images).value();
+  }
+  if (erosion > 0) {
+    FeatureOptions eroded;
+    eroded.erosion = erosion;
+    out.push_back(internal::DescribeViews(first, eroded));
   }
   return out;
 }

@@ -75,11 +75,16 @@ absl::StatusOr<DescriptorBytes> ExtractDescriptor(const mesh::TriangleMesh& mesh
 // element 0 is exactly ExtractDescriptor's result, element o (1 <= o < orientations) the
 // same descriptor with every camera direction d replaced by QueryOrientation(o) d. The
 // distance of the query to a model is then the smallest ModelDistance over them. Never
-// stored: a catalogue keeps element 0 only. InvalidArgument as ExtractDescriptor, and
-// for `orientations` outside [1, kMaxQueryOrientations].
+// stored: a catalogue keeps element 0 only. With `erosion` > 0 one more element follows:
+// orientation 0's silhouettes eroded by that many pixels before the features
+// (FeatureOptions::erosion; the same renders, no second pass), which takes back part of
+// the thickening that vertex noise gives a query's silhouettes (BENCHMARKS.md
+// "Robustness"). InvalidArgument as ExtractDescriptor, for `orientations` outside
+// [1, kMaxQueryOrientations] and `erosion` outside [0, kMaxQueryErosion].
+inline constexpr int kMaxQueryErosion = 16;
 absl::StatusOr<std::vector<DescriptorBytes>> ExtractQueryDescriptors(
     const mesh::TriangleMesh& mesh, render::Renderer* renderer, int orientations,
-    const ExtractOptions& options = {});
+    const ExtractOptions& options = {}, int erosion = 0);
 
 namespace internal {
 // The steps of ExtractDescriptor, for tools that process the silhouettes themselves:

@@ -597,6 +597,13 @@ void ImageRecord(const uint8_t* image, int size, uint8_t* record, const FeatureO
     cv::dilate(in, dilated, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(d, d)));
     image = dilated.data;
   }
+  cv::Mat eroded;
+  if (options.erosion > 0 && size > 0) {
+    const cv::Mat in(size, size, CV_8U, const_cast<uint8_t*>(image));
+    const int d = 2 * options.erosion + 1;
+    cv::erode(in, eroded, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(d, d)));
+    if (cv::countNonZero(eroded) > 0) image = eroded.data;
+  }
   const std::array<float, kZernike> z = ZernikeMagnitudes(image, size, options);
   const std::array<float, kFourier> f = FourierCoefficients(image, size, options);
   const float* scale = options.scales != nullptr ? options.scales : kScales;

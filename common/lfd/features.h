@@ -28,6 +28,12 @@ struct FeatureOptions {
   // feature sets (0 = none): thin parts and gaps below ~2 x radius disappear alike in a
   // clean and a jittered silhouette.
   int dilation = 0;
+  // Radius in pixels of an erosion (elliptic element) of the silhouette before both
+  // feature sets (0 = none), for query-side variants (ExtractQueryDescriptors): vertex
+  // noise pushes a silhouette's outline outwards, thickening thin parts and filling gaps,
+  // and an erosion takes part of that back. A silhouette the erosion would empty is used
+  // as it is.
+  int erosion = 0;
   // Standard deviation, in contour points (about pixels), of a circular Gaussian
   // smoothing of the contour's coordinates before the arc-length resampling and the
   // centroid distance (0 = the traced pixel contour).

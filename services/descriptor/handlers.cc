@@ -72,9 +72,15 @@ absl::Status HandleExtract(const v1::ExtractRequest& request, v1::ExtractRespons
                                                    " is too large; at most ",
                                                    lfd::kMaxQueryOrientations));
   }
+  if (request.query_erosion() > static_cast<uint32_t>(lfd::kMaxQueryErosion)) {
+    return absl::InvalidArgumentError(absl::StrCat("query_erosion ", request.query_erosion(),
+                                                   " pixels is too large; at most ",
+                                                   lfd::kMaxQueryErosion));
+  }
   LB_ASSIGN_OR_RETURN(mesh::TriangleMesh mesh, LoadMesh(request.mesh()));
   LB_ASSIGN_OR_RETURN(render::Renderer * renderer, render::ThreadRenderer());
-  auto all = lfd::ExtractQueryDescriptors(mesh, renderer, static_cast<int>(orientations), options);
+  auto all = lfd::ExtractQueryDescriptors(mesh, renderer, static_cast<int>(orientations), options,
+                                          static_cast<int>(request.query_erosion()));
   if (!all.ok()) return AboutMesh(request.mesh(), all.status());
   for (const lfd::DescriptorBytes& d : *all) {
     if (d.size() != lfd::kDescriptorBytes) {

@@ -25,6 +25,10 @@ ABSL_FLAG(int, shard_timeout_ms, 5000, "Default deadline of each shard call, mil
 ABSL_FLAG(int, query_orientations, 1,
           "Mesh queries are described in this many camera orientations (1..16); each model "
           "scores the smallest distance over them. 1 = the stored descriptor only.");
+ABSL_FLAG(int, query_erosion, 0,
+          "Mesh queries are also described with their silhouettes eroded by this many pixels "
+          "(0..16; 0 = not); each model scores the smallest distance over the descriptors. "
+          "Helps queries with noisy surfaces (BENCHMARKS.md \"Robustness\").");
 ABSL_FLAG(int, describe_timeout_ms, 120000,
           "Deadline of each descriptor-service call (extraction), milliseconds.");
 
@@ -54,6 +58,11 @@ int main(int argc, char** argv) {
     return 2;
   }
 
+  if (absl::GetFlag(FLAGS_query_erosion) < 0 || absl::GetFlag(FLAGS_query_erosion) > 16) {
+    std::fprintf(stderr, "lightbone-gateway: --query_erosion must be in [0, 16]\n");
+    return 2;
+  }
+
   const auto options =
       lightbone::service::ServerOptionsFromFlags("lightbone-gateway", absl::GetFlag(FLAGS_addr));
   lightbone::gateway::GatewayOptions gateway_options;
@@ -62,6 +71,7 @@ int main(int argc, char** argv) {
   gateway_options.describe_timeout = absl::Milliseconds(absl::GetFlag(FLAGS_describe_timeout_ms));
   gateway_options.query_orientations =
       static_cast<uint32_t>(absl::GetFlag(FLAGS_query_orientations));
+  gateway_options.query_erosion = static_cast<uint32_t>(absl::GetFlag(FLAGS_query_erosion));
 
   std::vector<std::unique_ptr<lightbone::gateway::ShardClient>> shards;
   for (const std::string& address : shard_addresses) {
@@ -77,7 +87,8 @@ int main(int argc, char** argv) {
       "lightbone-gateway", "config",
       absl::StrCat("descriptor=", gateway_options.descriptor_address,
                    " shards=", absl::GetFlag(FLAGS_shards),
-                   " query_orientations=", gateway_options.query_orientations));
+                   " query_orientations=", gateway_options.query_orientations,
+                   " query_erosion=", gateway_options.query_erosion));
   const absl::Status status = lightbone::service::ServeUntilSignal(options, {&service});
   if (!status.ok()) {
     std::fprintf(stderr, "lightbone-gateway: %s\n", std::string(status.message()).c_str());

@@ -32,6 +32,11 @@ struct GatewayOptions {
   // by the smallest distance over them (ShardSearchRequest.extra_lfd). At most
   // lfd::kMaxQueryOrientations (16).
   uint32_t query_orientations = 1;
+  // Mesh queries are also described with their silhouettes eroded by this many pixels
+  // (ExtractRequest.query_erosion; 0 = not), one more descriptor the shards take the
+  // minimum over, so that a query with surface noise still finds its kind. At most
+  // lfd::kMaxQueryErosion (16).
+  uint32_t query_erosion = 0;
 };
 
 class GatewayServiceImpl final : public v1::GatewayService::Service {

@@ -112,6 +112,22 @@ TEST(HandleExtractTest, QueryOrientationsAddExtraDescriptors) {
   const absl::Status status = HandleExtract(request, &too_many);
   EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument) << status;
   EXPECT_NE(std::string(status.message()).find("query_orientations"), std::string::npos) << status;
+
+  // query_erosion: one more descriptor after the turned ones, the eroded first orientation.
+  request.set_query_orientations(2);
+  request.set_query_erosion(2);
+  v1::ExtractResponse eroded;
+  ASSERT_TRUE(HandleExtract(request, &eroded).ok());
+  EXPECT_EQ(eroded.lfd().data(), plain.lfd().data());
+  ASSERT_EQ(eroded.extra_lfd_size(), 2);
+  EXPECT_EQ(eroded.extra_lfd(0).data(), four.extra_lfd(0).data());
+  EXPECT_EQ(eroded.extra_lfd(1).data().size(), lfd::kDescriptorBytes);
+  EXPECT_NE(eroded.extra_lfd(1).data(), plain.lfd().data());
+  request.set_query_erosion(lfd::kMaxQueryErosion + 1);
+  v1::ExtractResponse too_wide;
+  const absl::Status wide = HandleExtract(request, &too_wide);
+  EXPECT_EQ(wide.code(), absl::StatusCode::kInvalidArgument) << wide;
+  EXPECT_NE(std::string(wide.message()).find("query_erosion"), std::string::npos) << wide;
 }
 
 TEST(HandleExtractTest, FurnitureObj) {

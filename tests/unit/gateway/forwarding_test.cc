@@ -1,8 +1,8 @@
 // What the gateway asks of the descriptor service and sends to the shards for the
-// query-side options: a gateway with query_orientations = 3 over a real descriptor
-// service and one real shard (RocksDB in a temporary folder), the shard reached through a
-// recording ShardClient that keeps a copy of every ShardSearchRequest before forwarding
-// it unchanged. Real meshes: CGAL samples.
+// query-side options: a gateway with query_orientations = 3 and query_erosion = 2 over a
+// real descriptor service and one real shard (RocksDB in a temporary folder), the shard
+// reached through a recording ShardClient that keeps a copy of every ShardSearchRequest
+// before forwarding it unchanged. Real meshes: CGAL samples.
 #include <grpcpp/grpcpp.h>
 
 #include <chrono>
@@ -122,6 +122,7 @@ TEST(GatewayForwarding, QueryOrientationsAndExhaustiveReachTheShard) {
   options.descriptor_address = descriptor_address;
   options.shard_timeout = absl::Seconds(20);
   options.query_orientations = 3;
+  options.query_erosion = 2;
   GatewayServiceImpl gateway(options, MakeChannel(descriptor_address, 64 << 20), std::move(clients));
   auto gs = service::StartServer(Options("gateway"), {&gateway});
   ASSERT_TRUE(gs.ok()) << gs.status();
@@ -143,7 +144,7 @@ TEST(GatewayForwarding, QueryOrientationsAndExhaustiveReachTheShard) {
   }
 
   // A rotated, scaled copy of the pig: the shard gets the stored-style descriptor plus 2
-  // turned ones, and exhaustive as asked; the pig comes first.
+  // turned ones and the eroded one, and exhaustive as asked; the pig comes first.
   auto pig = mesh::LoadMeshFile(testing::CgalMesh("pig.off"));
   ASSERT_TRUE(pig.ok()) << pig.status();
   mesh::TriangleMesh posed = *pig;
@@ -158,7 +159,7 @@ TEST(GatewayForwarding, QueryOrientationsAndExhaustiveReachTheShard) {
   EXPECT_EQ(answer.hits(0).id(), "pig");
   v1::ShardSearchRequest sent = recorder->Last();
   EXPECT_EQ(sent.lfd().data().size(), lfd::kDescriptorBytes);
-  ASSERT_EQ(sent.extra_lfd_size(), 2);
+  ASSERT_EQ(sent.extra_lfd_size(), 3);
   for (const auto& extra : sent.extra_lfd()) {
     EXPECT_EQ(extra.data().size(), lfd::kDescriptorBytes);
     EXPECT_NE(extra.data(), sent.lfd().data());
@@ -169,7 +170,7 @@ TEST(GatewayForwarding, QueryOrientationsAndExhaustiveReachTheShard) {
   query.set_exhaustive(false);
   ASSERT_TRUE(call(query, &answer).ok());
   EXPECT_FALSE(recorder->Last().exhaustive());
-  EXPECT_EQ(recorder->Last().extra_lfd_size(), 2);
+  EXPECT_EQ(recorder->Last().extra_lfd_size(), 3);
 
   // A stored model as the query: its stored descriptor only (no mesh to turn).
   v1::SearchRequest by_id;

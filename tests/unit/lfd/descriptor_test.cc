@@ -13,10 +13,12 @@
 #include <opencv2/imgproc.hpp>
 
 #include "common/lfd/cameras.h"
+#include "common/lfd/features.h"
 #include "common/lfd/match.h"
 #include "common/mesh/principal_frame.h"
 #include "common/lfd/query_orientations.h"
 #include "common/mesh/mesh_io.h"
+#include "common/mesh/perturb.h"
 #include "gtest/gtest.h"
 #include "tests/util/cgal_mesh.h"
 #include "tests/util/test_data.h"
@@ -341,6 +343,58 @@ TEST(ExtractQueryDescriptors, RotatedCopiesMatchCloserWithMoreOrientations) {
   std::printf("sum of distances to the originals: 1 orientation %llu, 8 orientations %llu\n",
               static_cast<unsigned long long>(one), static_cast<unsigned long long>(eight));
   EXPECT_LT(eight, one * 0.85);
+}
+
+// The eroded query descriptor: the last element, orientation 0's silhouettes eroded
+// before the features; and the point of it: catalogue chairs and tables with vertex noise
+// (3 % of the diagonal, the robustness evaluation's) come out closer to their clean
+// originals when the smaller of the two distances is taken.
+TEST(ExtractQueryDescriptors, ErodedVariantBringsNoisyQueriesCloser) {
+  const std::string root = lightbone::testing::FurnitureRoot() + "/Scopia/scopia/";
+  uint64_t plain_sum = 0, min_sum = 0;
+  int closer = 0, models = 0;
+  for (const std::string name : {"ext_chair", "ext_table", "silla_teca", "black_table", "chair3",
+                                 "chair4", "chair", "table3"}) {
+    const std::string path = root + name + "/" + name + ".obj";
+    ASSERT_TRUE(lightbone::testing::Exists(path)) << lightbone::testing::MissingDataHint(path);
+    auto m = mesh::LoadMeshFile(path);
+    ASSERT_TRUE(m.ok()) << m.status();
+    const DescriptorBytes original = Extract(*m);
+    auto noisy = mesh::JitterVertices(*m, 100 + models);
+    ASSERT_TRUE(noisy.ok()) << noisy.status();
+    auto all = ExtractQueryDescriptors(*noisy, R(), 1, {}, 2);
+    ASSERT_TRUE(all.ok()) << all.status();
+    ASSERT_EQ(all->size(), 2u);
+    EXPECT_EQ((*all)[0], Extract(*noisy));
+    auto images = internal::RenderModelViews(*noisy, R(), 0, {});
+    ASSERT_TRUE(images.ok()) << images.status();
+    FeatureOptions eroded;
+    eroded.erosion = 2;
+    EXPECT_EQ((*all)[1], internal::DescribeViews(*images, eroded));
+    const uint32_t plain = ModelDistance((*all)[0].data(), original.data());
+    const uint32_t best = std::min(plain, ModelDistance((*all)[1].data(), original.data()));
+    std::printf("%s: noisy query to its original %u, with the eroded descriptor %u\n",
+                name.c_str(), plain, best);
+    plain_sum += plain;
+    min_sum += best;
+    closer += best < plain;
+    ++models;
+  }
+  EXPECT_GE(closer, 6);
+  EXPECT_LT(min_sum, plain_sum * 0.9);
+  const mesh::TriangleMesh pig = Load("pig.off");
+  EXPECT_EQ(ExtractQueryDescriptors(pig, R(), 1, {}, -1).status().code(),
+            absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(ExtractQueryDescriptors(pig, R(), 1, {}, kMaxQueryErosion + 1).status().code(),
+            absl::StatusCode::kInvalidArgument);
+  auto three = ExtractQueryDescriptors(pig, R(), 2, {}, 1);  // orientations, then eroded
+  ASSERT_TRUE(three.ok()) << three.status();
+  ASSERT_EQ(three->size(), 3u);
+  auto two = ExtractQueryDescriptors(pig, R(), 2);
+  ASSERT_TRUE(two.ok());
+  EXPECT_EQ((*three)[0], (*two)[0]);
+  EXPECT_EQ((*three)[1], (*two)[1]);
+  EXPECT_NE((*three)[2], (*two)[0]);
 }
 
 std::string Png(const cv::Mat& img) {
