@@ -365,19 +365,97 @@ int CutExtraCycles(const std::vector<Eigen::Vector3d>& pos, int genus, ClusterGr
 // branch that continues through it is then measured whole). Chains that end in a cluster
 // of degree < 3 (an isolated path) and cycles are never touched. When every spur is a
 // limb, the prongs of unresolved forks (prongs thinner than `resolution` on joints in one
-// region thinner than it) are merged, weakest first, counted in *unresolved_forks.
-// Returns the spurs removed (both kinds).
+// region thinner than it) are merged, weakest first, counted in *unresolved_forks; then
+// (inside_hull_rule) spurs whose balls lie inside the convex hull of the rest's balls,
+// joints on cycles excepted, weakest first, counted in *hull_spurs.
+// Returns the spurs removed (all kinds).
 int PruneInsignificantBranches(const std::vector<Eigen::Vector3d>& cpos,
                                const std::vector<double>& crad, double limb_extrusion,
                                double resolution,
                                const std::function<double(const Eigen::Vector3d&)>& distance,
                                std::vector<std::set<int>>* adj_io, std::vector<char>* alive,
-                               int* unresolved_forks) {
+                               bool inside_hull_rule, int* unresolved_forks, int* hull_spurs) {
   std::vector<std::set<int>>& adj = *adj_io;
   const int nc = static_cast<int>(adj.size());
   int removed = 0;
   std::vector<char> on_chain(nc, 0);
   std::map<std::pair<int, int>, double> thickness_of;  // (end, joint) -> thickness
+  std::set<std::pair<int, int>> outside_hull;          // (end, joint) of spurs found outside
+  // Directions on the unit sphere (a Fibonacci lattice) for the convex-hull test.
+  std::vector<Eigen::Vector3d> dirs;
+  {
+    const int n = 1024;
+    const double golden = M_PI * (3 - std::sqrt(5.0));
+    for (int i = 0; i < n; ++i) {
+      const double z = 1 - (2 * i + 1.0) / n;
+      const double rr = std::sqrt(std::max(0.0, 1 - z * z));
+      dirs.emplace_back(rr * std::cos(golden * i), rr * std::sin(golden * i), z);
+    }
+  }
+  // How far the balls of `chain` reach out of the convex hull of the balls of `others`:
+  // max over directions u of max_k (u.c_k + r_k) - max_m (u.c_m + r_m), over the lattice
+  // and then refined around the best direction.
+  auto HullExcess = [&](const std::vector<int>& chain, const std::vector<int>& others) {
+    auto excess = [&](const Eigen::Vector3d& u) {
+      double a = -std::numeric_limits<double>::infinity(), b = a;
+      for (int k : chain) a = std::max(a, u.dot(cpos[k]) + crad[k]);
+      for (int m : others) b = std::max(b, u.dot(cpos[m]) + crad[m]);
+      return a - b;
+    };
+    double best = -std::numeric_limits<double>::infinity();
+    Eigen::Vector3d bu = dirs[0];
+    for (const Eigen::Vector3d& u : dirs) {
+      const double e = excess(u);
+      if (e > best) {
+        best = e;
+        bu = u;
+      }
+    }
+    for (double step = 0.06; step > 1e-4; step *= 0.5) {
+      bool moved = true;
+      while (moved) {
+        moved = false;
+        const Eigen::Vector3d t1 = bu.unitOrthogonal(), t2 = bu.cross(t1);
+        for (int q = 0; q < 4; ++q) {
+          const Eigen::Vector3d d = (q & 1 ? -1.0 : 1.0) * (q < 2 ? t1 : t2);
+          const Eigen::Vector3d u = (bu + step * d).normalized();
+          const double e = excess(u);
+          if (e > best) {
+            best = e;
+            bu = u;
+            moved = true;
+          }
+        }
+      }
+    }
+    return best;
+  };
+  // Whether `joint` lies on a cycle of the live graph: two of its neighbours other than
+  // `from` (the spur's cluster next to it) are still connected without it.
+  auto JointOnCycle = [&](int joint, int from) {
+    std::vector<int> seen(nc, -1);
+    int label = 0;
+    for (int s0 : adj[joint]) {
+      if (s0 == from) continue;
+      if (seen[s0] >= 0) return true;
+      std::vector<int> stack{s0};
+      seen[s0] = label;
+      while (!stack.empty()) {
+        const int u = stack.back();
+        stack.pop_back();
+        for (int v : adj[u]) {
+          if (v == joint) continue;
+          if (seen[v] >= 0 && seen[v] != label) return true;
+          if (seen[v] < 0) {
+            seen[v] = label;
+            stack.push_back(v);
+          }
+        }
+      }
+      ++label;
+    }
+    return false;
+  };
   for (;;) {
     std::vector<int> rest;
     for (int c = 0; c < nc; ++c)
@@ -393,6 +471,7 @@ int PruneInsignificantBranches(const std::vector<Eigen::Vector3d>& cpos,
       int joint;
     };
     std::map<int, std::vector<Prong>> thin_prongs;  // by thin region
+    std::vector<Prong> spurs;                       // every spur, in end-cluster order
     // Regions: connected sets of live, non-end clusters thinner than the resolution,
     // labelled by their smallest cluster.
     std::vector<int> region(nc, -1);
@@ -451,6 +530,7 @@ int PruneInsignificantBranches(const std::vector<Eigen::Vector3d>& cpos,
       if (region[cur] >= 0 && thickness <= resolution) {
         thin_prongs[region[cur]].push_back({significance, chain, cur});
       }
+      spurs.push_back({significance, chain, cur});
       if (significance < weakest) {
         weakest = significance;
         weakest_chain = std::move(chain);
@@ -481,8 +561,43 @@ int PruneInsignificantBranches(const std::vector<Eigen::Vector3d>& cpos,
           weakest_joint = p.joint;
         }
       }
+      if (weakest_joint >= 0) {
+        ++*unresolved_forks;
+      } else if (inside_hull_rule) {
+        // Every spur is a limb by extrusion and no fork is unresolved. A visible limb
+        // reaches out of the convex hull of the rest of the skeleton's balls (it widens
+        // the shape's extent in some direction); a spur whose balls all lie inside that
+        // hull (a bump between two legs, a twig under the jaw) is not one. A spur whose
+        // joint lies on a cycle is not judged so: a cycle spans a hole, and inside the
+        // hull around a hole is not inside the body (the elephant's trunk strand in the
+        // loop of its trunk and tusk). Weakest first, re-evaluated after each removal (a
+        // removal only shrinks the others' rests, so it never brings one inside).
+        std::vector<const Prong*> order;
+        for (const Prong& p : spurs) order.push_back(&p);
+        std::stable_sort(order.begin(), order.end(),
+                         [](const Prong* a, const Prong* b) { return a->significance < b->significance; });
+        for (const Prong* p : order) {
+          // A spur found outside stays outside while its chain is the same (the rest
+          // only shrinks), so it is not measured again.
+          if (outside_hull.count({p->chain.front(), p->joint})) continue;
+          if (JointOnCycle(p->joint, p->chain.back())) continue;
+          for (int k : p->chain) on_chain[k] = 1;
+          std::vector<int> others;
+          for (int m : rest)
+            if (!on_chain[m]) others.push_back(m);
+          for (int k : p->chain) on_chain[k] = 0;
+          if (HullExcess(p->chain, others) > 0) {
+            outside_hull.insert({p->chain.front(), p->joint});
+          } else {
+            weakest = p->significance;
+            weakest_chain = p->chain;
+            weakest_joint = p->joint;
+            ++*hull_spurs;
+            break;
+          }
+        }
+      }
       if (weakest_joint < 0) return removed;
-      ++*unresolved_forks;
     }
     for (size_t k = 0; k < weakest_chain.size(); ++k) {
       const int a = weakest_chain[k];
@@ -991,7 +1106,8 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
     const double resolution =
         (ridge ? o.min_cluster_radius : std::max(o.min_cluster_radius, o.paper_cluster_radius)) * diag;
     st.pruned_spurs = PruneInsignificantBranches(cpos, crad, o.limb_extrusion, resolution, surface_distance, &adj,
-                                                 &alive, &st.merged_prongs);
+                                                 &alive, o.prune_inside_hull, &st.merged_prongs,
+                                                 &st.hull_spurs);
   }
   graph_timer.Stop(&st.graph_seconds, &st.graph_cpu);
   {

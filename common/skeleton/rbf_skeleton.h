@@ -36,6 +36,10 @@
 // joints lie in one connected region of clusters thinner than it keep only the most
 // significant prong: clusters spaced at that resolution sample the flattened tip of one
 // limb (a hoof, a clawed foot, a flat ear) as a fork or a fan, so its prongs are one limb.
+// Last, a spur whose balls lie inside the convex hull of the other clusters' balls widens
+// the shape in no direction (a bump between two legs, a twig under the jaw) and is not a
+// visible limb: removed, weakest first, unless its joint lies on a cycle (the hull around
+// a hole is not the body).
 // Chains
 // of degree-2 clusters are merged into edges whose nodes are kept at most `node_spacing`
 // apart. A snake candidate that left the mesh returns to its start; then each polyline is
@@ -115,6 +119,10 @@ struct RbfSkeletonOptions {
   // more than limb_extrusion x its thickness (its largest inscribed radius outside its
   // joint's ball); 2: a limb at least as long as it is wide.
   double limb_extrusion = 2.0;
+  // Then spurs whose balls all lie inside the convex hull of the other clusters' balls
+  // are removed (not a visible limb: they widen the shape in no direction), unless their
+  // joint lies on a cycle; weakest first. false: the extrusion and fork rules alone.
+  bool prune_inside_hull = true;
   double node_spacing = 0.08;     // x diagonal, between kept connection nodes
   // Snake (Appendix A): w1 external (implicit gradient), w2 internal (Hooke springs).
   double w1 = 1.0;
@@ -154,6 +162,7 @@ struct RbfSkeletonStats {
   int cycles_cut = 0;          // links cut beyond the genus
   int pruned_spurs = 0;        // spurs removed, including the merged prongs below
   int merged_prongs = 0;       // prongs of unresolved forks removed (one limb's tip)
+  int hull_spurs = 0;          // spurs removed inside the convex hull of the rest
   int snake_points = 0;
   int pushed_inside = 0;       // polyline points moved back inside after the snakes
   int genus = 0;

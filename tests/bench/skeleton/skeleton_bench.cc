@@ -59,6 +59,7 @@ void ApplyOverrides(RbfSkeletonOptions* o) {
     if (k == "cluster_ratio") o->cluster_ratio = v;
     else if (k == "min_cluster_radius") o->min_cluster_radius = v;
     else if (k == "limb_extrusion") o->limb_extrusion = v;
+    else if (k == "prune_inside_hull") o->prune_inside_hull = v != 0;
     else if (k == "ridge_angle_deg") o->ridge_angle_deg = v;
     else if (k == "max_travel_ratio") o->max_travel_ratio = v;
     else if (k == "max_seeds") o->max_seeds = static_cast<size_t>(v);
@@ -111,6 +112,7 @@ absl::Status RunRbf(const mesh::TriangleMesh& m, MethodRun* run, RbfAscentStop s
                    {"cycles_cut", double(st.cycles_cut)},
                    {"pruned_spurs", double(st.pruned_spurs)},
                    {"merged_prongs", double(st.merged_prongs)},
+                   {"hull_spurs", double(st.hull_spurs)},
                    {"pushed_inside", double(st.pushed_inside)}};
   return absl::OkStatus();
 }

@@ -161,6 +161,38 @@ TEST(RbfSkeleton, UnresolvedForksAreOneLimb) {
   EXPECT_EQ(st.merged_prongs, 0);
 }
 
+// A spur whose balls lie inside the convex hull of the rest's balls widens the shape in
+// no direction and is not a visible limb. bull.off had 10 ends, legs + head + tail + 2
+// horns and two such spurs (a twig under the jaw, a bump between the hind legs), both
+// longer than wide by extrusion; now 8. The elephant's strand inside the loop of its
+// trunk and tusk hangs from a cycle and stays (8 ends, cycles = genus); the camel and
+// the cow have no spur inside the hull.
+TEST(RbfSkeleton, SpursInsideTheHullOfTheRestAreNotLimbs) {
+  const mesh::TriangleMesh bull = testing::LoadCgal("bull.off");
+  RbfSkeletonOptions without;
+  without.prune_inside_hull = false;
+  RbfSkeletonStats st0;
+  auto s0 = ExtractRbfSkeleton(bull, without, {}, &st0);
+  ASSERT_TRUE(s0.ok()) << s0.status();
+  const SkeletonQuality q0 = Evaluate(bull, *s0);
+  EXPECT_EQ(st0.hull_spurs, 0);
+  EXPECT_GT(q0.end_points, 8);  // the two spurs are limbs by extrusion alone
+  RbfSkeletonStats st;
+  SkeletonQuality q;
+  ExtractWithEnds(EndRange{"bull.off", 6, 8}, &st, &q);
+  EXPECT_GT(st.hull_spurs, 0);
+  EXPECT_EQ(q.end_points + st.hull_spurs, q0.end_points);
+  EXPECT_EQ(q.cycles, 0);
+  EXPECT_DOUBLE_EQ(q.inside_fraction, 1.0);
+  for (const EndRange& c : {EndRange{"elephant.off", 8, 8}, EndRange{"camel.off", 6, 6}}) {
+    RbfSkeletonStats sc;
+    SkeletonQuality qc;
+    ExtractWithEnds(c, &sc, &qc);
+    EXPECT_EQ(sc.hull_spurs, 0) << c.mesh;
+    EXPECT_EQ(qc.cycles, qc.genus) << c.mesh;
+  }
+}
+
 TEST(RbfSkeleton, CentreAndSeedBudgetsBoundTheFitAndTheAscent) {
   const mesh::TriangleMesh hand = testing::LoadCgal("hand.off");
   RbfSkeletonStats full;
