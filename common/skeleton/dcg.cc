@@ -62,6 +62,8 @@ absl::Status CheckOptions(const DcgOptions& o) {
     return bad(absl::StrCat("snake_rays ", o.snake_rays, " is outside [6, 1000]"));
   if (!(o.prong_min_peak >= 0 && o.prong_min_peak <= 1))
     return bad(absl::StrCat("prong_min_peak ", o.prong_min_peak, " is outside [0, 1]"));
+  if (o.centring_iterations < 0 || o.centring_iterations > 1000)
+    return bad(absl::StrCat("centring_iterations ", o.centring_iterations, " is outside [0, 1000]"));
   if (o.snake_iterations < 0 || o.snake_iterations > 1000)
     return bad(absl::StrCat("snake_iterations ", o.snake_iterations, " is outside [0, 1000]"));
   if (!(o.snake_w1 >= 0 && o.snake_w1 <= 1) || !(o.snake_w2 >= 0 && o.snake_w2 <= 10))
@@ -99,6 +101,44 @@ std::vector<Vector3d> Resample(const std::vector<Vector3d>& line, double step, i
   }
   out.push_back(line.back());
   return out;
+}
+
+// Centring (after the graph and after the snake): p climbs the distance to the surface in
+// the plane through p normal to `tangent`, by steps of at most half its current distance
+// (each step stays inside the empty ball at the current point, so the climb cannot cross
+// the surface), each step taken only when it increases the distance and lands inside,
+// halved otherwise, `iterations` tries in all. It stops at the cross-section's most central
+// point (the medial axis of a limb), and moves at most `max_move` from where it started.
+// `distance` (when not null) receives the distance at the returned point.
+Vector3d CentreInPlane(const dcg_internal::MeshOracle& oracle, const Vector3d& start,
+                       const Vector3d& tangent, double max_move, int iterations,
+                       double* distance = nullptr) {
+  const Vector3d t = tangent.norm() > 0 ? Vector3d(tangent.normalized()) : Vector3d::Zero();
+  Vector3d p = start;
+  Vector3d closest;
+  double d = oracle.Distance(p, &closest);
+  double step = 0.5 * d;
+  for (int it = 0; it < iterations && step > 1e-4 * d; ++it) {
+    Vector3d g = p - closest;  // the distance's gradient direction
+    g -= g.dot(t) * t;
+    if (!(g.norm() > 0)) break;
+    const Vector3d q = p + step * g.normalized();
+    if ((q - start).norm() > max_move) {
+      step *= 0.5;
+      continue;
+    }
+    Vector3d cq;
+    const double dq = oracle.Distance(q, &cq);
+    if (dq > d && oracle.Inside(q)) {
+      p = q;
+      d = dq;
+      closest = cq;
+    } else {
+      step *= 0.5;
+    }
+  }
+  if (distance != nullptr) *distance = d;
+  return p;
 }
 
 struct Ball {
@@ -872,6 +912,26 @@ absl::StatusOr<Skeleton> ExtractOutward(const mesh::TriangleMesh& mesh, const Dc
       }
     }
   }
+  // A connection point (two links) lies where its ball's descent stopped, inside its own
+  // ball: the small balls that fill the gaps next to the surface between large ones leave
+  // their points near the surface, and a prong's ball that kept two links stays moved
+  // tipwards. Each is centred in the plane normal to the line between its two
+  // neighbours (CentreInPlane, no bound on the move: every step stays inside the current
+  // empty ball). Joints and end points stay.
+  if (options.centring_iterations > 0) {
+    for (int k = 0; k < nn; ++k) {
+      if (!alive[k] || degree[k] != 2) continue;
+      Vector3d neighbour[2];
+      int found = 0;
+      for (int li : node_links[k]) {
+        if (!links[li].keep || found == 2) continue;
+        neighbour[found++] = node_pos[links[li].a == k ? links[li].b : links[li].a];
+      }
+      if (found != 2) continue;
+      node_pos[k] = CentreInPlane(oracle, node_pos[k], neighbour[1] - neighbour[0], kInf,
+                                  options.centring_iterations);
+    }
+  }
   timer.Stage("joints_and_cycles");
   if (absl::Status s = ReportProgress(progress, 0.75, "refinement"); !s.ok()) return s;
 
@@ -924,6 +984,29 @@ absl::StatusOr<Skeleton> ExtractOutward(const mesh::TriangleMesh& mesh, const Dc
         next[j] = line[j] + delta;
       }
       line.swap(next);
+    }
+    // Centring: every interior point climbs the distance in its normal plane, at most its
+    // own distance d away (it stays in its empty ball, so it cannot leave the limb for a
+    // neighbouring part), then one pass of the snake's tension evens out the points'
+    // independent moves (at most half the distance, as in the snake: it stays inside).
+    const std::vector<Vector3d> snake_line = line;
+    if (options.centring_iterations > 0 && line.size() > 2) {
+      std::vector<Vector3d> moved = line;
+      std::vector<double> moved_d(line.size(), 0);
+      for (size_t j = 1; j + 1 < line.size(); ++j) {
+        moved[j] = CentreInPlane(oracle, line[j], line[j + 1] - line[j - 1],
+                                 oracle.Distance(line[j]), options.centring_iterations,
+                                 &moved_d[j]);
+      }
+      line = moved;
+      for (size_t j = 1; j + 1 < line.size(); ++j) {
+        const Vector3d t = (moved[j + 1] - moved[j - 1]).normalized();
+        Vector3d delta = options.snake_w1 * (0.5 * (moved[j - 1] + moved[j + 1]) - moved[j]);
+        delta -= delta.dot(t) * t;
+        const double len = delta.norm();
+        if (len > 0.5 * moved_d[j]) delta *= 0.5 * moved_d[j] / len;
+        line[j] = moved[j] + delta;
+      }
     }
     // Dense output and the final inside check. Every output point is inside at distance
     // d_i > 0 from the surface, and consecutive points are at most d_i + d_{i+1} apart,
@@ -1003,14 +1086,16 @@ absl::StatusOr<Skeleton> ExtractOutward(const mesh::TriangleMesh& mesh, const Dc
       }
       return covered;
     };
-    // The snake's polyline; if it cannot be covered, the unrefined start, then the
-    // straight segment.
+    // The centred polyline; if it cannot be covered, the snake's before centring, the
+    // unrefined start, then the straight segment.
     int give_ups = 0;
     std::vector<Vector3d> covered = cover(dense, &give_ups);
-    for (int attempt = 0; attempt < 2 && give_ups > 0; ++attempt) {
+    for (int attempt = 0; attempt < 3 && give_ups > 0; ++attempt) {
+      if (attempt == 0 && snake_line == line) continue;
       const std::vector<Vector3d> start =
-          attempt == 0 && via_mid ? std::vector<Vector3d>{node_a, link.mid, node_b}
-                                  : std::vector<Vector3d>{node_a, node_b};
+          attempt == 0             ? snake_line
+          : attempt == 1 && via_mid ? std::vector<Vector3d>{node_a, link.mid, node_b}
+                                    : std::vector<Vector3d>{node_a, node_b};
       int g = 0;
       std::vector<Vector3d> alt = cover(Resample(start, 0.25 * link_spacing, 2000), &g);
       if (g < give_ups) {

@@ -30,7 +30,11 @@
 //     (n = 1, r_u the ray distance to the surface along `force_rays` unit directions),
 //     p <- p + step F(p), stopping at the first increase of |F| or after
 //     `force_iterations` steps; it never leaves its own ball. Points closer than
-//     `merge_fraction` x the smaller radius are merged.
+//     `merge_fraction` x the smaller radius are merged. After stage 6, every point left
+//     with two links is centred: it climbs the distance to the surface in the plane
+//     normal to the line between its neighbours (steps of at most half its distance, so it
+//     stays inside; `centring_iterations` steps), off the surface where a small ball
+//     filling a gap between large ones, or a prong's ball moved tipwards, had left it.
 //  5. "joints" (6): every face gets a domain point (domain surfaces, Definitions 3-4) by
 //     competitive region growing over face adjacency from each point's primitive visible
 //     face (the face nearest its centre), a face going to the region whose point is
@@ -46,14 +50,19 @@
 //     when that centroid lies well inside, else as the straight segment, sampled at
 //     2 x polyline_spacing (finer on thin links); a snake moves its interior points on
 //     planes perpendicular to the link, with internal (w1, tension) and external (w2,
-//     the force field, `snake_rays` rays) energy. Finally the polyline is resampled at
+//     the force field, `snake_rays` rays) energy. Each interior point then climbs the
+//     distance in its normal plane like a connection point, but at most its own distance
+//     away (within its empty ball, so it cannot leave its limb), and one pass of the
+//     snake's tension evens the moves out. Finally the polyline is resampled at
 //     polyline_spacing / 4 and made provably inside: every point is moved inside if
 //     needed (inwards along the closest face normal, else towards an end node) and
 //     segments are bisected until each lies in the union of its end points' empty balls
 //     (|p_i p_i+1| <= d_i + d_i+1, d = distance to the surface). A segment that cannot be
-//     covered within 10 bisections makes the link fall back to its unrefined start, then
-//     to the straight segment; what still fails is counted in
-//     DcgStats::uncovered_segments (0 on every CGAL test mesh).
+//     covered within 10 bisections makes the link fall back to the snake's polyline
+//     before centring, then to its unrefined start, then to the straight segment; what
+//     still fails is counted in
+//     DcgStats::uncovered_segments (not 0 everywhere: femur.off and bones.off have thin
+//     links, a few samples of which lie outside, with or without centring).
 //  Leaves that are not end points are pruned after stage 6 (their domain surfaces join
 //  the neighbour's), so the end points are exactly the prong (and open-loop) end points.
 //
@@ -122,6 +131,10 @@ struct DcgOptions {
   int snake_rays = 24;
   double snake_w1 = 0.5;
   double snake_w2 = 0.5;
+  // Centring (0 = none, in [0, 1000]): steps of the distance climb that moves every
+  // connection point and, after the snake, every polyline point to the most central point
+  // of its cross-section (see "refinement" above).
+  int centring_iterations = 8;
   // Polyline sample spacing, x bounding-box diagonal, in (0, 1].
   double polyline_spacing = 0.01;
   // Deterministic sampling seed.

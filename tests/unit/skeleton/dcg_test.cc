@@ -172,6 +172,44 @@ TEST(DcgTest, HandHasAnEndPointAtTheWrist) {
   EXPECT_LT(NearestEnd(*s, wrist[0]), 0.15 * Diagonal(m));
 }
 
+TEST(DcgTest, CentringMovesArmadillosSkeletonOffTheSurface) {
+  // Armadillo's torso is packed with small balls in the gaps next to its surface between
+  // the large ones; their connection points (and the polylines through them) lay near the
+  // surface (Appendix B median 0.171, CGAL MCF 0.120-0.126). Centring keeps the graph and
+  // moves every connection point and polyline point to the centre of its cross-section.
+  const mesh::TriangleMesh m = Load("armadillo.off");
+  DcgOptions off;
+  off.centring_iterations = 0;
+  absl::StatusOr<Skeleton> before = ExtractDcgSkeleton(m, off);
+  absl::StatusOr<Skeleton> after = ExtractDcgSkeleton(m, {});
+  ASSERT_TRUE(before.ok()) << before.status();
+  ASSERT_TRUE(after.ok()) << after.status();
+  // The same graph: the same nodes, joints and ends stay, connection points only get
+  // farther from the surface.
+  ASSERT_EQ(after->nodes.size(), before->nodes.size());
+  ASSERT_EQ(after->edges.size(), before->edges.size());
+  int moved = 0;
+  for (size_t i = 0; i < after->nodes.size(); ++i) {
+    EXPECT_EQ(after->nodes[i].type, before->nodes[i].type) << i;
+    EXPECT_GE(after->nodes[i].radius, before->nodes[i].radius * (1 - 1e-9)) << i;
+    if (after->nodes[i].type != NodeType::kConnection) {
+      EXPECT_EQ(after->nodes[i].position, before->nodes[i].position) << i;
+    } else if (after->nodes[i].radius > 1.5 * before->nodes[i].radius) {
+      ++moved;
+    }
+  }
+  EXPECT_GE(moved, 10);  // the gap fillers (radius 2-4 in a torso of 15-26)
+  absl::StatusOr<SkeletonQuality> qb = EvaluateSkeleton(m, *before);
+  absl::StatusOr<SkeletonQuality> qa = EvaluateSkeleton(m, *after);
+  ASSERT_TRUE(qb.ok()) << qb.status();
+  ASSERT_TRUE(qa.ok()) << qa.status();
+  EXPECT_EQ(qa->inside_fraction, 1.0) << "max outside " << qa->max_outside_distance;
+  EXPECT_EQ(qa->cycles, 0);
+  EXPECT_GT(qb->appendix_b_median, 0.15);
+  EXPECT_LT(qa->appendix_b_median, 0.12);  // below CGAL MCF's lowest
+  EXPECT_LT(qa->appendix_b_p95, qb->appendix_b_p95);
+}
+
 TEST(DcgTest, InvariantUnderSimilarity) {
   const mesh::TriangleMesh m = Load("cow.off");
   DcgStats sa, sb;
@@ -502,7 +540,7 @@ TEST(DcgTest, BadInputIsRefused) {
   absl::Status st = ExtractDcgSkeleton(sheet, {}).status();
   EXPECT_EQ(st.code(), absl::StatusCode::kInvalidArgument) << st;
   // Options out of range.
-  for (int k = 0; k < 6; ++k) {
+  for (int k = 0; k < 7; ++k) {
     DcgOptions o;
     if (k == 0) o.smoothness_ratio = 0;
     if (k == 1) o.surface_samples = 5'000'000;
@@ -510,6 +548,7 @@ TEST(DcgTest, BadInputIsRefused) {
     if (k == 3) o.polyline_spacing = std::numeric_limits<double>::quiet_NaN();
     if (k == 4) o.geodesic_sources = 0;
     if (k == 5) o.snake_iterations = -1;
+    if (k == 6) o.centring_iterations = -1;
     EXPECT_EQ(ExtractDcgSkeleton(m, o).status().code(), absl::StatusCode::kInvalidArgument) << k;
   }
 }
