@@ -17,6 +17,32 @@ bool CpuHasAvx2Fma();
 // positive definite.
 bool CholeskySolveAvx2(double* a, long n, double* b, long k);
 
+// What SaddleSolveMixedAvx2 did.
+struct MixedSolveReport {
+  bool float_factor = false;   // the float factorization succeeded
+  bool converged = false;      // the refinement reached double accuracy (result written)
+  int refinements = 0;         // refinement steps taken
+  double last_correction = 0;  // relative size of the last correction (d, worst of d and s)
+};
+
+// The RBF system with a linear polynomial, [A P; P^T 0] [d; s] = [h; 0] (A: n x n
+// symmetric positive definite, column-major, only its lower triangle read and never
+// written; P: n x 4 column-major; h: n), in mixed precision. A is rounded to float into
+// `work` (n x n floats, the caller's buffer) and factored there with 8-wide AVX2 FMA
+// kernels (about twice as fast as in double); that factor and the 4 x 4 Schur complement
+// of the polynomial give a first solution and then corrections of the double residual,
+// (d, s) += M^-1 ([h; 0] - K [d; s]), K the double system and M its float-factored copy.
+// Each step shrinks the error by about cond(A) x float's epsilon (1e-3 on the RBF
+// systems, cond ~1e6) and costs one pass over A and one over the factor. It stops when the
+// estimated error after a step (its correction x the correction's ratio to the previous
+// one) is below 1e-11 of d and s, i.e. at the double solve's own accuracy (its error is
+// ~cond x double's epsilon), or at the residual's rounding floor (corrections stop
+// shrinking) if below 1e-9. True: converged, d (n) and s (4) written. False: the float
+// factor failed or the refinement did not converge (A too ill-conditioned for float);
+// the caller then solves in double; d, s untouched.
+bool SaddleSolveMixedAvx2(const double* a, long n, const double* p, const double* h,
+                          float* work, double* d, double* s, MixedSolveReport* report);
+
 }  // namespace lightbone::implicit
 
 #endif  // LIGHTBONE_COMMON_IMPLICIT_CHOLESKY_AVX2_H_

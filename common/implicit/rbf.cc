@@ -391,12 +391,19 @@ void FillLowerTriangle(const std::vector<Constraint>& cons, const Kernel& kernel
 // positive definite): Cholesky of W and the 4x4 Schur complement of the polynomial block (half the flops of
 // LU on the whole system): s = (P^T W^-1 P)^-1 P^T W^-1 h, d = W^-1 (h - P s). Only W's
 // lower triangle is filled, and it is factored in place: one n x n buffer (page faults on
-// fresh buffers cost as much as the fill here). False when W is not numerically positive
-// definite (the caller then falls back to LU on the whole system).
+// fresh buffers cost as much as the fill here). With `mixed` on an AVX2 + FMA CPU the
+// whole system is solved by a float factor of W refined against the double W
+// (SaddleSolveMixedAvx2; the same buffer holds the float copy), and in double as above
+// only where that does not converge. False when W is not numerically positive definite
+// (the caller then falls back to LU on the whole system).
 bool SolveCholeskySchur(const std::vector<Constraint>& cons, const Kernel& kernel,
-                        const Vector3d& origin, double pscale, int threads, Eigen::VectorXd* x) {
+                        const Vector3d& origin, double pscale, int threads, bool mixed,
+                        RbfFitStats* stats, Eigen::VectorXd* x) {
   const size_t n = cons.size();
-  MatrixBuffer buffer(n * n);
+  // W, then (mixed precision) room for its float factor: one allocation, so that both
+  // are in huge pages.
+  const bool mixed_avx2 = mixed && CpuHasAvx2Fma();
+  MatrixBuffer buffer(n * n + (mixed_avx2 ? (n * n + 1) / 2 : 0));
   Eigen::Map<Eigen::MatrixXd> W(buffer.data(), n, n);
   FillLowerTriangle(cons, kernel, threads, W.data());
   Eigen::MatrixXd P(n, 4);
@@ -405,6 +412,21 @@ bool SolveCholeskySchur(const std::vector<Constraint>& cons, const Kernel& kerne
     const Vector3d q = (cons[i].p - origin) * pscale;
     P.row(i) << 1, q.x(), q.y(), q.z();
     h(i) = cons[i].h;
+  }
+  stats->mixed_precision_solve = false;
+  stats->refinement_steps = 0;
+  if (mixed_avx2) {
+    MixedSolveReport report;
+    x->resize(n + 4);
+    const bool solved = SaddleSolveMixedAvx2(W.data(), static_cast<long>(n), P.data(), h.data(),
+                                             reinterpret_cast<float*>(buffer.data() + n * n),
+                                             x->data(), x->data() + n, &report);
+    if (solved) {
+      stats->mixed_precision_solve = true;
+      stats->refinement_steps = report.refinements;
+      return true;
+    }
+    // Not converged in float (W is untouched): the double factorization below.
   }
   // [Y z] = W^-1 [P h].
   Eigen::MatrixXd Yz(n, 5);
@@ -496,7 +518,8 @@ absl::Status SolveDense(const std::vector<Constraint>& cons, const Kernel& kerne
   const bool positive_definite = kernel.basis != RbfBasis::kThinPlate;
   const bool solved =
       lu && positive_definite &&
-      (with_poly ? SolveCholeskySchur(cons, kernel, origin, pscale, threads, &x)
+      (with_poly ? SolveCholeskySchur(cons, kernel, origin, pscale, threads,
+                                      impl->options.mixed_precision, &impl->stats, &x)
                  : SolveCholeskyNoPoly(cons, kernel, &x));
   if (!solved) {
     x = SolveFull(cons, kernel, origin, pscale, threads, lu, with_poly);

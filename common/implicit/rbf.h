@@ -120,6 +120,12 @@ struct RbfOptions {
 
   // Threads for fitting and batched evaluation; 0 = std::thread::hardware_concurrency().
   int threads = 0;
+
+  // Dense Cholesky solves (the dense fit, the partition of unity's coarse level) on AVX2 +
+  // FMA CPUs: factor in float and refine against the double matrix to double accuracy
+  // (cholesky_avx2.h; about twice as fast at 2,000 constraints), falling back to the
+  // double factorization where float does not converge. false = always in double.
+  bool mixed_precision = true;
 };
 
 // Frame: frame = (world - centre) * scale; world = frame / scale + centre.
@@ -150,6 +156,11 @@ struct RbfFitStats {
   double max_abs_surface_value = 0;      // max |f| over the surface constraints
   double rms_surface_value = 0;          // RMS of f over the surface constraints
   double mean_normal_value = 0;          // mean f at the normal constraints (target 1)
+  // The last dense Cholesky solve: in mixed precision (float factor + refinement steps
+  // against the double matrix), or in double (mixed_precision off, no AVX2, or float
+  // failed); refinement_steps = 0 then.
+  bool mixed_precision_solve = false;
+  int refinement_steps = 0;
   double fit_seconds = 0;                // wall time of FitRbf
   double fit_cpu_seconds = 0;            // process CPU time of FitRbf
 };

@@ -77,6 +77,7 @@ void ApplyOverrides(RbfSkeletonOptions* o) {
     else if (k == "rbf_control_radius") o->rbf.control_radius = v;
     else if (k == "rbf_lambda") o->rbf.lambda = v;
     else if (k == "rbf_pu") o->rbf.solver = v != 0 ? implicit::RbfSolver::kPartitionOfUnity : implicit::RbfSolver::kDense;
+    else if (k == "rbf_mixed_precision") o->rbf.mixed_precision = v != 0;
     else if (k == "pu_coarse_vertices") o->rbf.pu_coarse_vertices = static_cast<size_t>(v);
     else if (k == "pu_max_points") o->rbf.pu_max_points = static_cast<int>(v);
     else if (k == "pu_min_points") o->rbf.pu_min_points = static_cast<int>(v);
@@ -100,6 +101,7 @@ absl::Status RunRbf(const mesh::TriangleMesh& m, MethodRun* run, RbfAscentStop s
                  {"snakes", st.snake_seconds, st.snake_cpu},
                  {"total", st.total_seconds, st.total_cpu}};
   run->counters = {{"constraints", double(st.rbf.constraints)},
+                   {"refinement_steps", st.rbf.mixed_precision_solve ? double(st.rbf.refinement_steps) : -1.0},
                    {"seeds", double(st.seeds)},
                    {"rejected_seeds", double(st.rejected_seeds)},
                    {"evaluations", double(st.ascent_evaluations)},

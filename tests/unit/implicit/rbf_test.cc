@@ -5,6 +5,10 @@
 #include <random>
 #include <vector>
 
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
+
+#include "common/implicit/cholesky_avx2.h"
 #include "common/implicit/marching_cubes.h"
 #include "common/implicit/sampling.h"
 #include "common/mesh/mesh_io.h"
@@ -292,6 +296,144 @@ TEST(RbfTest, BatchedEvaluationEqualsSingleCalls) {
   fit->Evaluate(pts, &only_f, nullptr, 2);
   ASSERT_EQ(only_f.size(), f.size());
   for (size_t i = 0; i < f.size(); ++i) EXPECT_NEAR(only_f[i], fit->Value(pts[i]), 1e-12);
+}
+
+// The dense fit's mixed-precision solve (float factor + refinement against the double
+// matrix) gives the double solve's f on real meshes: same values and gradients to ~1e-10
+// of f's scale (the skeleton is unchanged under relative changes of f up to 1e-5).
+TEST(RbfTest, MixedPrecisionFitEqualsTheDoubleFit) {
+  for (const char* name : {"hand.off", "cow.off", "pig.off"}) {
+    const mesh::TriangleMesh m = Load(name);
+    RbfOptions o;
+    o.solver = RbfSolver::kDense;
+    o.max_vertices = 1000;  // the RBF skeleton's setting: 2,000 constraints
+    o.threads = 1;
+    o.mixed_precision = false;
+    auto exact = FitRbf(m, o);
+    ASSERT_TRUE(exact.ok()) << exact.status();
+    EXPECT_FALSE(exact->stats().mixed_precision_solve);
+    o.mixed_precision = true;
+    auto mixed = FitRbf(m, o);
+    ASSERT_TRUE(mixed.ok()) << mixed.status();
+    if (!CpuHasAvx2Fma()) {
+      EXPECT_FALSE(mixed->stats().mixed_precision_solve);
+      continue;
+    }
+    ASSERT_TRUE(mixed->stats().mixed_precision_solve) << name;
+    EXPECT_GE(mixed->stats().refinement_steps, 1) << name;
+    EXPECT_LE(mixed->stats().refinement_steps, 12) << name;
+    // Vertices, points inside along the normals' direction (0.97 x about the centre) and
+    // box probes off the surface.
+    std::vector<Vector3d> pts;
+    const mesh::Bounds b = mesh::ComputeBounds(m);
+    const Vector3d lo(b.min[0], b.min[1], b.min[2]), hi(b.max[0], b.max[1], b.max[2]);
+    const Vector3d centre = 0.5 * (lo + hi);
+    for (size_t i = 0; i < m.vertices.size(); i += 3) {
+      const Vector3d v = V(m, static_cast<uint32_t>(i));
+      pts.push_back(v);
+      pts.push_back(centre + 0.9 * (v - centre));
+    }
+    for (const Probe& q : BoxProbes(m, 200, 0.0, 1e9, 7)) pts.push_back(q.p);
+    double worst_f = 0, worst_g = 0;
+    for (const Vector3d& p : pts) {
+      Vector3d ge, gm;
+      const double fe = exact->ValueAndGradient(p, &ge);
+      const double fm = mixed->ValueAndGradient(p, &gm);
+      worst_f = std::max(worst_f, std::abs(fm - fe));
+      worst_g = std::max(worst_g, (gm - ge).norm() / std::max(ge.norm(), 1.0 / FrameUnit(*exact)));
+    }
+    EXPECT_LT(worst_f, 1e-9) << name;
+    EXPECT_LT(worst_g, 1e-9) << name;
+    EXPECT_NEAR(mixed->stats().rms_surface_value, exact->stats().rms_surface_value, 1e-9) << name;
+  }
+}
+
+// The kernel itself on an IMQ system of a real mesh's vertices: equal to the double
+// Cholesky + Schur solve (the algorithm of the scalar path) to the double solve's
+// accuracy; a matrix that is not positive definite, or one far too ill-conditioned for a
+// float factor, is refused (false, outputs untouched) so that the caller solves in double.
+TEST(RbfTest, MixedPrecisionSaddleSolveEqualsTheDoubleSolve) {
+  if (!CpuHasAvx2Fma()) GTEST_SKIP() << "no AVX2 + FMA";
+  const mesh::TriangleMesh m = Load("hand.off");
+  const mesh::Bounds b = mesh::ComputeBounds(m);
+  const Vector3d lo(b.min[0], b.min[1], b.min[2]), hi(b.max[0], b.max[1], b.max[2]);
+  const Vector3d centre = 0.5 * (lo + hi);
+  const double scale = 2.0 / (hi - lo).maxCoeff();
+  std::vector<Vector3d> pts;
+  for (size_t i = 0; i < m.vertices.size(); ++i)
+    pts.push_back((V(m, static_cast<uint32_t>(i)) - centre) * scale);
+  auto system = [&](const std::vector<Vector3d>& q, double lambda, Eigen::MatrixXd* a,
+                    Eigen::MatrixXd* p, Eigen::VectorXd* h) {
+    const long n = static_cast<long>(q.size());
+    a->setZero(n, n);
+    p->resize(n, 4);
+    h->resize(n);
+    for (long j = 0; j < n; ++j) {
+      for (long i = j; i < n; ++i) (*a)(i, j) = 1.0 / std::sqrt((q[i] - q[j]).squaredNorm() + 0.01);
+      (*a)(j, j) += lambda;
+      p->row(j) << 1, q[j].x(), q[j].y(), q[j].z();
+      (*h)(j) = std::sin(3 * q[j].x()) + q[j].y() * q[j].z();
+    }
+  };
+  Eigen::MatrixXd a, p;
+  Eigen::VectorXd h;
+  system(pts, 1e-4, &a, &p, &h);
+  const long n = a.rows();
+  // The double solve.
+  Eigen::LLT<Eigen::MatrixXd, Eigen::Lower> llt(a);
+  ASSERT_EQ(llt.info(), Eigen::Success);
+  const Eigen::MatrixXd y = llt.solve(p);
+  const Eigen::VectorXd z = llt.solve(h);
+  const Eigen::Vector4d s_ref = (p.transpose() * y).fullPivLu().solve(p.transpose() * z);
+  const Eigen::VectorXd d_ref = z - y * s_ref;
+  std::vector<float> work(static_cast<size_t>(n) * n);
+  const Eigen::MatrixXd a_copy = a;
+  Eigen::VectorXd d(n);
+  Eigen::Vector4d s;
+  MixedSolveReport report;
+  ASSERT_TRUE(SaddleSolveMixedAvx2(a.data(), n, p.data(), h.data(), work.data(), d.data(),
+                                   s.data(), &report));
+  EXPECT_TRUE(report.float_factor);
+  EXPECT_TRUE(report.converged);
+  EXPECT_GE(report.refinements, 1);
+  EXPECT_TRUE(a == a_copy);  // the double matrix is only read
+  EXPECT_LT((d - d_ref).norm(), 1e-9 * d_ref.norm());
+  EXPECT_LT((s - s_ref).norm(), 1e-9 * s_ref.norm());
+  // The residual of the whole system is at the double solve's level.
+  const Eigen::MatrixXd full = a.selfadjointView<Eigen::Lower>();
+  const double res = (full * d + p * s - h).norm() / h.norm();
+  const double res_ref = (full * d_ref + p * s_ref - h).norm() / h.norm();
+  EXPECT_LT(res, std::max(10 * res_ref, 1e-11));
+  EXPECT_LT((p.transpose() * d).norm(), 1e-9 * d.norm());
+
+  // Not positive definite: refused.
+  Eigen::MatrixXd bad = a;
+  bad(n / 2, n / 2) = -1;
+  Eigen::VectorXd d2 = Eigen::VectorXd::Constant(n, 7);
+  Eigen::Vector4d s2 = Eigen::Vector4d::Constant(7);
+  EXPECT_FALSE(SaddleSolveMixedAvx2(bad.data(), n, p.data(), h.data(), work.data(), d2.data(),
+                                    s2.data(), &report));
+  EXPECT_TRUE((d2.array() == 7).all());
+  EXPECT_TRUE((s2.array() == 7).all());
+
+  // Near-duplicate points without regularization (cond far above 1 / float's epsilon):
+  // either refused or, if it converged, equal to the double solve.
+  std::vector<Vector3d> dup;
+  for (size_t i = 0; i < 300; ++i) {
+    dup.push_back(pts[i * 3]);
+    dup.push_back(pts[i * 3] + Vector3d(1e-4, 0, 0));
+  }
+  system(dup, 0, &a, &p, &h);
+  const long nd = a.rows();
+  Eigen::VectorXd d3 = Eigen::VectorXd::Constant(nd, 7);
+  Eigen::Vector4d s3 = Eigen::Vector4d::Constant(7);
+  if (SaddleSolveMixedAvx2(a.data(), nd, p.data(), h.data(), work.data(), d3.data(), s3.data(),
+                           &report)) {
+    const Eigen::MatrixXd fd = a.selfadjointView<Eigen::Lower>();
+    EXPECT_LT((fd * d3 + p * s3 - h).norm(), 1e-6 * h.norm());
+  } else {
+    EXPECT_TRUE((d3.array() == 7).all());
+  }
 }
 
 TEST(RbfTest, WindingDoesNotChangeTheSign) {
