@@ -39,6 +39,15 @@ namespace {
 
 using Eigen::Vector3d;
 
+// AVX-512VL on top of AVX2 + FMA: the 14-bit reciprocal square root of doubles
+// (vrsqrt14pd) on 4-wide vectors, for the IMQ sums below. Off by LIGHTBONE_NO_AVX512=1 in
+// the environment (to compare the paths on one machine).
+bool CpuHasAvx512Vl() {
+  static const bool have = CpuHasAvx2Fma() && __builtin_cpu_supports("avx512f") &&
+                           __builtin_cpu_supports("avx512vl") && getenv("LIGHTBONE_NO_AVX512") == nullptr;
+  return have;
+}
+
 // ---------------------------------------------------------------------------------------
 // Basis functions of s = r^2 (frame units). Phi returns w; DPhi returns dw/ds * 2, so that
 // grad_x w(|x - c|) = DPhi * (x - c).
@@ -139,6 +148,51 @@ __attribute__((target("avx2,fma"))) double SumImqAvx2(double c2, const double* c
   return fs;
 }
 
+// 1 / sqrt(s) for s > 0 without the divider: vrsqrt14pd (relative error < 2^-14) and two
+// Newton steps in correction form, y += y (1/2 - s y^2 / 2) (the second's own error is
+// ~1e-17, so the result is within an ulp or two of 1 / sqrt(s) rounded twice, as the
+// sqrt + division path gives). On cores whose divider takes ~14 cycles per 4 square roots
+// and 4 divisions these 7 FMA-unit operations are ~1.5x faster.
+__attribute__((target("avx2,fma,avx512f,avx512vl"))) inline __m256d InvSqrtRsqrt14(__m256d s) {
+  const __m256d half = _mm256_set1_pd(0.5);
+  const __m256d hs = _mm256_mul_pd(half, s);
+  __m256d y = _mm256_rsqrt14_pd(s);
+  y = _mm256_fmadd_pd(y, _mm256_fnmadd_pd(hs, _mm256_mul_pd(y, y), half), y);
+  y = _mm256_fmadd_pd(y, _mm256_fnmadd_pd(hs, _mm256_mul_pd(y, y), half), y);
+  return y;
+}
+
+// SumImqAvx2 with InvSqrtRsqrt14 for the square root and division.
+__attribute__((target("avx2,fma,avx512f,avx512vl"))) double SumImqAvx512(
+    double c2, const double* cx, const double* cy, const double* cz, const double* d, size_t n,
+    const Vector3d& x, Vector3d* grad) {
+  const __m256d px = _mm256_set1_pd(x.x()), py = _mm256_set1_pd(x.y()), pz = _mm256_set1_pd(x.z());
+  const __m256d vc2 = _mm256_set1_pd(c2);
+  __m256d f = _mm256_setzero_pd(), gx = f, gy = f, gz = f;
+  size_t j = 0;
+  for (; j + 4 <= n; j += 4) {
+    __m256d dx = _mm256_sub_pd(px, _mm256_loadu_pd(cx + j));
+    __m256d dy = _mm256_sub_pd(py, _mm256_loadu_pd(cy + j));
+    __m256d dz = _mm256_sub_pd(pz, _mm256_loadu_pd(cz + j));
+    const __m256d s =
+        _mm256_fmadd_pd(dx, dx, _mm256_fmadd_pd(dy, dy, _mm256_fmadd_pd(dz, dz, vc2)));
+    const __m256d inv = InvSqrtRsqrt14(s);
+    const __m256d w = _mm256_mul_pd(_mm256_loadu_pd(d + j), inv);
+    f = _mm256_add_pd(f, w);
+    if (grad != nullptr) {
+      const __m256d g = _mm256_mul_pd(w, _mm256_mul_pd(inv, inv));
+      gx = _mm256_fnmadd_pd(g, dx, gx);
+      gy = _mm256_fnmadd_pd(g, dy, gy);
+      gz = _mm256_fnmadd_pd(g, dz, gz);
+    }
+  }
+  double fs = HorizontalSum(f);
+  double gs[3] = {HorizontalSum(gx), HorizontalSum(gy), HorizontalSum(gz)};
+  AddImqScalar(c2, cx + j, cy + j, cz + j, d + j, n - j, x, grad != nullptr, &fs, gs);
+  if (grad != nullptr) *grad = Vector3d(gs[0], gs[1], gs[2]);
+  return fs;
+}
+
 // out[j] = w(|x - c_j|) for j < n (one column of the RBF matrix).
 __attribute__((target("avx2,fma"))) void ImqColumnAvx2(double c2, const double* cx,
                                                        const double* cy, const double* cz,
@@ -166,6 +220,7 @@ double SumKernels(const Kernel& k, const double* cx, const double* cy, const dou
   switch (k.basis) {
     case RbfBasis::kInverseMultiquadric: {
       const double c2 = k.c2;
+      if (CpuHasAvx512Vl()) return SumImqAvx512(c2, cx, cy, cz, d, n, x, grad);
       if (CpuHasAvx2Fma()) return SumImqAvx2(c2, cx, cy, cz, d, n, x, grad);
       double g[3] = {0, 0, 0};
       AddImqScalar(c2, cx, cy, cz, d, n, x, grad != nullptr, &f, g);
@@ -1321,6 +1376,23 @@ absl::StatusOr<RbfImplicit> RbfImplicit::FitOnce(const mesh::TriangleMesh& mesh,
   if (absl::Status s = ReportProgress(progress, 1.0, "rbf: done"); !s.ok()) return s;
   return result;
 }
+
+namespace internal {
+
+int BestImqPath() { return CpuHasAvx512Vl() ? 2 : CpuHasAvx2Fma() ? 1 : 0; }
+
+double SumImqPath(int path, double c2, const double* cx, const double* cy, const double* cz,
+                  const double* d, size_t n, const Eigen::Vector3d& x, Eigen::Vector3d* grad) {
+  path = std::min(path, BestImqPath());
+  if (path == 2) return SumImqAvx512(c2, cx, cy, cz, d, n, x, grad);
+  if (path == 1) return SumImqAvx2(c2, cx, cy, cz, d, n, x, grad);
+  double f = 0, g[3] = {0, 0, 0};
+  AddImqScalar(c2, cx, cy, cz, d, n, x, grad != nullptr, &f, g);
+  if (grad != nullptr) *grad = Eigen::Vector3d(g[0], g[1], g[2]);
+  return f;
+}
+
+}  // namespace internal
 
 absl::StatusOr<RbfImplicit> FitRbf(const mesh::TriangleMesh& mesh, const RbfOptions& options,
                                    const ProgressFn& progress) {

@@ -214,6 +214,19 @@ absl::StatusOr<RbfImplicit> FitRbf(const mesh::TriangleMesh& mesh, const RbfOpti
 absl::StatusOr<RbfBasis> ParseRbfBasis(const std::string& name);
 absl::StatusOr<RbfSolver> ParseRbfSolver(const std::string& name);
 
+namespace internal {
+
+// The IMQ sum sum_j d_j (|x - c_j|^2 + c2)^-1/2 over n centres (frame units) and its
+// gradient (when `grad`), by one of the evaluation paths: 0 scalar, 1 AVX2 + FMA (sqrt and
+// division), 2 AVX-512VL (vrsqrt14pd + Newton). A path the CPU lacks runs the best one it
+// has; the fits pick the best one. For the tests of the paths' agreement.
+double SumImqPath(int path, double c2, const double* cx, const double* cy, const double* cz,
+                  const double* d, size_t n, const Eigen::Vector3d& x, Eigen::Vector3d* grad);
+// The best path this CPU runs (as above).
+int BestImqPath();
+
+}  // namespace internal
+
 }  // namespace lightbone::implicit
 
 #endif  // LIGHTBONE_COMMON_IMPLICIT_RBF_H_

@@ -436,6 +436,50 @@ TEST(RbfTest, MixedPrecisionSaddleSolveEqualsTheDoubleSolve) {
   }
 }
 
+// The IMQ sums' evaluation paths (scalar, AVX2 sqrt + division, AVX-512VL rsqrt14 +
+// Newton) agree to rounding on a real mesh's centres with weights of the size and the
+// cancellation of a real fit's (|d| up to ~100, sum |d w| ~1e4 x |f|).
+TEST(RbfTest, ImqSumPathsAgree) {
+  const mesh::TriangleMesh m = Load("hand.off");
+  const mesh::Bounds b = mesh::ComputeBounds(m);
+  const Vector3d lo(b.min[0], b.min[1], b.min[2]), hi(b.max[0], b.max[1], b.max[2]);
+  const double scale = 2.0 / (hi - lo).maxCoeff();
+  std::vector<double> cx, cy, cz, d;
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-100, 100);
+  for (size_t i = 0; i < m.vertices.size(); ++i) {
+    const Vector3d p = (V(m, static_cast<uint32_t>(i)) - 0.5 * (lo + hi)) * scale;
+    cx.push_back(p.x());
+    cy.push_back(p.y());
+    cz.push_back(p.z());
+    d.push_back(u(rng));
+  }
+  const size_t n = cx.size();  // not a multiple of 4: the scalar tail runs too
+  const int best = internal::BestImqPath();
+  for (size_t k = 0; k < n; k += 37) {
+    const Vector3d x = Vector3d(cx[k], cy[k], cz[k]) * 0.8 + Vector3d(0.01, -0.02, 0.03);
+    double scale_f = 0;
+    Vector3d scale_g = Vector3d::Zero();
+    for (size_t j = 0; j < n; ++j) {
+      const Vector3d r = x - Vector3d(cx[j], cy[j], cz[j]);
+      const double w = 1 / std::sqrt(r.squaredNorm() + 0.01);
+      scale_f += std::abs(d[j] * w);
+      scale_g += (std::abs(d[j]) * w * w * w * r).cwiseAbs();
+    }
+    Vector3d g0, g;
+    const double f0 = internal::SumImqPath(0, 0.01, cx.data(), cy.data(), cz.data(), d.data(), n, x, &g0);
+    EXPECT_NEAR(f0, internal::SumImqPath(0, 0.01, cx.data(), cy.data(), cz.data(), d.data(), n, x, nullptr),
+                1e-14 * scale_f);
+    for (int path = 1; path <= best; ++path) {
+      const double f = internal::SumImqPath(path, 0.01, cx.data(), cy.data(), cz.data(), d.data(), n, x, &g);
+      EXPECT_NEAR(f, f0, 1e-14 * scale_f) << "path " << path;
+      for (int a = 0; a < 3; ++a) EXPECT_NEAR(g[a], g0[a], 1e-14 * scale_g[a] + 1e-300) << "path " << path;
+      EXPECT_NEAR(internal::SumImqPath(path, 0.01, cx.data(), cy.data(), cz.data(), d.data(), n, x, nullptr), f,
+                  1e-14 * scale_f);
+    }
+  }
+}
+
 TEST(RbfTest, WindingDoesNotChangeTheSign) {
   mesh::TriangleMesh pig = Load("pig.off");
   mesh::TriangleMesh flipped = pig;
