@@ -43,6 +43,15 @@ struct MixedSolveReport {
 bool SaddleSolveMixedAvx2(const double* a, long n, const double* p, const double* h,
                           float* work, double* d, double* s, MixedSolveReport* report);
 
+// The same built for AVX-512 (cholesky_avx512.cc; 16-wide float kernels). Call only when
+// CpuHasAvx512() is true.
+bool SaddleSolveMixedAvx512(const double* a, long n, const double* p, const double* h,
+                            float* work, double* d, double* s, MixedSolveReport* report);
+
+// True when the CPU runs AVX-512 F, VL, DQ and BW on top of AVX2 + FMA and the environment
+// does not set LIGHTBONE_NO_AVX512 (to compare the paths on one machine); in rbf.cc.
+bool CpuHasAvx512();
+
 }  // namespace lightbone::implicit
 
 #endif  // LIGHTBONE_COMMON_IMPLICIT_CHOLESKY_AVX2_H_

@@ -35,18 +35,19 @@ bool CpuHasAvx2Fma() {
   return have;
 }
 
+bool CpuHasAvx512() {
+  static const bool have = CpuHasAvx2Fma() && __builtin_cpu_supports("avx512f") &&
+                           __builtin_cpu_supports("avx512vl") &&
+                           __builtin_cpu_supports("avx512dq") &&
+                           __builtin_cpu_supports("avx512bw") &&
+                           getenv("LIGHTBONE_NO_AVX512") == nullptr;
+  return have;
+}
+
 namespace {
 
 using Eigen::Vector3d;
 
-// AVX-512VL on top of AVX2 + FMA: the 14-bit reciprocal square root of doubles
-// (vrsqrt14pd) on 4-wide vectors, for the IMQ sums below. Off by LIGHTBONE_NO_AVX512=1 in
-// the environment (to compare the paths on one machine).
-bool CpuHasAvx512Vl() {
-  static const bool have = CpuHasAvx2Fma() && __builtin_cpu_supports("avx512f") &&
-                           __builtin_cpu_supports("avx512vl") && getenv("LIGHTBONE_NO_AVX512") == nullptr;
-  return have;
-}
 
 // ---------------------------------------------------------------------------------------
 // Basis functions of s = r^2 (frame units). Phi returns w; DPhi returns dw/ds * 2, so that
@@ -220,7 +221,7 @@ double SumKernels(const Kernel& k, const double* cx, const double* cy, const dou
   switch (k.basis) {
     case RbfBasis::kInverseMultiquadric: {
       const double c2 = k.c2;
-      if (CpuHasAvx512Vl()) return SumImqAvx512(c2, cx, cy, cz, d, n, x, grad);
+      if (CpuHasAvx512()) return SumImqAvx512(c2, cx, cy, cz, d, n, x, grad);
       if (CpuHasAvx2Fma()) return SumImqAvx2(c2, cx, cy, cz, d, n, x, grad);
       double g[3] = {0, 0, 0};
       AddImqScalar(c2, cx, cy, cz, d, n, x, grad != nullptr, &f, g);
@@ -473,9 +474,13 @@ bool SolveCholeskySchur(const std::vector<Constraint>& cons, const Kernel& kerne
   if (mixed_avx2) {
     MixedSolveReport report;
     x->resize(n + 4);
-    const bool solved = SaddleSolveMixedAvx2(W.data(), static_cast<long>(n), P.data(), h.data(),
-                                             reinterpret_cast<float*>(buffer.data() + n * n),
-                                             x->data(), x->data() + n, &report);
+    float* work = reinterpret_cast<float*>(buffer.data() + n * n);
+    const bool solved =
+        CpuHasAvx512()
+            ? SaddleSolveMixedAvx512(W.data(), static_cast<long>(n), P.data(), h.data(), work,
+                                     x->data(), x->data() + n, &report)
+            : SaddleSolveMixedAvx2(W.data(), static_cast<long>(n), P.data(), h.data(), work,
+                                   x->data(), x->data() + n, &report);
     if (solved) {
       stats->mixed_precision_solve = true;
       stats->refinement_steps = report.refinements;
@@ -1379,7 +1384,7 @@ absl::StatusOr<RbfImplicit> RbfImplicit::FitOnce(const mesh::TriangleMesh& mesh,
 
 namespace internal {
 
-int BestImqPath() { return CpuHasAvx512Vl() ? 2 : CpuHasAvx2Fma() ? 1 : 0; }
+int BestImqPath() { return CpuHasAvx512() ? 2 : CpuHasAvx2Fma() ? 1 : 0; }
 
 double SumImqPath(int path, double c2, const double* cx, const double* cy, const double* cz,
                   const double* d, size_t n, const Eigen::Vector3d& x, Eigen::Vector3d* grad) {

@@ -391,30 +391,40 @@ TEST(RbfTest, MixedPrecisionSaddleSolveEqualsTheDoubleSolve) {
   Eigen::VectorXd d(n);
   Eigen::Vector4d s;
   MixedSolveReport report;
-  ASSERT_TRUE(SaddleSolveMixedAvx2(a.data(), n, p.data(), h.data(), work.data(), d.data(),
-                                   s.data(), &report));
-  EXPECT_TRUE(report.float_factor);
-  EXPECT_TRUE(report.converged);
-  EXPECT_GE(report.refinements, 1);
-  EXPECT_TRUE(a == a_copy);  // the double matrix is only read
-  EXPECT_LT((d - d_ref).norm(), 1e-9 * d_ref.norm());
-  EXPECT_LT((s - s_ref).norm(), 1e-9 * s_ref.norm());
-  // The residual of the whole system is at the double solve's level.
-  const Eigen::MatrixXd full = a.selfadjointView<Eigen::Lower>();
-  const double res = (full * d + p * s - h).norm() / h.norm();
-  const double res_ref = (full * d_ref + p * s_ref - h).norm() / h.norm();
-  EXPECT_LT(res, std::max(10 * res_ref, 1e-11));
-  EXPECT_LT((p.transpose() * d).norm(), 1e-9 * d.norm());
+  // The AVX2 build, and the AVX-512 build where the CPU has it (the fits use the latter).
+  using SaddleFn = bool (*)(const double*, long, const double*, const double*, float*, double*,
+                            double*, MixedSolveReport*);
+  std::vector<SaddleFn> builds = {&SaddleSolveMixedAvx2};
+  if (CpuHasAvx512()) builds.push_back(&SaddleSolveMixedAvx512);
+  std::vector<Eigen::VectorXd> solutions;
+  for (SaddleFn solve : builds) {
+    ASSERT_TRUE(solve(a.data(), n, p.data(), h.data(), work.data(), d.data(), s.data(), &report));
+    EXPECT_TRUE(report.float_factor);
+    EXPECT_TRUE(report.converged);
+    EXPECT_GE(report.refinements, 1);
+    EXPECT_TRUE(a == a_copy);  // the double matrix is only read
+    EXPECT_LT((d - d_ref).norm(), 1e-9 * d_ref.norm());
+    EXPECT_LT((s - s_ref).norm(), 1e-9 * s_ref.norm());
+    // The residual of the whole system is at the double solve's level.
+    const Eigen::MatrixXd full = a.selfadjointView<Eigen::Lower>();
+    const double res = (full * d + p * s - h).norm() / h.norm();
+    const double res_ref = (full * d_ref + p * s_ref - h).norm() / h.norm();
+    EXPECT_LT(res, std::max(10 * res_ref, 1e-11));
+    EXPECT_LT((p.transpose() * d).norm(), 1e-9 * d.norm());
+    solutions.push_back(d);
+  }
+  if (solutions.size() == 2) EXPECT_LT((solutions[0] - solutions[1]).norm(), 1e-9 * d_ref.norm());
 
   // Not positive definite: refused.
   Eigen::MatrixXd bad = a;
   bad(n / 2, n / 2) = -1;
   Eigen::VectorXd d2 = Eigen::VectorXd::Constant(n, 7);
   Eigen::Vector4d s2 = Eigen::Vector4d::Constant(7);
-  EXPECT_FALSE(SaddleSolveMixedAvx2(bad.data(), n, p.data(), h.data(), work.data(), d2.data(),
-                                    s2.data(), &report));
-  EXPECT_TRUE((d2.array() == 7).all());
-  EXPECT_TRUE((s2.array() == 7).all());
+  for (SaddleFn solve : builds) {
+    EXPECT_FALSE(solve(bad.data(), n, p.data(), h.data(), work.data(), d2.data(), s2.data(), &report));
+    EXPECT_TRUE((d2.array() == 7).all());
+    EXPECT_TRUE((s2.array() == 7).all());
+  }
 
   // Near-duplicate points without regularization (cond far above 1 / float's epsilon):
   // either refused or, if it converged, equal to the double solve.
@@ -427,12 +437,13 @@ TEST(RbfTest, MixedPrecisionSaddleSolveEqualsTheDoubleSolve) {
   const long nd = a.rows();
   Eigen::VectorXd d3 = Eigen::VectorXd::Constant(nd, 7);
   Eigen::Vector4d s3 = Eigen::Vector4d::Constant(7);
-  if (SaddleSolveMixedAvx2(a.data(), nd, p.data(), h.data(), work.data(), d3.data(), s3.data(),
-                           &report)) {
-    const Eigen::MatrixXd fd = a.selfadjointView<Eigen::Lower>();
-    EXPECT_LT((fd * d3 + p * s3 - h).norm(), 1e-6 * h.norm());
-  } else {
-    EXPECT_TRUE((d3.array() == 7).all());
+  for (SaddleFn solve : builds) {
+    if (solve(a.data(), nd, p.data(), h.data(), work.data(), d3.data(), s3.data(), &report)) {
+      const Eigen::MatrixXd fd = a.selfadjointView<Eigen::Lower>();
+      EXPECT_LT((fd * d3 + p * s3 - h).norm(), 1e-6 * h.norm());
+    } else {
+      EXPECT_TRUE((d3.array() == 7).all());
+    }
   }
 }
 
