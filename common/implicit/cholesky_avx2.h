@@ -43,8 +43,9 @@ struct MixedSolveReport {
 bool SaddleSolveMixedAvx2(const double* a, long n, const double* p, const double* h,
                           float* work, double* d, double* s, MixedSolveReport* report);
 
-// The same built for AVX-512 (cholesky_avx512.cc; 16-wide float kernels). Call only when
-// CpuHasAvx512() is true.
+// The same two built for AVX-512 (cholesky_avx512.cc; 8-wide double and 16-wide float
+// kernels). Call only when CpuHasAvx512() is true.
+bool CholeskySolveAvx512(double* a, long n, double* b, long k);
 bool SaddleSolveMixedAvx512(const double* a, long n, const double* p, const double* h,
                             float* work, double* d, double* s, MixedSolveReport* report);
 

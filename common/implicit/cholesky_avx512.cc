@@ -3,7 +3,8 @@
 // The mixed-precision RBF saddle solve (cholesky_avx2.h) built for AVX-512 (-mavx512f,vl,
 // dq,bw, common/implicit/CMakeLists.txt): Eigen's float LLT then runs 16-wide kernels,
 // 1.7x the AVX2 build's on the 2,000-constraint systems (0.0165 vs 0.0276 s thread CPU on
-// the hand's). The same one-definition precaution as cholesky_avx2.cc: Eigen under a
+// the hand's), and the double LLT (the fallback) 1.45x (0.043 vs 0.064 s on handle's
+// system). The same one-definition precaution as cholesky_avx2.cc: Eigen under a
 // namespace name of its own (lightbone_eigen_avx512), no other template instantiated
 // here, and nothing here runs before rbf.cc's CPU check.
 #define Eigen lightbone_eigen_avx512
@@ -17,6 +18,16 @@
 #include <cmath>
 
 namespace lightbone::implicit {
+
+bool CholeskySolveAvx512(double* a, long n, double* b, long k) {
+  namespace E = lightbone_eigen_avx512;
+  E::Map<E::MatrixXd> A(a, n, n);
+  E::Map<E::MatrixXd> B(b, n, k);
+  E::LLT<E::Ref<E::MatrixXd>, E::Lower> llt(A);
+  if (llt.info() != E::Success) return false;
+  llt.solveInPlace(B);
+  return true;
+}
 
 #define LB_EIGEN_NS lightbone_eigen_avx512
 #define LB_SADDLE_FN SaddleSolveMixedAvx512

@@ -492,7 +492,9 @@ bool SolveCholeskySchur(const std::vector<Constraint>& cons, const Kernel& kerne
   Eigen::MatrixXd Yz(n, 5);
   Yz.leftCols<4>() = P;
   Yz.col(4) = h;
-  if (CpuHasAvx2Fma()) {
+  if (CpuHasAvx512()) {
+    if (!CholeskySolveAvx512(W.data(), static_cast<long>(n), Yz.data(), 5)) return false;
+  } else if (CpuHasAvx2Fma()) {
     if (!CholeskySolveAvx2(W.data(), static_cast<long>(n), Yz.data(), 5)) return false;
   } else {
     Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>, Eigen::Lower> llt(W);

@@ -414,6 +414,17 @@ TEST(RbfTest, MixedPrecisionSaddleSolveEqualsTheDoubleSolve) {
     solutions.push_back(d);
   }
   if (solutions.size() == 2) EXPECT_LT((solutions[0] - solutions[1]).norm(), 1e-9 * d_ref.norm());
+  // The double factorizations of the AVX2 and AVX-512 builds (the fallback) give the
+  // baseline build's solution.
+  using CholFn = bool (*)(double*, long, double*, long);
+  std::vector<CholFn> chols = {&CholeskySolveAvx2};
+  if (CpuHasAvx512()) chols.push_back(&CholeskySolveAvx512);
+  for (CholFn chol : chols) {
+    Eigen::MatrixXd l = a;
+    Eigen::VectorXd zz = h;
+    ASSERT_TRUE(chol(l.data(), n, zz.data(), 1));
+    EXPECT_LT((zz - z).norm(), 1e-9 * z.norm());
+  }
 
   // Not positive definite: refused.
   Eigen::MatrixXd bad = a;
