@@ -152,43 +152,45 @@ __attribute__((target("avx2,fma"))) double SumImqAvx2(double c2, const double* c
 // 1 / sqrt(s) for s > 0 without the divider: vrsqrt14pd (relative error < 2^-14) and two
 // Newton steps in correction form, y += y (1/2 - s y^2 / 2) (the second's own error is
 // ~1e-17, so the result is within an ulp or two of 1 / sqrt(s) rounded twice, as the
-// sqrt + division path gives). On cores whose divider takes ~14 cycles per 4 square roots
-// and 4 divisions these 7 FMA-unit operations are ~1.5x faster.
-__attribute__((target("avx2,fma,avx512f,avx512vl"))) inline __m256d InvSqrtRsqrt14(__m256d s) {
-  const __m256d half = _mm256_set1_pd(0.5);
-  const __m256d hs = _mm256_mul_pd(half, s);
-  __m256d y = _mm256_rsqrt14_pd(s);
-  y = _mm256_fmadd_pd(y, _mm256_fnmadd_pd(hs, _mm256_mul_pd(y, y), half), y);
-  y = _mm256_fmadd_pd(y, _mm256_fnmadd_pd(hs, _mm256_mul_pd(y, y), half), y);
+// sqrt + division path gives). Eight terms per step: 0.37 ns per term with the gradient
+// against 0.74 for the same on 4-wide vectors and 0.9-1.6 for the AVX2 sqrt + division
+// (this machine's divider takes ~14 cycles per 4 square roots and 4 divisions).
+__attribute__((target("avx2,fma,avx512f,avx512vl,avx512dq"))) inline __m512d InvSqrtRsqrt14(
+    __m512d s) {
+  const __m512d half = _mm512_set1_pd(0.5);
+  const __m512d hs = _mm512_mul_pd(half, s);
+  __m512d y = _mm512_rsqrt14_pd(s);
+  y = _mm512_fmadd_pd(y, _mm512_fnmadd_pd(hs, _mm512_mul_pd(y, y), half), y);
+  y = _mm512_fmadd_pd(y, _mm512_fnmadd_pd(hs, _mm512_mul_pd(y, y), half), y);
   return y;
 }
 
-// SumImqAvx2 with InvSqrtRsqrt14 for the square root and division.
-__attribute__((target("avx2,fma,avx512f,avx512vl"))) double SumImqAvx512(
+// SumImqAvx2 on 8-wide vectors with InvSqrtRsqrt14 for the square root and division.
+__attribute__((target("avx2,fma,avx512f,avx512vl,avx512dq"))) double SumImqAvx512(
     double c2, const double* cx, const double* cy, const double* cz, const double* d, size_t n,
     const Vector3d& x, Vector3d* grad) {
-  const __m256d px = _mm256_set1_pd(x.x()), py = _mm256_set1_pd(x.y()), pz = _mm256_set1_pd(x.z());
-  const __m256d vc2 = _mm256_set1_pd(c2);
-  __m256d f = _mm256_setzero_pd(), gx = f, gy = f, gz = f;
+  const __m512d px = _mm512_set1_pd(x.x()), py = _mm512_set1_pd(x.y()), pz = _mm512_set1_pd(x.z());
+  const __m512d vc2 = _mm512_set1_pd(c2);
+  __m512d f = _mm512_setzero_pd(), gx = f, gy = f, gz = f;
   size_t j = 0;
-  for (; j + 4 <= n; j += 4) {
-    __m256d dx = _mm256_sub_pd(px, _mm256_loadu_pd(cx + j));
-    __m256d dy = _mm256_sub_pd(py, _mm256_loadu_pd(cy + j));
-    __m256d dz = _mm256_sub_pd(pz, _mm256_loadu_pd(cz + j));
-    const __m256d s =
-        _mm256_fmadd_pd(dx, dx, _mm256_fmadd_pd(dy, dy, _mm256_fmadd_pd(dz, dz, vc2)));
-    const __m256d inv = InvSqrtRsqrt14(s);
-    const __m256d w = _mm256_mul_pd(_mm256_loadu_pd(d + j), inv);
-    f = _mm256_add_pd(f, w);
+  for (; j + 8 <= n; j += 8) {
+    const __m512d dx = _mm512_sub_pd(px, _mm512_loadu_pd(cx + j));
+    const __m512d dy = _mm512_sub_pd(py, _mm512_loadu_pd(cy + j));
+    const __m512d dz = _mm512_sub_pd(pz, _mm512_loadu_pd(cz + j));
+    const __m512d s =
+        _mm512_fmadd_pd(dx, dx, _mm512_fmadd_pd(dy, dy, _mm512_fmadd_pd(dz, dz, vc2)));
+    const __m512d inv = InvSqrtRsqrt14(s);
+    const __m512d w = _mm512_mul_pd(_mm512_loadu_pd(d + j), inv);
+    f = _mm512_add_pd(f, w);
     if (grad != nullptr) {
-      const __m256d g = _mm256_mul_pd(w, _mm256_mul_pd(inv, inv));
-      gx = _mm256_fnmadd_pd(g, dx, gx);
-      gy = _mm256_fnmadd_pd(g, dy, gy);
-      gz = _mm256_fnmadd_pd(g, dz, gz);
+      const __m512d g = _mm512_mul_pd(w, _mm512_mul_pd(inv, inv));
+      gx = _mm512_fnmadd_pd(g, dx, gx);
+      gy = _mm512_fnmadd_pd(g, dy, gy);
+      gz = _mm512_fnmadd_pd(g, dz, gz);
     }
   }
-  double fs = HorizontalSum(f);
-  double gs[3] = {HorizontalSum(gx), HorizontalSum(gy), HorizontalSum(gz)};
+  double fs = _mm512_reduce_add_pd(f);
+  double gs[3] = {_mm512_reduce_add_pd(gx), _mm512_reduce_add_pd(gy), _mm512_reduce_add_pd(gz)};
   AddImqScalar(c2, cx + j, cy + j, cz + j, d + j, n - j, x, grad != nullptr, &fs, gs);
   if (grad != nullptr) *grad = Vector3d(gs[0], gs[1], gs[2]);
   return fs;
