@@ -17,7 +17,7 @@ bool CpuHasAvx2Fma();
 // positive definite.
 bool CholeskySolveAvx2(double* a, long n, double* b, long k);
 
-// What SaddleSolveMixedAvx2 did.
+// What SaddleSolveMixedAvx2 (or ...Avx512) did.
 struct MixedSolveReport {
   bool float_factor = false;   // the float factorization succeeded
   bool converged = false;      // the refinement reached double accuracy (result written)
@@ -29,8 +29,9 @@ struct MixedSolveReport {
 // symmetric positive definite, column-major, only its lower triangle read and never
 // written; P: n x 4 column-major; h: n), in mixed precision. A is rounded to float into
 // `work` (n x n floats, the caller's buffer) and factored there with 8-wide AVX2 FMA
-// kernels (about twice as fast as in double); that factor and the 4 x 4 Schur complement
-// of the polynomial give a first solution and then corrections of the double residual,
+// kernels (about twice as fast as in double; 16-wide in the AVX-512 build); that factor
+// and the 4 x 4 Schur complement of the polynomial give a first solution and then
+// corrections of the double residual,
 // (d, s) += M^-1 ([h; 0] - K [d; s]), K the double system and M its float-factored copy.
 // Each step shrinks the error by about cond(A) x float's epsilon (1e-3 on the RBF
 // systems, cond ~1e6) and costs one pass over A and one over the factor. It stops when the

@@ -123,7 +123,7 @@ struct RbfOptions {
 
   // Dense Cholesky solves (the dense fit, the partition of unity's coarse level) on AVX2 +
   // FMA CPUs: factor in float and refine against the double matrix to double accuracy
-  // (cholesky_avx2.h; about twice as fast at 2,000 constraints), falling back to the
+  // (cholesky_avx2.h; 2-3x as fast at 2,000 constraints), falling back to the
   // double factorization where float does not converge. false = always in double.
   bool mixed_precision = true;
 };
@@ -218,8 +218,8 @@ namespace internal {
 
 // The IMQ sum sum_j d_j (|x - c_j|^2 + c2)^-1/2 over n centres (frame units) and its
 // gradient (when `grad`), by one of the evaluation paths: 0 scalar, 1 AVX2 + FMA (sqrt and
-// division), 2 AVX-512VL (vrsqrt14pd + Newton). A path the CPU lacks runs the best one it
-// has; the fits pick the best one. For the tests of the paths' agreement.
+// division), 2 AVX-512 (8-wide vrsqrt14pd + two Newton steps). A path the CPU lacks runs
+// the best one it has; the fits pick the best one. For the tests of the paths' agreement.
 double SumImqPath(int path, double c2, const double* cx, const double* cy, const double* cz,
                   const double* d, size_t n, const Eigen::Vector3d& x, Eigen::Vector3d* grad);
 // The best path this CPU runs (as above).
