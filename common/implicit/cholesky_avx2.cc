@@ -2,7 +2,10 @@
 //
 // Compiled with -mavx2 -mfma (common/implicit/CMakeLists.txt): Eigen's blocked LLT then
 // runs 4-wide FMA kernels, 2.5-3.5x the baseline (SSE2) build on the dense RBF systems
-// (n = 400-2,000).
+// (n = 400-2,000), and 8-wide ones in float (the mixed-precision solve).
+//
+// Nothing here may instantiate a template outside Eigen (std::vector and the like would
+// be weak symbols shared with the baseline build, see below): buffers come from the caller.
 //
 // One-definition hazard: Eigen is header-only, so its template instantiations are weak
 // symbols that the linker merges across translation units; if this file's AVX2 copies
@@ -14,9 +17,12 @@
 #define Eigen lightbone_eigen_avx2
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
+#include <Eigen/LU>
 #undef Eigen
 
 #include "common/implicit/cholesky_avx2.h"
+
+#include <cmath>
 
 namespace lightbone::implicit {
 
@@ -29,5 +35,11 @@ bool CholeskySolveAvx2(double* a, long n, double* b, long k) {
   llt.solveInPlace(B);
   return true;
 }
+
+#define LB_EIGEN_NS lightbone_eigen_avx2
+#define LB_SADDLE_FN SaddleSolveMixedAvx2
+#include "common/implicit/saddle_mixed.inc"
+#undef LB_SADDLE_FN
+#undef LB_EIGEN_NS
 
 }  // namespace lightbone::implicit

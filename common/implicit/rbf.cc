@@ -35,9 +35,19 @@ bool CpuHasAvx2Fma() {
   return have;
 }
 
+bool CpuHasAvx512() {
+  static const bool have = CpuHasAvx2Fma() && __builtin_cpu_supports("avx512f") &&
+                           __builtin_cpu_supports("avx512vl") &&
+                           __builtin_cpu_supports("avx512dq") &&
+                           __builtin_cpu_supports("avx512bw") &&
+                           getenv("LIGHTBONE_NO_AVX512") == nullptr;
+  return have;
+}
+
 namespace {
 
 using Eigen::Vector3d;
+
 
 // ---------------------------------------------------------------------------------------
 // Basis functions of s = r^2 (frame units). Phi returns w; DPhi returns dw/ds * 2, so that
@@ -139,6 +149,53 @@ __attribute__((target("avx2,fma"))) double SumImqAvx2(double c2, const double* c
   return fs;
 }
 
+// 1 / sqrt(s) for s > 0 without the divider: vrsqrt14pd (relative error < 2^-14) and two
+// Newton steps in correction form, y += y (1/2 - s y^2 / 2) (the second's own error is
+// ~1e-17, so the result is within an ulp or two of 1 / sqrt(s) rounded twice, as the
+// sqrt + division path gives). Eight terms per step: 0.37 ns per term with the gradient
+// against 0.74 for the same on 4-wide vectors and 0.9-1.6 for the AVX2 sqrt + division
+// (this machine's divider takes ~14 cycles per 4 square roots and 4 divisions).
+__attribute__((target("avx2,fma,avx512f,avx512vl,avx512dq"))) inline __m512d InvSqrtRsqrt14(
+    __m512d s) {
+  const __m512d half = _mm512_set1_pd(0.5);
+  const __m512d hs = _mm512_mul_pd(half, s);
+  __m512d y = _mm512_rsqrt14_pd(s);
+  y = _mm512_fmadd_pd(y, _mm512_fnmadd_pd(hs, _mm512_mul_pd(y, y), half), y);
+  y = _mm512_fmadd_pd(y, _mm512_fnmadd_pd(hs, _mm512_mul_pd(y, y), half), y);
+  return y;
+}
+
+// SumImqAvx2 on 8-wide vectors with InvSqrtRsqrt14 for the square root and division.
+__attribute__((target("avx2,fma,avx512f,avx512vl,avx512dq"))) double SumImqAvx512(
+    double c2, const double* cx, const double* cy, const double* cz, const double* d, size_t n,
+    const Vector3d& x, Vector3d* grad) {
+  const __m512d px = _mm512_set1_pd(x.x()), py = _mm512_set1_pd(x.y()), pz = _mm512_set1_pd(x.z());
+  const __m512d vc2 = _mm512_set1_pd(c2);
+  __m512d f = _mm512_setzero_pd(), gx = f, gy = f, gz = f;
+  size_t j = 0;
+  for (; j + 8 <= n; j += 8) {
+    const __m512d dx = _mm512_sub_pd(px, _mm512_loadu_pd(cx + j));
+    const __m512d dy = _mm512_sub_pd(py, _mm512_loadu_pd(cy + j));
+    const __m512d dz = _mm512_sub_pd(pz, _mm512_loadu_pd(cz + j));
+    const __m512d s =
+        _mm512_fmadd_pd(dx, dx, _mm512_fmadd_pd(dy, dy, _mm512_fmadd_pd(dz, dz, vc2)));
+    const __m512d inv = InvSqrtRsqrt14(s);
+    const __m512d w = _mm512_mul_pd(_mm512_loadu_pd(d + j), inv);
+    f = _mm512_add_pd(f, w);
+    if (grad != nullptr) {
+      const __m512d g = _mm512_mul_pd(w, _mm512_mul_pd(inv, inv));
+      gx = _mm512_fnmadd_pd(g, dx, gx);
+      gy = _mm512_fnmadd_pd(g, dy, gy);
+      gz = _mm512_fnmadd_pd(g, dz, gz);
+    }
+  }
+  double fs = _mm512_reduce_add_pd(f);
+  double gs[3] = {_mm512_reduce_add_pd(gx), _mm512_reduce_add_pd(gy), _mm512_reduce_add_pd(gz)};
+  AddImqScalar(c2, cx + j, cy + j, cz + j, d + j, n - j, x, grad != nullptr, &fs, gs);
+  if (grad != nullptr) *grad = Vector3d(gs[0], gs[1], gs[2]);
+  return fs;
+}
+
 // out[j] = w(|x - c_j|) for j < n (one column of the RBF matrix).
 __attribute__((target("avx2,fma"))) void ImqColumnAvx2(double c2, const double* cx,
                                                        const double* cy, const double* cz,
@@ -166,6 +223,7 @@ double SumKernels(const Kernel& k, const double* cx, const double* cy, const dou
   switch (k.basis) {
     case RbfBasis::kInverseMultiquadric: {
       const double c2 = k.c2;
+      if (CpuHasAvx512()) return SumImqAvx512(c2, cx, cy, cz, d, n, x, grad);
       if (CpuHasAvx2Fma()) return SumImqAvx2(c2, cx, cy, cz, d, n, x, grad);
       double g[3] = {0, 0, 0};
       AddImqScalar(c2, cx, cy, cz, d, n, x, grad != nullptr, &f, g);
@@ -391,12 +449,19 @@ void FillLowerTriangle(const std::vector<Constraint>& cons, const Kernel& kernel
 // positive definite): Cholesky of W and the 4x4 Schur complement of the polynomial block (half the flops of
 // LU on the whole system): s = (P^T W^-1 P)^-1 P^T W^-1 h, d = W^-1 (h - P s). Only W's
 // lower triangle is filled, and it is factored in place: one n x n buffer (page faults on
-// fresh buffers cost as much as the fill here). False when W is not numerically positive
-// definite (the caller then falls back to LU on the whole system).
+// fresh buffers cost as much as the fill here). With `mixed` on an AVX2 + FMA CPU the
+// whole system is solved by a float factor of W refined against the double W
+// (SaddleSolveMixedAvx2; the same buffer holds the float copy), and in double as above
+// only where that does not converge. False when W is not numerically positive definite
+// (the caller then falls back to LU on the whole system).
 bool SolveCholeskySchur(const std::vector<Constraint>& cons, const Kernel& kernel,
-                        const Vector3d& origin, double pscale, int threads, Eigen::VectorXd* x) {
+                        const Vector3d& origin, double pscale, int threads, bool mixed,
+                        RbfFitStats* stats, Eigen::VectorXd* x) {
   const size_t n = cons.size();
-  MatrixBuffer buffer(n * n);
+  // W, then (mixed precision) room for its float factor: one allocation, so that both
+  // are in huge pages.
+  const bool mixed_avx2 = mixed && CpuHasAvx2Fma();
+  MatrixBuffer buffer(n * n + (mixed_avx2 ? (n * n + 1) / 2 : 0));
   Eigen::Map<Eigen::MatrixXd> W(buffer.data(), n, n);
   FillLowerTriangle(cons, kernel, threads, W.data());
   Eigen::MatrixXd P(n, 4);
@@ -406,11 +471,32 @@ bool SolveCholeskySchur(const std::vector<Constraint>& cons, const Kernel& kerne
     P.row(i) << 1, q.x(), q.y(), q.z();
     h(i) = cons[i].h;
   }
+  stats->mixed_precision_solve = false;
+  stats->refinement_steps = 0;
+  if (mixed_avx2) {
+    MixedSolveReport report;
+    x->resize(n + 4);
+    float* work = reinterpret_cast<float*>(buffer.data() + n * n);
+    const bool solved =
+        CpuHasAvx512()
+            ? SaddleSolveMixedAvx512(W.data(), static_cast<long>(n), P.data(), h.data(), work,
+                                     x->data(), x->data() + n, &report)
+            : SaddleSolveMixedAvx2(W.data(), static_cast<long>(n), P.data(), h.data(), work,
+                                   x->data(), x->data() + n, &report);
+    if (solved) {
+      stats->mixed_precision_solve = true;
+      stats->refinement_steps = report.refinements;
+      return true;
+    }
+    // Not converged in float (W is untouched): the double factorization below.
+  }
   // [Y z] = W^-1 [P h].
   Eigen::MatrixXd Yz(n, 5);
   Yz.leftCols<4>() = P;
   Yz.col(4) = h;
-  if (CpuHasAvx2Fma()) {
+  if (CpuHasAvx512()) {
+    if (!CholeskySolveAvx512(W.data(), static_cast<long>(n), Yz.data(), 5)) return false;
+  } else if (CpuHasAvx2Fma()) {
     if (!CholeskySolveAvx2(W.data(), static_cast<long>(n), Yz.data(), 5)) return false;
   } else {
     Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>, Eigen::Lower> llt(W);
@@ -496,7 +582,8 @@ absl::Status SolveDense(const std::vector<Constraint>& cons, const Kernel& kerne
   const bool positive_definite = kernel.basis != RbfBasis::kThinPlate;
   const bool solved =
       lu && positive_definite &&
-      (with_poly ? SolveCholeskySchur(cons, kernel, origin, pscale, threads, &x)
+      (with_poly ? SolveCholeskySchur(cons, kernel, origin, pscale, threads,
+                                      impl->options.mixed_precision, &impl->stats, &x)
                  : SolveCholeskyNoPoly(cons, kernel, &x));
   if (!solved) {
     x = SolveFull(cons, kernel, origin, pscale, threads, lu, with_poly);
@@ -1298,6 +1385,23 @@ absl::StatusOr<RbfImplicit> RbfImplicit::FitOnce(const mesh::TriangleMesh& mesh,
   if (absl::Status s = ReportProgress(progress, 1.0, "rbf: done"); !s.ok()) return s;
   return result;
 }
+
+namespace internal {
+
+int BestImqPath() { return CpuHasAvx512() ? 2 : CpuHasAvx2Fma() ? 1 : 0; }
+
+double SumImqPath(int path, double c2, const double* cx, const double* cy, const double* cz,
+                  const double* d, size_t n, const Eigen::Vector3d& x, Eigen::Vector3d* grad) {
+  path = std::min(path, BestImqPath());
+  if (path == 2) return SumImqAvx512(c2, cx, cy, cz, d, n, x, grad);
+  if (path == 1) return SumImqAvx2(c2, cx, cy, cz, d, n, x, grad);
+  double f = 0, g[3] = {0, 0, 0};
+  AddImqScalar(c2, cx, cy, cz, d, n, x, grad != nullptr, &f, g);
+  if (grad != nullptr) *grad = Eigen::Vector3d(g[0], g[1], g[2]);
+  return f;
+}
+
+}  // namespace internal
 
 absl::StatusOr<RbfImplicit> FitRbf(const mesh::TriangleMesh& mesh, const RbfOptions& options,
                                    const ProgressFn& progress) {

@@ -5,6 +5,10 @@
 #include <random>
 #include <vector>
 
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
+
+#include "common/implicit/cholesky_avx2.h"
 #include "common/implicit/marching_cubes.h"
 #include "common/implicit/sampling.h"
 #include "common/mesh/mesh_io.h"
@@ -292,6 +296,210 @@ TEST(RbfTest, BatchedEvaluationEqualsSingleCalls) {
   fit->Evaluate(pts, &only_f, nullptr, 2);
   ASSERT_EQ(only_f.size(), f.size());
   for (size_t i = 0; i < f.size(); ++i) EXPECT_NEAR(only_f[i], fit->Value(pts[i]), 1e-12);
+}
+
+// The dense fit's mixed-precision solve (float factor + refinement against the double
+// matrix) gives the double solve's f on real meshes: same values and gradients to ~1e-10
+// of f's scale (the skeleton is unchanged under relative changes of f up to 1e-5).
+TEST(RbfTest, MixedPrecisionFitEqualsTheDoubleFit) {
+  for (const char* name : {"hand.off", "cow.off", "pig.off"}) {
+    const mesh::TriangleMesh m = Load(name);
+    RbfOptions o;
+    o.solver = RbfSolver::kDense;
+    o.max_vertices = 1000;  // the RBF skeleton's setting: 2,000 constraints
+    o.threads = 1;
+    o.mixed_precision = false;
+    auto exact = FitRbf(m, o);
+    ASSERT_TRUE(exact.ok()) << exact.status();
+    EXPECT_FALSE(exact->stats().mixed_precision_solve);
+    o.mixed_precision = true;
+    auto mixed = FitRbf(m, o);
+    ASSERT_TRUE(mixed.ok()) << mixed.status();
+    if (!CpuHasAvx2Fma()) {
+      EXPECT_FALSE(mixed->stats().mixed_precision_solve);
+      continue;
+    }
+    ASSERT_TRUE(mixed->stats().mixed_precision_solve) << name;
+    EXPECT_GE(mixed->stats().refinement_steps, 1) << name;
+    EXPECT_LE(mixed->stats().refinement_steps, 12) << name;
+    // Vertices, points inside along the normals' direction (0.97 x about the centre) and
+    // box probes off the surface.
+    std::vector<Vector3d> pts;
+    const mesh::Bounds b = mesh::ComputeBounds(m);
+    const Vector3d lo(b.min[0], b.min[1], b.min[2]), hi(b.max[0], b.max[1], b.max[2]);
+    const Vector3d centre = 0.5 * (lo + hi);
+    for (size_t i = 0; i < m.vertices.size(); i += 3) {
+      const Vector3d v = V(m, static_cast<uint32_t>(i));
+      pts.push_back(v);
+      pts.push_back(centre + 0.9 * (v - centre));
+    }
+    for (const Probe& q : BoxProbes(m, 200, 0.0, 1e9, 7)) pts.push_back(q.p);
+    double worst_f = 0, worst_g = 0;
+    for (const Vector3d& p : pts) {
+      Vector3d ge, gm;
+      const double fe = exact->ValueAndGradient(p, &ge);
+      const double fm = mixed->ValueAndGradient(p, &gm);
+      worst_f = std::max(worst_f, std::abs(fm - fe));
+      worst_g = std::max(worst_g, (gm - ge).norm() / std::max(ge.norm(), 1.0 / FrameUnit(*exact)));
+    }
+    EXPECT_LT(worst_f, 1e-9) << name;
+    EXPECT_LT(worst_g, 1e-9) << name;
+    EXPECT_NEAR(mixed->stats().rms_surface_value, exact->stats().rms_surface_value, 1e-9) << name;
+  }
+}
+
+// The kernel itself on an IMQ system of a real mesh's vertices: equal to the double
+// Cholesky + Schur solve (the algorithm of the scalar path) to the double solve's
+// accuracy; a matrix that is not positive definite, or one far too ill-conditioned for a
+// float factor, is refused (false, outputs untouched) so that the caller solves in double.
+TEST(RbfTest, MixedPrecisionSaddleSolveEqualsTheDoubleSolve) {
+  if (!CpuHasAvx2Fma()) GTEST_SKIP() << "no AVX2 + FMA";
+  const mesh::TriangleMesh m = Load("hand.off");
+  const mesh::Bounds b = mesh::ComputeBounds(m);
+  const Vector3d lo(b.min[0], b.min[1], b.min[2]), hi(b.max[0], b.max[1], b.max[2]);
+  const Vector3d centre = 0.5 * (lo + hi);
+  const double scale = 2.0 / (hi - lo).maxCoeff();
+  std::vector<Vector3d> pts;
+  for (size_t i = 0; i < m.vertices.size(); ++i)
+    pts.push_back((V(m, static_cast<uint32_t>(i)) - centre) * scale);
+  auto system = [&](const std::vector<Vector3d>& q, double lambda, Eigen::MatrixXd* a,
+                    Eigen::MatrixXd* p, Eigen::VectorXd* h) {
+    const long n = static_cast<long>(q.size());
+    a->setZero(n, n);
+    p->resize(n, 4);
+    h->resize(n);
+    for (long j = 0; j < n; ++j) {
+      for (long i = j; i < n; ++i) (*a)(i, j) = 1.0 / std::sqrt((q[i] - q[j]).squaredNorm() + 0.01);
+      (*a)(j, j) += lambda;
+      p->row(j) << 1, q[j].x(), q[j].y(), q[j].z();
+      (*h)(j) = std::sin(3 * q[j].x()) + q[j].y() * q[j].z();
+    }
+  };
+  Eigen::MatrixXd a, p;
+  Eigen::VectorXd h;
+  system(pts, 1e-4, &a, &p, &h);
+  const long n = a.rows();
+  // The double solve.
+  Eigen::LLT<Eigen::MatrixXd, Eigen::Lower> llt(a);
+  ASSERT_EQ(llt.info(), Eigen::Success);
+  const Eigen::MatrixXd y = llt.solve(p);
+  const Eigen::VectorXd z = llt.solve(h);
+  const Eigen::Vector4d s_ref = (p.transpose() * y).fullPivLu().solve(p.transpose() * z);
+  const Eigen::VectorXd d_ref = z - y * s_ref;
+  std::vector<float> work(static_cast<size_t>(n) * n);
+  const Eigen::MatrixXd a_copy = a;
+  Eigen::VectorXd d(n);
+  Eigen::Vector4d s;
+  MixedSolveReport report;
+  // The AVX2 build, and the AVX-512 build where the CPU has it (the fits use the latter).
+  using SaddleFn = bool (*)(const double*, long, const double*, const double*, float*, double*,
+                            double*, MixedSolveReport*);
+  std::vector<SaddleFn> builds = {&SaddleSolveMixedAvx2};
+  if (CpuHasAvx512()) builds.push_back(&SaddleSolveMixedAvx512);
+  std::vector<Eigen::VectorXd> solutions;
+  for (SaddleFn solve : builds) {
+    ASSERT_TRUE(solve(a.data(), n, p.data(), h.data(), work.data(), d.data(), s.data(), &report));
+    EXPECT_TRUE(report.float_factor);
+    EXPECT_TRUE(report.converged);
+    EXPECT_GE(report.refinements, 1);
+    EXPECT_TRUE(a == a_copy);  // the double matrix is only read
+    EXPECT_LT((d - d_ref).norm(), 1e-9 * d_ref.norm());
+    EXPECT_LT((s - s_ref).norm(), 1e-9 * s_ref.norm());
+    // The residual of the whole system is at the double solve's level.
+    const Eigen::MatrixXd full = a.selfadjointView<Eigen::Lower>();
+    const double res = (full * d + p * s - h).norm() / h.norm();
+    const double res_ref = (full * d_ref + p * s_ref - h).norm() / h.norm();
+    EXPECT_LT(res, std::max(10 * res_ref, 1e-11));
+    EXPECT_LT((p.transpose() * d).norm(), 1e-9 * d.norm());
+    solutions.push_back(d);
+  }
+  if (solutions.size() == 2) EXPECT_LT((solutions[0] - solutions[1]).norm(), 1e-9 * d_ref.norm());
+  // The double factorizations of the AVX2 and AVX-512 builds (the fallback) give the
+  // baseline build's solution.
+  using CholFn = bool (*)(double*, long, double*, long);
+  std::vector<CholFn> chols = {&CholeskySolveAvx2};
+  if (CpuHasAvx512()) chols.push_back(&CholeskySolveAvx512);
+  for (CholFn chol : chols) {
+    Eigen::MatrixXd l = a;
+    Eigen::VectorXd zz = h;
+    ASSERT_TRUE(chol(l.data(), n, zz.data(), 1));
+    EXPECT_LT((zz - z).norm(), 1e-9 * z.norm());
+  }
+
+  // Not positive definite: refused.
+  Eigen::MatrixXd bad = a;
+  bad(n / 2, n / 2) = -1;
+  Eigen::VectorXd d2 = Eigen::VectorXd::Constant(n, 7);
+  Eigen::Vector4d s2 = Eigen::Vector4d::Constant(7);
+  for (SaddleFn solve : builds) {
+    EXPECT_FALSE(solve(bad.data(), n, p.data(), h.data(), work.data(), d2.data(), s2.data(), &report));
+    EXPECT_TRUE((d2.array() == 7).all());
+    EXPECT_TRUE((s2.array() == 7).all());
+  }
+
+  // Near-duplicate points without regularization (cond far above 1 / float's epsilon):
+  // either refused or, if it converged, equal to the double solve.
+  std::vector<Vector3d> dup;
+  for (size_t i = 0; i < 300; ++i) {
+    dup.push_back(pts[i * 3]);
+    dup.push_back(pts[i * 3] + Vector3d(1e-4, 0, 0));
+  }
+  system(dup, 0, &a, &p, &h);
+  const long nd = a.rows();
+  Eigen::VectorXd d3 = Eigen::VectorXd::Constant(nd, 7);
+  Eigen::Vector4d s3 = Eigen::Vector4d::Constant(7);
+  for (SaddleFn solve : builds) {
+    if (solve(a.data(), nd, p.data(), h.data(), work.data(), d3.data(), s3.data(), &report)) {
+      const Eigen::MatrixXd fd = a.selfadjointView<Eigen::Lower>();
+      EXPECT_LT((fd * d3 + p * s3 - h).norm(), 1e-6 * h.norm());
+    } else {
+      EXPECT_TRUE((d3.array() == 7).all());
+    }
+  }
+}
+
+// The IMQ sums' evaluation paths (scalar, AVX2 sqrt + division, AVX-512VL rsqrt14 +
+// Newton) agree to rounding on a real mesh's centres with weights of the size and the
+// cancellation of a real fit's (|d| up to ~100, sum |d w| ~1e4 x |f|).
+TEST(RbfTest, ImqSumPathsAgree) {
+  const mesh::TriangleMesh m = Load("hand.off");
+  const mesh::Bounds b = mesh::ComputeBounds(m);
+  const Vector3d lo(b.min[0], b.min[1], b.min[2]), hi(b.max[0], b.max[1], b.max[2]);
+  const double scale = 2.0 / (hi - lo).maxCoeff();
+  std::vector<double> cx, cy, cz, d;
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-100, 100);
+  for (size_t i = 0; i < m.vertices.size(); ++i) {
+    const Vector3d p = (V(m, static_cast<uint32_t>(i)) - 0.5 * (lo + hi)) * scale;
+    cx.push_back(p.x());
+    cy.push_back(p.y());
+    cz.push_back(p.z());
+    d.push_back(u(rng));
+  }
+  const size_t n = cx.size();  // not a multiple of 4: the scalar tail runs too
+  const int best = internal::BestImqPath();
+  for (size_t k = 0; k < n; k += 37) {
+    const Vector3d x = Vector3d(cx[k], cy[k], cz[k]) * 0.8 + Vector3d(0.01, -0.02, 0.03);
+    double scale_f = 0;
+    Vector3d scale_g = Vector3d::Zero();
+    for (size_t j = 0; j < n; ++j) {
+      const Vector3d r = x - Vector3d(cx[j], cy[j], cz[j]);
+      const double w = 1 / std::sqrt(r.squaredNorm() + 0.01);
+      scale_f += std::abs(d[j] * w);
+      scale_g += (std::abs(d[j]) * w * w * w * r).cwiseAbs();
+    }
+    Vector3d g0, g;
+    const double f0 = internal::SumImqPath(0, 0.01, cx.data(), cy.data(), cz.data(), d.data(), n, x, &g0);
+    EXPECT_NEAR(f0, internal::SumImqPath(0, 0.01, cx.data(), cy.data(), cz.data(), d.data(), n, x, nullptr),
+                1e-14 * scale_f);
+    for (int path = 1; path <= best; ++path) {
+      const double f = internal::SumImqPath(path, 0.01, cx.data(), cy.data(), cz.data(), d.data(), n, x, &g);
+      EXPECT_NEAR(f, f0, 1e-14 * scale_f) << "path " << path;
+      for (int a = 0; a < 3; ++a) EXPECT_NEAR(g[a], g0[a], 1e-14 * scale_g[a] + 1e-300) << "path " << path;
+      EXPECT_NEAR(internal::SumImqPath(path, 0.01, cx.data(), cy.data(), cz.data(), d.data(), n, x, nullptr), f,
+                  1e-14 * scale_f);
+    }
+  }
 }
 
 TEST(RbfTest, WindingDoesNotChangeTheSign) {
