@@ -15,6 +15,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "common/lfd/cameras.h"
+#include "common/lfd/depth.h"
 #include "common/lfd/features.h"
 #include "common/mesh/principal_frame.h"
 
@@ -203,7 +204,8 @@ absl::StatusOr<std::vector<uint8_t>> RenderViews(const mesh::TriangleMesh& norma
 absl::StatusOr<std::vector<uint8_t>> RenderModelViews(const mesh::TriangleMesh& mesh,
                                                       render::Renderer* renderer,
                                                       int orientation,
-                                                      const ExtractOptions& options) {
+                                                      const ExtractOptions& options,
+                                                      std::vector<float>* depth) {
   if (renderer == nullptr) return absl::InvalidArgumentError("no renderer");
   absl::Status valid = CheckOrientation(orientation);
   if (!valid.ok()) return valid;
@@ -211,6 +213,9 @@ absl::StatusOr<std::vector<uint8_t>> RenderModelViews(const mesh::TriangleMesh& 
     auto normalized = NormalizedForViews(mesh, options.frame);
     if (!normalized.ok()) return normalized.status();
     Rescale(options.view_scale, &*normalized);
+    if (depth != nullptr) {
+      *depth = DepthStatistics(*normalized, ViewDirections(orientation, 0, kLightFields));
+    }
     return RenderViews(*normalized, renderer, orientation, options);
   }
   // Light field 0 from the principal frame, the others from the model's own.
@@ -218,24 +223,32 @@ absl::StatusOr<std::vector<uint8_t>> RenderModelViews(const mesh::TriangleMesh& 
   if (!principal.ok()) return principal.status();
   Rescale(options.view_scale, &*principal);
   std::vector<uint8_t> images;
-  absl::Status rendered =
-      Render(*principal, ViewDirections(orientation, 0, 1), renderer, options, &images);
+  const std::vector<mesh::Vec3> first = ViewDirections(orientation, 0, 1);
+  absl::Status rendered = Render(*principal, first, renderer, options, &images);
   if (!rendered.ok()) return rendered;
+  if (depth != nullptr) *depth = DepthStatistics(*principal, first);
   auto own = NormalizedForViews(mesh, ViewFrame::kModel);
   if (!own.ok()) return own.status();
   Rescale(options.view_scale, &*own);
-  rendered = Render(*own, ViewDirections(orientation, 1, kLightFields), renderer, options, &images);
+  const std::vector<mesh::Vec3> others = ViewDirections(orientation, 1, kLightFields);
+  rendered = Render(*own, others, renderer, options, &images);
   if (!rendered.ok()) return rendered;
+  if (depth != nullptr) {
+    const std::vector<float> rest = DepthStatistics(*own, others);
+    depth->insert(depth->end(), rest.begin(), rest.end());
+  }
   return images;
 }
 
-DescriptorBytes DescribeViews(const std::vector<uint8_t>& images, const FeatureOptions& features) {
+DescriptorBytes DescribeViews(const std::vector<uint8_t>& images, const FeatureOptions& features,
+                              const std::vector<float>* depth) {
   const size_t pixels = size_t{kImageSize} * kImageSize;
   DescriptorBytes out(kDescriptorBytes);
   for (int i = 0; i < kImages; ++i) {
     ImageRecord(images.data() + pixels * i, kImageSize, out.data() + size_t{kImageStride} * i,
                 features);
   }
+  if (depth != nullptr) WriteDepthBytes(*depth, out.data());
   return out;
 }
 
@@ -245,9 +258,10 @@ absl::StatusOr<DescriptorBytes> ExtractDescriptor(const mesh::TriangleMesh& mesh
                                                   render::Renderer* renderer,
                                                   const ExtractOptions& options) {
   if (renderer == nullptr) return absl::InvalidArgumentError("no renderer");
-  auto images = internal::RenderModelViews(mesh, renderer, 0, options);
+  std::vector<float> depth;
+  auto images = internal::RenderModelViews(mesh, renderer, 0, options, &depth);
   if (!images.ok()) return images.status();
-  return internal::DescribeViews(*images);
+  return internal::DescribeViews(*images, {}, &depth);
 }
 
 absl::StatusOr<std::vector<DescriptorBytes>> ExtractQueryDescriptors(
@@ -262,9 +276,10 @@ absl::StatusOr<std::vector<DescriptorBytes>> ExtractQueryDescriptors(
   out.reserve(orientations);
   for (int o = 0; o < orientations; ++o) {
     // Normalizing again per orientation costs one pass over the mesh against 100 renders.
-    auto images = internal::RenderModelViews(mesh, renderer, o, options);
+    std::vector<float> depth;
+    auto images = internal::RenderModelViews(mesh, renderer, o, options, &depth);
     if (!images.ok()) return images.status();
-    out.push_back(internal::DescribeViews(*images));
+    out.push_back(internal::DescribeViews(*images, {}, &depth));
   }
   return out;
 }

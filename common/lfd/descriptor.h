@@ -65,7 +65,8 @@ struct ExtractOptions {
 };
 
 // The LightField descriptor of `mesh` (sec. 2.5): turned into options.frame, normalized to
-// the unit sphere, rendered into 100 silhouettes of 256 x 256, one record per silhouette.
+// the unit sphere, rendered into 100 silhouettes of 256 x 256, one record per silhouette
+// with the depth statistics of the same view (depth.h).
 // InvalidArgument for an invalid mesh (mesh::Validate) or one without extent.
 absl::StatusOr<DescriptorBytes> ExtractDescriptor(const mesh::TriangleMesh& mesh,
                                                   render::Renderer* renderer,
@@ -94,15 +95,20 @@ absl::StatusOr<std::vector<uint8_t>> RenderViews(const mesh::TriangleMesh& norma
                                                  render::Renderer* renderer, int orientation,
                                                  const ExtractOptions& options = {});
 // The kImages silhouettes ExtractDescriptor describes: `mesh` (validated first) put into
-// each light field's frame of options.frame, normalized, and rendered as RenderViews.
+// each light field's frame of options.frame, normalized, and rendered as RenderViews;
+// with `depth`, also the depth statistics of the same views (depth.h DepthStatistics,
+// 2 * kImages floats).
 absl::StatusOr<std::vector<uint8_t>> RenderModelViews(const mesh::TriangleMesh& mesh,
                                                       render::Renderer* renderer,
                                                       int orientation,
-                                                      const ExtractOptions& options = {});
-// One record per silhouette of RenderViews' output (kDescriptorBytes); `features` other
-// than the default are for studies only (features.h).
+                                                      const ExtractOptions& options = {},
+                                                      std::vector<float>* depth = nullptr);
+// One record per silhouette of RenderViews' output (kDescriptorBytes), with the depth
+// bytes of `depth` (RenderModelViews) or zero without it; `features` other than the
+// default are for studies only (features.h).
 DescriptorBytes DescribeViews(const std::vector<uint8_t>& images,
-                              const FeatureOptions& features = {});
+                              const FeatureOptions& features = {},
+                              const std::vector<float>* depth = nullptr);
 // The view directions of light fields [first, last) of AllViewDirections(), turned by
 // QueryOrientation(orientation) (orientation 0: as stored).
 std::vector<mesh::Vec3> ViewDirections(int orientation, int first, int last);

@@ -8,7 +8,11 @@
 //   bytes [0, 35)   Zernike moment magnitudes, orders n <= 10 except the (1,1) moment
 //                   (identically zero about the centroid), 8-bit quantized
 //   bytes [35, 45)  Fourier coefficients 1..10 of the centroid-distance signature, 8-bit
-//   bytes [45, 48)  zero padding, so records are 16-byte multiples for SIMD
+//   byte  45        mean depth of the view over its silhouette, 8-bit (descriptor.h)
+//   byte  46        standard deviation of that depth, 8-bit
+//   byte  47        zero padding, so records are 16-byte multiples for SIMD
+// Sketch records (drawings) carry no depth: bytes [45, 48) are zero and the sketch
+// distance does not read them.
 #ifndef LIGHTBONE_COMMON_LFD_LAYOUT_H_
 #define LIGHTBONE_COMMON_LFD_LAYOUT_H_
 
@@ -28,6 +32,11 @@ inline constexpr int kImageStride = 48;
 inline constexpr int kImages = kLightFields * kViews;       // 100
 inline constexpr size_t kDescriptorBytes = size_t{kImages} * kImageStride;  // 4800
 inline constexpr int kImageSize = 256;    // silhouette edge in pixels (sec. 2.2)
+inline constexpr int kDepthOffset = kCoefficients;  // bytes [45, 48): depth, then zero
+// An image distance is L1(coefficients) + kDepthWeight x L1(depth bytes): the weight
+// chosen by 5-fold cross-validation on clean queries (BENCHMARKS.md "Beyond the
+// LightField descriptor": depth at 1, Zernike and Fourier at 0.25).
+inline constexpr uint32_t kDepthWeight = 4;
 
 // Version of the features and layout above; stored with every descriptor. Bump it when
 // anything that changes the bytes changes (cameras, moments, quantization). A shard
@@ -35,7 +44,8 @@ inline constexpr int kImageSize = 256;    // silhouette edge in pixels (sec. 2.2
 // start-up (they must be described again).
 //   1: all light fields in the model's own frame (the paper).
 //   2: light field 0 in the surface's principal axes (descriptor.h ViewFrame).
-inline constexpr uint32_t kDescriptorVersion = 2;
+//   3: depth mean and standard deviation of each view in bytes 45, 46.
+inline constexpr uint32_t kDescriptorVersion = 3;
 
 }  // namespace lightbone::lfd
 

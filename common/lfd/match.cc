@@ -4,10 +4,13 @@
 //
 // D_B(a, b) = min over light fields j of a, k of b and the 60 rotations r of
 //   sum_v d(a[j][v], b[k][perm[r][v]]),  d = L1 over the 45 coefficients.
+// d = L1 over the 45 coefficients + kDepthWeight x L1 over the depth bytes [45, 48)
+// (layout.h; byte 47 is zero on both sides).
 // Instead of the paper's per-coefficient table look-up, the fast path
 //   1. computes all 100 x 100 image distances once with _mm_sad_epu8 (three 16-byte
-//      blocks per 48-byte record; the 3 padding bytes are zero on both sides), stored as
-//      uint16 (a record distance is at most 45 * 255 = 11475) in the layout
+//      blocks per 48-byte record, the depth bytes of the third one summed apart and
+//      shifted by log2 kDepthWeight), stored as uint16 (a record distance is at most
+//      45 * 255 + 4 * 3 * 255 = 14535) in the layout
 //      T[j][v][w][k] (k, the light field of b, innermost and padded to 16 lanes);
 //   2. for each (j, r) sums the 10 rows T[j][v][perm[r][v]][0..15] with saturating
 //      16-bit adds, which gives the 10 alignments (j, k = 0..9, r) at once, and keeps the
@@ -33,6 +36,19 @@ namespace lightbone::lfd {
 namespace {
 
 constexpr int kLanes = 16;  // light fields of b, padded
+static_assert(kDepthWeight == 4, "the kernels shift the depth SAD by 2");
+static_assert(kDepthOffset == 32 + 13, "the depth bytes are bytes 13-15 of the third block");
+
+// Bytes 13-15 of the third 16-byte block of a record: the depth bytes.
+inline __m128i DepthMask() { return _mm_set_epi8(-1, -1, -1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0); }
+
+// SAD of the third blocks with the depth bytes weighted: coefficients + 4 x depth.
+inline __m128i Sad3(__m128i a_coef, __m128i a_depth, __m128i b) {
+  const __m128i m = DepthMask();
+  const __m128i c = _mm_sad_epu8(a_coef, _mm_andnot_si128(m, b));
+  const __m128i d = _mm_sad_epu8(a_depth, _mm_and_si128(m, b));
+  return _mm_add_epi64(c, _mm_slli_epi64(d, 2));
+}
 
 // T[j][v][w][k]: distance between image v of light field j of a and image w of light
 // field k of b.
@@ -43,9 +59,24 @@ struct alignas(64) Table {
 inline uint32_t Sad48(const uint8_t* a, const uint8_t* b) {
   const __m128i* pa = reinterpret_cast<const __m128i*>(a);
   const __m128i* pb = reinterpret_cast<const __m128i*>(b);
+  const __m128i a2 = _mm_loadu_si128(pa + 2);
   __m128i s = _mm_sad_epu8(_mm_loadu_si128(pa), _mm_loadu_si128(pb));
   s = _mm_add_epi64(s, _mm_sad_epu8(_mm_loadu_si128(pa + 1), _mm_loadu_si128(pb + 1)));
-  s = _mm_add_epi64(s, _mm_sad_epu8(_mm_loadu_si128(pa + 2), _mm_loadu_si128(pb + 2)));
+  s = _mm_add_epi64(s, Sad3(_mm_andnot_si128(DepthMask(), a2), _mm_and_si128(DepthMask(), a2),
+                            _mm_loadu_si128(pb + 2)));
+  s = _mm_add_epi64(s, _mm_srli_si128(s, 8));
+  return static_cast<uint32_t>(_mm_cvtsi128_si32(s));
+}
+
+// L1 over the 45 coefficients only (sketch records have no depth).
+inline uint32_t Sad45(const uint8_t* a, const uint8_t* b) {
+  const __m128i* pa = reinterpret_cast<const __m128i*>(a);
+  const __m128i* pb = reinterpret_cast<const __m128i*>(b);
+  const __m128i m = DepthMask();
+  __m128i s = _mm_sad_epu8(_mm_loadu_si128(pa), _mm_loadu_si128(pb));
+  s = _mm_add_epi64(s, _mm_sad_epu8(_mm_loadu_si128(pa + 1), _mm_loadu_si128(pb + 1)));
+  s = _mm_add_epi64(s, _mm_sad_epu8(_mm_andnot_si128(m, _mm_loadu_si128(pa + 2)),
+                                    _mm_andnot_si128(m, _mm_loadu_si128(pb + 2))));
   s = _mm_add_epi64(s, _mm_srli_si128(s, 8));
   return static_cast<uint32_t>(_mm_cvtsi128_si32(s));
 }
@@ -57,13 +88,15 @@ void FillTableSse2(const uint8_t* a, const uint8_t* b, Table* t) {
       const __m128i a0 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(ra));
       const __m128i a1 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(ra + 16));
       const __m128i a2 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(ra + 32));
+      const __m128i a2c = _mm_andnot_si128(DepthMask(), a2);
+      const __m128i a2d = _mm_and_si128(DepthMask(), a2);
       for (int k = 0; k < kLightFields; ++k) {
         for (int w = 0; w < kViews; ++w) {
           const __m128i* pb =
               reinterpret_cast<const __m128i*>(b + (k * kViews + w) * kImageStride);
           __m128i s = _mm_sad_epu8(a0, _mm_loadu_si128(pb));
           s = _mm_add_epi64(s, _mm_sad_epu8(a1, _mm_loadu_si128(pb + 1)));
-          s = _mm_add_epi64(s, _mm_sad_epu8(a2, _mm_loadu_si128(pb + 2)));
+          s = _mm_add_epi64(s, Sad3(a2c, a2d, _mm_loadu_si128(pb + 2)));
           s = _mm_add_epi64(s, _mm_srli_si128(s, 8));
           t->d[j][v][w][k] = static_cast<uint16_t>(_mm_cvtsi128_si32(s));
         }
@@ -113,6 +146,9 @@ __attribute__((target("avx2"))) void FillTableAvx2(const uint8_t* a, const uint8
           _mm_loadu_si128(reinterpret_cast<const __m128i*>(ra + 16)));
       const __m256i a2 = _mm256_broadcastsi128_si256(
           _mm_loadu_si128(reinterpret_cast<const __m128i*>(ra + 32)));
+      const __m256i m = _mm256_broadcastsi128_si256(DepthMask());
+      const __m256i a2c = _mm256_andnot_si256(m, a2);
+      const __m256i a2d = _mm256_and_si256(m, a2);
       for (int k = 0; k < kLightFields; ++k) {
         const uint8_t* rb = b + k * kViews * kImageStride;
         for (int w = 0; w < kViews; w += 2) {
@@ -126,7 +162,9 @@ __attribute__((target("avx2"))) void FillTableAvx2(const uint8_t* a, const uint8
                                                  reinterpret_cast<const __m128i*>(b0 + 32));
           __m256i s = _mm256_sad_epu8(a0, x0);
           s = _mm256_add_epi64(s, _mm256_sad_epu8(a1, x1));
-          s = _mm256_add_epi64(s, _mm256_sad_epu8(a2, x2));
+          s = _mm256_add_epi64(s, _mm256_sad_epu8(a2c, _mm256_andnot_si256(m, x2)));
+          s = _mm256_add_epi64(
+              s, _mm256_slli_epi64(_mm256_sad_epu8(a2d, _mm256_and_si256(m, x2)), 2));
           // 64-bit lanes: [w lo, w hi, w+1 lo, w+1 hi].
           s = _mm256_add_epi64(s, _mm256_srli_si256(s, 8));
           t->d[j][v][w][k] = static_cast<uint16_t>(_mm256_extract_epi16(s, 0));
@@ -207,7 +245,7 @@ uint32_t SketchDistance(const uint8_t* sketch, int count, const uint8_t* model) 
   for (int s = 0; s < count; ++s) {
     const uint8_t* q = sketch + s * kImageStride;
     uint32_t best = std::numeric_limits<uint32_t>::max();
-    for (int i = 0; i < kImages; ++i) best = std::min(best, Sad48(q, model + i * kImageStride));
+    for (int i = 0; i < kImages; ++i) best = std::min(best, Sad45(q, model + i * kImageStride));
     total += best;
   }
   return total;
@@ -216,9 +254,10 @@ uint32_t SketchDistance(const uint8_t* sketch, int count, const uint8_t* model) 
 namespace internal {
 
 uint32_t ImageDistanceScalar(const uint8_t* a, const uint8_t* b) {
-  uint32_t sum = 0;
-  for (int i = 0; i < kImageStride; ++i) sum += static_cast<uint32_t>(std::abs(a[i] - b[i]));
-  return sum;
+  uint32_t sum = 0, depth = 0;
+  for (int i = 0; i < kDepthOffset; ++i) sum += static_cast<uint32_t>(std::abs(a[i] - b[i]));
+  for (int i = kDepthOffset; i < kImageStride; ++i) depth += static_cast<uint32_t>(std::abs(a[i] - b[i]));
+  return sum + kDepthWeight * depth;
 }
 
 uint32_t ModelDistanceScalar(const uint8_t* a, const uint8_t* b) {

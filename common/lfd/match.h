@@ -12,7 +12,8 @@
 
 namespace lightbone::lfd {
 
-// L1 distance between two kImageStride-byte records.
+// Distance between two kImageStride-byte records: L1 over the kCoefficients Zernike and
+// Fourier bytes plus kDepthWeight times L1 over the depth bytes (layout.h).
 uint32_t ImageDistance(const uint8_t* a, const uint8_t* b);
 
 // D_B of eq. 2 between two descriptors of kDescriptorBytes: min over the 10 x 10 light
@@ -21,7 +22,8 @@ uint32_t ImageDistance(const uint8_t* a, const uint8_t* b);
 uint32_t ModelDistance(const uint8_t* a, const uint8_t* b);
 
 // Distance of `count` sketch records to a model: the sum over the sketches of the
-// smallest image distance to any of the model's kImages silhouettes.
+// smallest L1 distance over the kCoefficients bytes to any of the model's kImages
+// silhouettes (a drawing has no depth: the model's depth bytes are not looked at).
 uint32_t SketchDistance(const uint8_t* sketch, int count, const uint8_t* model);
 
 // Alternative implementations, exposed for tests and benchmarks; all return exactly what

@@ -607,12 +607,13 @@ int main(int argc, char** argv) {
     for (int o = 0; o < max_n; ++o) {
       lfd::ExtractOptions query_options = options;
       query_options.view_scale = query_scale;
-      auto images = lfd::internal::RenderModelViews(query, *r, o, query_options);
+      std::vector<float> depth;
+      auto images = lfd::internal::RenderModelViews(query, *r, o, query_options, &depth);
       if (!images.ok()) {
         ++failed;
         return;
       }
-      qd.push_back(lfd::internal::DescribeViews(*images));
+      qd.push_back(lfd::internal::DescribeViews(*images, {}, &depth));
       if (o == 0) images0 = std::move(*images);
     }
     if (!dump_dir.empty() && qi < 12) {

@@ -13,6 +13,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "common/lfd/cameras.h"
+#include "common/lfd/depth.h"
 #include "common/lfd/match.h"
 #include "common/mesh/principal_frame.h"
 #include "common/lfd/query_orientations.h"
@@ -69,12 +70,52 @@ TEST(ExtractDescriptor, SizeDeterminismAndPadding) {
   const DescriptorBytes a = Extract(pig);
   ASSERT_EQ(a.size(), kDescriptorBytes);
   EXPECT_EQ(Extract(pig), a);
-  int nonzero = 0;
+  int nonzero = 0, depth_spread = 0;
   for (int i = 0; i < kImages; ++i) {
-    for (int c = kCoefficients; c < kImageStride; ++c) EXPECT_EQ(a[i * kImageStride + c], 0);
+    for (int c = kDepthOffset + 2; c < kImageStride; ++c) EXPECT_EQ(a[i * kImageStride + c], 0);
     nonzero += a[i * kImageStride] != 0;  // A_00: covered fraction of the disc
+    // Every view of the pig sees its surface in front of the far side of the unit
+    // sphere, at varying depth.
+    EXPECT_GT(a[i * kImageStride + kDepthOffset], 0) << i;
+    depth_spread += a[i * kImageStride + kDepthOffset + 1] != 0;
   }
   EXPECT_EQ(nonzero, kImages);
+  EXPECT_EQ(depth_spread, kImages);
+}
+
+// The depth statistics of CGAL's cube (axis-aligned, corners at distance 1 once
+// normalized): seen along an axis, one face at constant depth (1 + 1/sqrt 3) / 2; seen
+// along a diagonal, three faces at depths spread over [1/3, 1]; an empty view gives 0.
+TEST(DepthStatistics, CubeFacesAndCorners) {
+  mesh::TriangleMesh cube = Load("cube.off");
+  ASSERT_TRUE(mesh::NormalizeToUnitSphere(&cube).ok());
+  const float d = 1.f / std::sqrt(3.f);
+  const std::vector<float> s = DepthStatistics(cube, {{0, 0, 1}, {0, 0, -1}, {d, d, d}, {1, 0, 0}});
+  ASSERT_EQ(s.size(), 8u);
+  const float face = (1 + 1 / std::sqrt(3.f)) / 2;
+  for (int v : {0, 1, 3}) {
+    EXPECT_NEAR(s[2 * v], face, 1e-3) << v;
+    EXPECT_NEAR(s[2 * v + 1], 0, 1e-3) << v;
+  }
+  // Along the diagonal each of the three faces spans depths 1 (the nearest corner), 2/3
+  // (two corners) and 1/3 (one): mean 2/3.
+  EXPECT_NEAR(s[4], 2.f / 3, 0.01);
+  EXPECT_GT(s[5], 0.05);
+  mesh::TriangleMesh empty;
+  const std::vector<float> none = DepthStatistics(empty, {{0, 0, 1}});
+  EXPECT_EQ(none[0], 0);
+  EXPECT_EQ(none[1], 0);
+  // Quantized: bytes 45, 46 of each record, other bytes untouched.
+  std::vector<uint8_t> record(kDescriptorBytes, 7);
+  std::vector<float> stats(2 * kImages, 0.f);
+  stats[0] = internal::StoredDepthScales()[0];
+  stats[1] = internal::StoredDepthScales()[1] / 2;
+  WriteDepthBytes(stats, record.data());
+  EXPECT_EQ(record[kDepthOffset], 255);
+  EXPECT_EQ(record[kDepthOffset + 1], 128);
+  EXPECT_EQ(record[kDepthOffset + kImageStride], 0);
+  EXPECT_EQ(record[kDepthOffset - 1], 7);
+  EXPECT_EQ(record[kDepthOffset + 2], 7);
 }
 
 // The paper's premise: a model and a rotated, scaled, translated copy are much closer

@@ -2,6 +2,7 @@
 // scalar reference on random and structured data, and the metric properties.
 #include "common/lfd/match.h"
 
+#include <cstdlib>
 #include <cstring>
 #include <random>
 #include <vector>
@@ -12,11 +13,12 @@
 namespace lightbone::lfd {
 namespace {
 
+// Random coefficients and depth bytes (byte 47 stays zero, as in stored records).
 std::vector<uint8_t> RandomDescriptor(std::mt19937& rng, int max_value, int min_value = 0) {
   std::uniform_int_distribution<int> byte(min_value, max_value);
   std::vector<uint8_t> d(kDescriptorBytes, 0);
   for (int i = 0; i < kImages; ++i) {
-    for (int c = 0; c < kCoefficients; ++c) d[i * kImageStride + c] = static_cast<uint8_t>(byte(rng));
+    for (int c = 0; c < kDepthOffset + 2; ++c) d[i * kImageStride + c] = static_cast<uint8_t>(byte(rng));
   }
   return d;
 }
@@ -50,8 +52,15 @@ TEST(ImageDistance, MatchesScalarL1) {
   }
   std::memset(a, 255, sizeof(a));
   std::memset(b, 0, sizeof(b));
-  EXPECT_EQ(ImageDistance(a, b), 48u * 255u);
+  EXPECT_EQ(ImageDistance(a, b), (45u + kDepthWeight * 3u) * 255u);
   EXPECT_EQ(ImageDistance(a, a), 0u);
+  // One unit of depth weighs kDepthWeight units of a coefficient.
+  std::memset(a, 0, sizeof(a));
+  a[kDepthOffset] = 1;
+  EXPECT_EQ(ImageDistance(a, b), kDepthWeight);
+  a[kDepthOffset] = 0;
+  a[kDepthOffset - 1] = 1;
+  EXPECT_EQ(ImageDistance(a, b), 1u);
 }
 
 TEST(ModelDistance, SimdEqualsScalarOnRandomData) {
@@ -133,13 +142,22 @@ TEST(SketchDistance, SumOfNearestImages) {
   std::memcpy(&sketch[0], &model[17 * kImageStride], kImageStride);
   std::memcpy(&sketch[kImageStride], &model[63 * kImageStride], kImageStride);
   std::memcpy(&sketch[2 * kImageStride], &model[99 * kImageStride], kImageStride);
+  // A drawing has no depth: its depth bytes are zero and the model's are not looked at.
+  for (int s = 0; s < 3; ++s) {
+    sketch[s * kImageStride + kDepthOffset] = 0;
+    sketch[s * kImageStride + kDepthOffset + 1] = 0;
+  }
   EXPECT_EQ(SketchDistance(sketch.data(), 3, model.data()), 0u);
   sketch[2 * kImageStride + 5] ^= 1;  // one unit off from image 99
   uint32_t expected = 0;
   for (int s = 0; s < 3; ++s) {
     uint32_t best = ~0u;
     for (int i = 0; i < kImages; ++i) {
-      best = std::min(best, internal::ImageDistanceScalar(&sketch[s * kImageStride], &model[i * kImageStride]));
+      uint32_t d = 0;
+      for (int c = 0; c < kCoefficients; ++c) {
+        d += static_cast<uint32_t>(std::abs(sketch[s * kImageStride + c] - model[i * kImageStride + c]));
+      }
+      best = std::min(best, d);
     }
     expected += best;
   }
