@@ -1,7 +1,9 @@
 // File: depth.h
 //
 // Depth-buffer statistics of the characteristic views (descriptor version 3; after Chen
-// et al.'s follow-up on depth features of the light-field views): for each camera
+// et al.'s follow-up on depth features of the light-field views), drawn by the scan
+// converter in the silhouettes' own pass (render::Renderer::RenderSilhouettes; the
+// separate reference rasterizer is tests/bench/lfd/depth_views.h): for each camera
 // direction d, the depth image of the normalized mesh (the nearest surface seen from +d,
 // orthographic over [-1, 1]^2 at kImageSize pixels like the silhouettes; depth 0 at the
 // far side of the unit sphere, 1 at the near side) is summarized by the mean and the
@@ -10,6 +12,7 @@
 #ifndef LIGHTBONE_COMMON_LFD_DEPTH_H_
 #define LIGHTBONE_COMMON_LFD_DEPTH_H_
 
+#include <cstdint>
 #include <vector>
 
 #include "common/lfd/layout.h"
@@ -17,16 +20,9 @@
 
 namespace lightbone::lfd {
 
-// {mean, sd} of depth for each direction of `dirs` (unit vectors) of `normalized`
-// (inside the unit sphere): 2 * dirs.size() floats. Both 0 for a view that covers no
-// pixel. symmetric (studies only): the averages of the values seen from d and from -d.
-// A small z-buffer rasterizer: pixel centers, barycentric interpolation of depth.
-std::vector<float> DepthStatistics(const mesh::TriangleMesh& normalized,
-                                   const std::vector<mesh::Vec3>& dirs, bool symmetric = false,
-                                   int size = kImageSize);
-
-// Writes the quantized statistics of `stats` (DepthStatistics of kImages views) into
-// bytes 45, 46 of each of the kImages records of `descriptor` (kDescriptorBytes).
+// Writes the quantized statistics of `stats` (the {mean, sd} pairs of kImages views,
+// internal::RenderModelViews) into bytes 45, 46 of each of the kImages records of
+// `descriptor` (kDescriptorBytes).
 void WriteDepthBytes(const std::vector<float>& stats, uint8_t* descriptor);
 
 namespace internal {

@@ -163,15 +163,26 @@ void Rescale(double s, mesh::TriangleMesh* m) {
   }
 }
 
-// Appends the silhouettes of `normalized` for `dirs` to `images`.
+// Appends the silhouettes of `normalized` for `dirs` to `images` and, with `depth`, their
+// depth statistics (Renderer::RenderSilhouettes) to `depth`. The scan converter draws
+// both in one pass; with OSMesa silhouettes (a study option) the depth statistics come
+// from a scan-converter pass of their own.
 absl::Status Render(const mesh::TriangleMesh& normalized, const std::vector<mesh::Vec3>& dirs,
                     render::Renderer* renderer, const ExtractOptions& options,
-                    std::vector<uint8_t>* images) {
+                    std::vector<uint8_t>* images, std::vector<float>* depth) {
   std::vector<uint8_t> part;
-  absl::Status rendered =
-      options.silhouettes == SilhouetteRenderer::kOsMesa
-          ? renderer->RenderSilhouettesOsMesa(normalized, dirs, kImageSize, &part)
-          : renderer->RenderSilhouettes(normalized, dirs, kImageSize, &part);
+  std::vector<float> stats;
+  std::vector<float>* want = depth != nullptr ? &stats : nullptr;
+  absl::Status rendered;
+  if (options.silhouettes == SilhouetteRenderer::kOsMesa) {
+    rendered = renderer->RenderSilhouettesOsMesa(normalized, dirs, kImageSize, &part);
+    if (rendered.ok() && want != nullptr) {
+      std::vector<uint8_t> unused;
+      rendered = renderer->RenderSilhouettes(normalized, dirs, kImageSize, &unused, want);
+    }
+  } else {
+    rendered = renderer->RenderSilhouettes(normalized, dirs, kImageSize, &part, want);
+  }
   if (!rendered.ok()) return rendered;
   const size_t pixels = size_t{kImageSize} * kImageSize;
   if (part.size() != pixels * dirs.size()) {
@@ -183,6 +194,7 @@ absl::Status Render(const mesh::TriangleMesh& normalized, const std::vector<mesh
   } else {
     images->insert(images->end(), part.begin(), part.end());
   }
+  if (depth != nullptr) depth->insert(depth->end(), stats.begin(), stats.end());
   return absl::OkStatus();
 }
 
@@ -190,13 +202,15 @@ absl::Status Render(const mesh::TriangleMesh& normalized, const std::vector<mesh
 
 absl::StatusOr<std::vector<uint8_t>> RenderViews(const mesh::TriangleMesh& normalized,
                                                  render::Renderer* renderer, int orientation,
-                                                 const ExtractOptions& options) {
+                                                 const ExtractOptions& options,
+                                                 std::vector<float>* depth) {
   if (renderer == nullptr) return absl::InvalidArgumentError("no renderer");
   absl::Status valid = CheckOrientation(orientation);
   if (!valid.ok()) return valid;
   std::vector<uint8_t> images;
-  absl::Status rendered =
-      Render(normalized, ViewDirections(orientation, 0, kLightFields), renderer, options, &images);
+  if (depth != nullptr) depth->clear();
+  absl::Status rendered = Render(normalized, ViewDirections(orientation, 0, kLightFields),
+                                 renderer, options, &images, depth);
   if (!rendered.ok()) return rendered;
   return images;
 }
@@ -213,30 +227,23 @@ absl::StatusOr<std::vector<uint8_t>> RenderModelViews(const mesh::TriangleMesh& 
     auto normalized = NormalizedForViews(mesh, options.frame);
     if (!normalized.ok()) return normalized.status();
     Rescale(options.view_scale, &*normalized);
-    if (depth != nullptr) {
-      *depth = DepthStatistics(*normalized, ViewDirections(orientation, 0, kLightFields));
-    }
-    return RenderViews(*normalized, renderer, orientation, options);
+    return RenderViews(*normalized, renderer, orientation, options, depth);
   }
   // Light field 0 from the principal frame, the others from the model's own.
   auto principal = NormalizedForViews(mesh, ViewFrame::kPrincipalAxes);
   if (!principal.ok()) return principal.status();
   Rescale(options.view_scale, &*principal);
   std::vector<uint8_t> images;
-  const std::vector<mesh::Vec3> first = ViewDirections(orientation, 0, 1);
-  absl::Status rendered = Render(*principal, first, renderer, options, &images);
+  if (depth != nullptr) depth->clear();
+  absl::Status rendered =
+      Render(*principal, ViewDirections(orientation, 0, 1), renderer, options, &images, depth);
   if (!rendered.ok()) return rendered;
-  if (depth != nullptr) *depth = DepthStatistics(*principal, first);
   auto own = NormalizedForViews(mesh, ViewFrame::kModel);
   if (!own.ok()) return own.status();
   Rescale(options.view_scale, &*own);
-  const std::vector<mesh::Vec3> others = ViewDirections(orientation, 1, kLightFields);
-  rendered = Render(*own, others, renderer, options, &images);
+  rendered = Render(*own, ViewDirections(orientation, 1, kLightFields), renderer, options,
+                    &images, depth);
   if (!rendered.ok()) return rendered;
-  if (depth != nullptr) {
-    const std::vector<float> rest = DepthStatistics(*own, others);
-    depth->insert(depth->end(), rest.begin(), rest.end());
-  }
   return images;
 }
 

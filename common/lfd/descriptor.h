@@ -90,14 +90,16 @@ absl::StatusOr<mesh::TriangleMesh> NormalizedForViews(const mesh::TriangleMesh& 
                                                       ViewFrame frame);
 // The kImages silhouettes (kImageSize^2 bytes each, 255 inside) of a normalized mesh for
 // the cameras of AllViewDirections() turned by QueryOrientation(orientation), all light
-// fields in the one frame of `normalized` (options.frame is not looked at).
+// fields in the one frame of `normalized` (options.frame is not looked at). With `depth`,
+// also the views' depth statistics from the same rasterization pass (2 * kImages floats,
+// {mean, sd} per image: render::Renderer::RenderSilhouettes).
 absl::StatusOr<std::vector<uint8_t>> RenderViews(const mesh::TriangleMesh& normalized,
                                                  render::Renderer* renderer, int orientation,
-                                                 const ExtractOptions& options = {});
+                                                 const ExtractOptions& options = {},
+                                                 std::vector<float>* depth = nullptr);
 // The kImages silhouettes ExtractDescriptor describes: `mesh` (validated first) put into
 // each light field's frame of options.frame, normalized, and rendered as RenderViews;
-// with `depth`, also the depth statistics of the same views (depth.h DepthStatistics,
-// 2 * kImages floats).
+// with `depth`, also the depth statistics of the same views (as RenderViews).
 absl::StatusOr<std::vector<uint8_t>> RenderModelViews(const mesh::TriangleMesh& mesh,
                                                       render::Renderer* renderer,
                                                       int orientation,

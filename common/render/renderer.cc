@@ -34,6 +34,10 @@
 #include <limits>
 #include <vector>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include "absl/strings/str_cat.h"
 #include "common/render/silhouette_raster.h"
 #include "opencv2/core.hpp"
@@ -149,29 +153,111 @@ absl::Status CheckSilhouetteArgs(const mesh::TriangleMesh& mesh,
   return absl::OkStatus();
 }
 
+struct DepthSums {
+  size_t covered = 0;
+  double sum = 0, sum2 = 0;
+};
+
+// Covered pixels of `image` and the sums of depth and squared depth over them, within the
+// pixel box {x0, x1, y0, y1} outside which nothing was drawn; the box of `z` (float bits,
+// RasterizeSilhouettesWithDepth) is set back to 0 on the way (ready for the next view). The depth buffer is 0 wherever no triangle
+// was drawn, so its plain sums are the covered pixels' sums. Each row is summed in float
+// (at most size / 4 values per lane) and added into double, which keeps the error far
+// below one quantization step.
+DepthSums SumAndClearDepth(const uint8_t* image, int32_t* z, int size, const int* box) {
+  DepthSums out;
+  const int x0 = box[0], x1 = box[1];
+  if (x0 > x1) return out;
+  for (int y = box[2]; y <= box[3]; ++y) {
+    const uint8_t* irow = image + size_t(y) * size;
+    int32_t* row = z + size_t(y) * size;
+    int x = x0;
+    double rs = 0, rs2 = 0;
+    size_t covered = 0;
+#if defined(__SSE2__)
+    __m128i count = _mm_setzero_si128();
+    for (int k = x0; k + 16 <= x1 + 1; k += 16) {
+      count = _mm_add_epi64(count, _mm_sad_epu8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(
+                                                    irow + k)),
+                                                _mm_setzero_si128()));
+    }
+    alignas(16) uint64_t c[2];
+    _mm_store_si128(reinterpret_cast<__m128i*>(c), count);
+    covered = size_t((c[0] + c[1]) / 255);
+    for (int k = x0 + (x1 + 1 - x0) / 16 * 16; k <= x1; ++k) covered += irow[k] != 0;
+    __m128 s = _mm_setzero_ps(), s2 = _mm_setzero_ps();
+    const __m128i zero = _mm_setzero_si128();
+    for (; x + 4 <= x1 + 1; x += 4) {
+      __m128i* at = reinterpret_cast<__m128i*>(row + x);
+      const __m128 v = _mm_castsi128_ps(_mm_loadu_si128(at));
+      _mm_storeu_si128(at, zero);
+      s = _mm_add_ps(s, v);
+      s2 = _mm_add_ps(s2, _mm_mul_ps(v, v));
+    }
+    alignas(16) float a[4], b[4];
+    _mm_store_ps(a, s);
+    _mm_store_ps(b, s2);
+    rs = double(a[0]) + a[1] + a[2] + a[3];
+    rs2 = double(b[0]) + b[1] + b[2] + b[3];
+#else
+    for (int k = x0; k <= x1; ++k) covered += irow[k] != 0;
+#endif
+    for (; x <= x1; ++x) {
+      float v;
+      std::memcpy(&v, row + x, sizeof v);
+      rs += v;
+      rs2 += double(v) * v;
+      row[x] = 0;
+    }
+    out.covered += covered;
+    out.sum += rs;
+    out.sum2 += rs2;
+  }
+  return out;
+}
+
 }  // namespace
 
 absl::Status Renderer::RenderSilhouettes(const mesh::TriangleMesh& mesh,
                                          const std::vector<mesh::Vec3>& view_dirs, int size,
-                                         std::vector<uint8_t>* out) {
+                                         std::vector<uint8_t>* out,
+                                         std::vector<float>* depth_stats) {
   std::vector<Vec3> dirs;
   if (absl::Status s = CheckSilhouetteArgs(mesh, view_dirs, size, &dirs); !s.ok()) return s;
   const size_t image_bytes = size_t(size) * size;
   out->assign(dirs.size() * image_bytes, 0);
+  if (depth_stats != nullptr) depth_stats->assign(2 * dirs.size(), 0.f);
   if (dirs.empty()) return absl::OkStatus();
   // Closed, consistently oriented meshes (most scanned and CAD solids) need only the
-  // triangles facing one way: half the work.
-  const bool one_orientation = IsClosedOriented(mesh);
+  // triangles facing one way: half the work. The front faces (normal toward the camera
+  // once the orientation is known from the signed volume) also carry the nearest surface,
+  // so the depth buffer comes from the same triangles.
+  Cull cull = Cull::kNone;
+  if (IsClosedOriented(mesh)) {
+    cull = SignedVolume6(mesh) >= 0 ? Cull::kFacingAway : Cull::kFacingCamera;
+  }
   std::vector<int32_t> scratch;
-  // Views drawn per pass over the faces. Measured: 4 per pass was no better overall
+  // Zero once; each view clears what it drew (SumAndClearDepth).
+  std::vector<int32_t> zbuffer(depth_stats != nullptr ? image_bytes : 0, 0);
+  // One view per pass over the faces. Measured: 4 per pass was no better overall
   // (armadillo -15 %, a 187k-triangle tree +14 %, small meshes equal): one keeps each
   // view's image hot in cache.
-  constexpr size_t kViewsPerPass = 1;
-  for (size_t first = 0; first < dirs.size(); first += kViewsPerPass) {
-    const int count = static_cast<int>(std::min(kViewsPerPass, dirs.size() - first));
-    uint8_t* images[kViewsPerPass];
-    for (int v = 0; v < count; ++v) images[v] = out->data() + (first + v) * image_bytes;
-    RasterizeSilhouettes(mesh, &dirs[first], count, size, one_orientation, images, &scratch);
+  for (size_t view = 0; view < dirs.size(); ++view) {
+    uint8_t* image = out->data() + view * image_bytes;
+    if (depth_stats == nullptr) {
+      RasterizeSilhouettesWithDepth(mesh, &dirs[view], 1, size, cull, &image, nullptr, &scratch,
+                                    nullptr);
+      continue;
+    }
+    int32_t* z = zbuffer.data();
+    int box[4];
+    RasterizeSilhouettesWithDepth(mesh, &dirs[view], 1, size, cull, &image, &z, &scratch, box);
+    const DepthSums sums = SumAndClearDepth(image, z, size, box);
+    if (sums.covered == 0) continue;
+    const double mean = sums.sum / double(sums.covered);
+    (*depth_stats)[2 * view] = static_cast<float>(mean);
+    (*depth_stats)[2 * view + 1] = static_cast<float>(
+        std::sqrt(std::max(0.0, sums.sum2 / double(sums.covered) - mean * mean)));
   }
   return absl::OkStatus();
 }

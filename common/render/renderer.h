@@ -38,9 +38,15 @@ class Renderer {
   // converter (common/render/silhouette_raster.h: 6-10x less CPU than llvmpipe).
   // InvalidArgument for size outside [8, 2048], a zero or non-finite direction or an
   // invalid mesh; ResourceExhausted when the images would exceed 1 GiB.
+  // With `depth_stats`, the same pass also keeps a depth buffer per view (the nearest
+  // surface, depth (p.d + 1) / 2: 1 at the near side of the unit sphere, 0 at the far
+  // side, linear over each triangle) and returns 2 * view_dirs.size() floats, the mean and
+  // standard deviation of depth over each image's covered pixels ({0, 0} for an empty
+  // image): the depth statistics of LightField descriptor version 3.
   absl::Status RenderSilhouettes(const mesh::TriangleMesh& mesh,
                                  const std::vector<mesh::Vec3>& view_dirs, int size,
-                                 std::vector<uint8_t>* out);
+                                 std::vector<uint8_t>* out,
+                                 std::vector<float>* depth_stats = nullptr);
 
   // The same images drawn by OSMesa (lights, depth test and blending off; the views
   // tiled into one framebuffer). The reference RenderSilhouettes is tested against;

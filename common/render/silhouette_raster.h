@@ -50,6 +50,37 @@ void RasterizeSilhouettes(const mesh::TriangleMesh& mesh, const mesh::Vec3* dirs
                           int size, bool one_orientation, uint8_t* const* images,
                           std::vector<int32_t>* scratch);
 
+// Which triangles of a closed, consistently oriented mesh a pass draws (IsClosedOriented).
+// "Normal" is the face's normal by the right-hand rule of its vertex order.
+enum class Cull {
+  kNone,          // all of them (any mesh)
+  kFacingCamera,  // skip faces whose normal points toward the camera (RasterizeSilhouettes'
+                  // one_orientation): keeps the back faces of an outward-oriented mesh
+  kFacingAway,    // skip faces whose normal points away from the camera: keeps the front
+                  // faces of an outward-oriented mesh
+};
+
+// The silhouettes of RasterizeSilhouettes and, in the same pass over the faces, a depth
+// buffer per view: `depths[v]` (size x size, zero-initialized by the caller) gets, at each
+// pixel the silhouette covers, the largest depth (p.d + 1) / 2 of the drawn triangles
+// there, interpolated linearly at the pixel center on the triangle's fixed-point screen
+// corners (1 at the near side of the unit sphere, 0 at the far side), stored as the bit
+// pattern of the float (for non-negative floats the int32 order is the float order).
+// Pixels no drawn triangle covers keep 0. The nearest surface of a closed mesh is one of
+// its front faces, so a closed outward-oriented mesh needs only those
+// (Cull::kFacingAway); an inward-oriented one Cull::kFacingCamera.
+// boxes[4 v .. 4 v + 3] gets {x0, x1, y0, y1}, inclusive pixel bounds of everything drawn
+// in view v (x0 > x1 when nothing was), so the caller reads and clears only that box.
+// depths == nullptr: the silhouettes alone, with the given culling (boxes not written).
+void RasterizeSilhouettesWithDepth(const mesh::TriangleMesh& mesh, const mesh::Vec3* dirs,
+                                   int count, int size, Cull cull, uint8_t* const* images,
+                                   int32_t* const* depths, std::vector<int32_t>* scratch,
+                                   int* boxes);
+
+// Six times the signed volume enclosed by the faces (positive when a closed mesh is
+// oriented outward, its faces counter-clockwise seen from outside).
+double SignedVolume6(const mesh::TriangleMesh& mesh);
+
 }  // namespace lightbone::render
 
 #endif  // LIGHTBONE_COMMON_RENDER_SILHOUETTE_RASTER_H_

@@ -3,12 +3,18 @@
 // antipode-symmetric variant, and the experiment record.
 #include "tests/bench/lfd/depth_views.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
 #include <string>
 #include <vector>
 
 #include "common/lfd/cameras.h"
+#include "common/lfd/depth.h"
 #include "common/lfd/features.h"
+#include "common/render/renderer.h"
 #include "common/mesh/mesh_io.h"
 #include "gtest/gtest.h"
 #include "tests/util/cgal_mesh.h"
@@ -98,6 +104,79 @@ TEST(WithDepth, RecordBytes) {
   EXPECT_EQ(out[kCoefficients + 2], 0);
   EXPECT_EQ(out[kImageStride + kCoefficients], 255);
   EXPECT_EQ(out[kImageStride + kCoefficients + 1], 0);
+}
+
+// The descriptor's depth statistics come from the silhouettes' own pass (the scan
+// converter keeps a z-buffer of the faces it draws: the front faces of a closed mesh).
+// They must equal this separate reference rasterizer's within quantization. The two
+// draw on the same pixel grid except in the views with 0.9 < |d.y| <= 0.99, where the
+// reference turns its image axes differently (its "up" is world +Z there, the
+// silhouettes' is +Y): there the standard deviation can move by a few units. Elsewhere
+// they differ only by the fixed-point corners and edge pixels. Measured on all 138 CGAL
+// meshes (LIGHTBONE_DEPTH_ALL_MESHES=1 checks every mesh of data/cgal/meshes instead of
+// the list; about a minute): 27,563 of 27,600 bytes within one unit; on the same grid
+// one byte 2 units apart, the rest within 1; on the turned grid up to 6 units (sd).
+TEST(DepthViewStats, SamePassEqualsReferenceWithinQuantization) {
+  auto renderer = render::ThreadRenderer();
+  ASSERT_TRUE(renderer.ok()) << renderer.status();
+  std::vector<std::string> names = {"pig.off",      "camel.off",   "elephant.off", "man.off",
+                                    "cube.off",     "bunny00.off", "dino.off",     "fandisk.off",
+                                    "knot1.off",    "hand.off",    "mushroom.off", "cactus.off",
+                                    "open_cube.off", "tripod.off", "anchor.off",   "spool.off"};
+  const bool all = std::getenv("LIGHTBONE_DEPTH_ALL_MESHES") != nullptr;
+  if (all) {
+    names.clear();
+    const std::filesystem::path dir =
+        std::filesystem::path(lightbone::testing::CgalMesh("pig.off")).parent_path();
+    for (const auto& e : std::filesystem::directory_iterator(dir)) {
+      if (e.path().extension() == ".off") names.push_back(e.path().filename().string());
+    }
+    std::sort(names.begin(), names.end());
+  }
+  const std::vector<mesh::Vec3> dirs = internal::ViewDirections(0, 0, kLightFields);
+  const float* scales = internal::StoredDepthScales();
+  // [0]: views on the same pixel grid, [1]: views whose grid the reference turns.
+  int64_t total[2] = {0, 0}, within1[2] = {0, 0}, worst[2] = {0, 0};
+  int meshes = 0;
+  for (const std::string& name : names) {
+    auto m = mesh::LoadMeshFile(lightbone::testing::CgalMesh(name));
+    if (!m.ok()) {
+      ASSERT_TRUE(all) << name << ": " << m.status();  // the list must load
+      continue;
+    }
+    std::vector<float> same_pass;
+    auto images = internal::RenderModelViews(*m, *renderer, 0, {}, &same_pass);
+    auto reference = DepthViewStats(*m, ViewFrame::kPrincipalFirst, 0);
+    ASSERT_EQ(images.ok(), reference.ok()) << name;
+    if (!images.ok()) continue;
+    ASSERT_EQ(same_pass.size(), 2u * kImages) << name;
+    for (int i = 0; i < 2 * kImages; ++i) {
+      const float y = std::fabs(dirs[i / 2][1]);
+      const int turned = (y > 0.9f && y <= 0.99f) ? 1 : 0;
+      const int a = internal::Quantize(same_pass[i], scales[i % 2]);
+      const int b = internal::Quantize((*reference)[i], scales[i % 2]);
+      const int64_t diff = std::abs(a - b);
+      if (diff > 1) {
+        std::printf("%-28s image %2d %-4s %.4f, reference %.4f (%s grid)\n", name.c_str(), i / 2,
+                    i % 2 ? "sd" : "mean", same_pass[i], (*reference)[i],
+                    turned ? "turned" : "same");
+      }
+      ++total[turned];
+      within1[turned] += diff <= 1;
+      worst[turned] = std::max(worst[turned], diff);
+    }
+    ++meshes;
+  }
+  for (int t = 0; t < 2; ++t) {
+    std::printf("%d meshes, %s grid: %lld of %lld depth bytes within 1 unit, largest %lld\n",
+                meshes, t ? "turned" : "same", static_cast<long long>(within1[t]),
+                static_cast<long long>(total[t]), static_cast<long long>(worst[t]));
+  }
+  EXPECT_GT(total[1], 0);
+  EXPECT_LE(worst[0], 2);
+  EXPECT_GE(within1[0] * 1000, total[0] * 999);
+  EXPECT_LE(worst[1], 8);
+  EXPECT_GE(within1[1] * 100, total[1] * 90);
 }
 
 }  // namespace

@@ -83,28 +83,60 @@ TEST(ExtractDescriptor, SizeDeterminismAndPadding) {
   EXPECT_EQ(depth_spread, kImages);
 }
 
-// The depth statistics of CGAL's cube (axis-aligned, corners at distance 1 once
+// The depth statistics the scan converter draws in the silhouettes' pass
+// (Renderer::RenderSilhouettes), on CGAL's cube (axis-aligned, corners at distance 1 once
 // normalized): seen along an axis, one face at constant depth (1 + 1/sqrt 3) / 2; seen
-// along a diagonal, three faces at depths spread over [1/3, 1]; an empty view gives 0.
+// along a diagonal, three faces at depths spread over [1/3, 1]. The same with the faces
+// turned inside out (the other half of the faces is drawn) and with one face missing
+// (an open mesh: every face is drawn); the silhouettes are the same with or without depth.
 TEST(DepthStatistics, CubeFacesAndCorners) {
   mesh::TriangleMesh cube = Load("cube.off");
   ASSERT_TRUE(mesh::NormalizeToUnitSphere(&cube).ok());
+  mesh::TriangleMesh inverted = cube;
+  for (mesh::Face& f : inverted.faces) std::swap(f[1], f[2]);
   const float d = 1.f / std::sqrt(3.f);
-  const std::vector<float> s = DepthStatistics(cube, {{0, 0, 1}, {0, 0, -1}, {d, d, d}, {1, 0, 0}});
-  ASSERT_EQ(s.size(), 8u);
+  const std::vector<mesh::Vec3> dirs = {{0, 0, 1}, {0, 0, -1}, {d, d, d}, {1, 0, 0}};
   const float face = (1 + 1 / std::sqrt(3.f)) / 2;
-  for (int v : {0, 1, 3}) {
-    EXPECT_NEAR(s[2 * v], face, 1e-3) << v;
-    EXPECT_NEAR(s[2 * v + 1], 0, 1e-3) << v;
+  for (const mesh::TriangleMesh* m : {&cube, &inverted}) {
+    std::vector<uint8_t> images, plain;
+    std::vector<float> s;
+    ASSERT_TRUE(R()->RenderSilhouettes(*m, dirs, kImageSize, &images, &s).ok());
+    ASSERT_TRUE(R()->RenderSilhouettes(*m, dirs, kImageSize, &plain).ok());
+    EXPECT_EQ(images, plain);
+    ASSERT_EQ(s.size(), 8u);
+    for (int v : {0, 1, 3}) {
+      EXPECT_NEAR(s[2 * v], face, 1e-3) << v;
+      EXPECT_NEAR(s[2 * v + 1], 0, 1e-3) << v;
+    }
+    // Along the diagonal each of the three faces spans depths 1 (the nearest corner), 2/3
+    // (two corners) and 1/3 (one): mean 2/3.
+    EXPECT_NEAR(s[4], 2.f / 3, 0.01);
+    EXPECT_GT(s[5], 0.05);
   }
-  // Along the diagonal each of the three faces spans depths 1 (the nearest corner), 2/3
-  // (two corners) and 1/3 (one): mean 2/3.
-  EXPECT_NEAR(s[4], 2.f / 3, 0.01);
-  EXPECT_GT(s[5], 0.05);
-  mesh::TriangleMesh empty;
-  const std::vector<float> none = DepthStatistics(empty, {{0, 0, 1}});
-  EXPECT_EQ(none[0], 0);
-  EXPECT_EQ(none[1], 0);
+  // Without the two triangles of the face at +z the view from +z sees the inside of the
+  // face at -z, at depth (1 - 1/sqrt 3) / 2 over the same square.
+  mesh::TriangleMesh open = cube;
+  std::vector<mesh::Face> kept;
+  for (const mesh::Face& f : open.faces) {
+    const bool top = open.vertices[f[0]][2] > 0 && open.vertices[f[1]][2] > 0 &&
+                     open.vertices[f[2]][2] > 0;
+    if (!top) kept.push_back(f);
+  }
+  ASSERT_EQ(kept.size() + 2, open.faces.size());
+  open.faces = kept;
+  std::vector<uint8_t> images;
+  std::vector<float> s;
+  ASSERT_TRUE(R()->RenderSilhouettes(open, {{0, 0, 1}, {0, 0, -1}}, kImageSize, &images, &s).ok());
+  EXPECT_NEAR(s[0], (1 - 1 / std::sqrt(3.f)) / 2, 1e-3);
+  EXPECT_NEAR(s[2], face, 1e-3);
+  // A view that covers no pixel gives {0, 0}.
+  mesh::TriangleMesh tiny = cube;
+  for (mesh::Vec3& p : tiny.vertices) {
+    for (float& c : p) c *= 1e-4f;
+  }
+  ASSERT_TRUE(R()->RenderSilhouettes(tiny, {{0, 0, 1}}, kImageSize, &images, &s).ok());
+  EXPECT_EQ(s[0], 0);
+  EXPECT_EQ(s[1], 0);
   // Quantized: bytes 45, 46 of each record, other bytes untouched.
   std::vector<uint8_t> record(kDescriptorBytes, 7);
   std::vector<float> stats(2 * kImages, 0.f);
