@@ -504,6 +504,49 @@ TEST_F(ShardServiceTest, RestartSkipsDescriptorsOfAnotherVersion) {
   EXPECT_EQ(got.lfd().version(), lfd::kDescriptorVersion + 7);
 }
 
+// Descriptor version 3 added the depth bytes; a version-2 descriptor (the same 4,800
+// bytes, zero where version 3 keeps depth) would rank wrongly, so a shard refuses it as it
+// refused version 1: in Put and Search with a clear InvalidArgument, and at start-up it
+// skips a stored one (reported, still readable) until the model is ingested again.
+TEST_F(ShardServiceTest, RefusesVersion2Descriptors) {
+  static_assert(lfd::kDescriptorVersion == 3, "update the previous version of this test");
+  std::mt19937 rng(21);
+  const std::string good = RandomDescriptor(&rng);
+  const std::string expected = "descriptor version 2, this shard serves version 3";
+  v1::PutRequest v2 = MakePut("v2", good);
+  v2.mutable_lfd()->set_version(2);
+  ExpectInvalid(Put(v2), expected);
+  ASSERT_TRUE(Put(MakePut("v3", good)).ok());
+  v1::ShardSearchRequest query = ModelQuery(good, 5);
+  query.mutable_lfd()->set_version(2);
+  v1::ShardSearchResponse resp;
+  ExpectInvalid(Search(query, &resp), expected);
+  Stop();
+  {
+    auto store = index::ShardStore::Open((dir_ / "db").string());
+    ASSERT_TRUE(store.ok()) << store.status();
+    index::ModelRecord old;
+    old.id = "stored-v2";
+    old.meta = MakePut("stored-v2", good).meta().SerializeAsString();
+    old.descriptor = good;
+    old.descriptor_version = 2;
+    ASSERT_TRUE((*store)->Put(old, false, nullptr).ok());
+  }
+  Start();
+  EXPECT_EQ(state_->rebuild.loaded, 1u);
+  ASSERT_EQ(state_->rebuild.skipped, 1u);
+  EXPECT_NE(state_->rebuild.skipped_examples[0].find("stored-v2: descriptor version 2, shard "
+                                                     "expects 3"),
+            std::string::npos)
+      << state_->rebuild.skipped_examples[0];
+  ASSERT_TRUE(Search(ModelQuery(good, 10), &resp).ok());
+  ASSERT_EQ(resp.hits_size(), 1);
+  EXPECT_EQ(resp.hits(0).id(), "v3");
+  v1::GetResponse got;
+  ASSERT_TRUE(Get("stored-v2", &got).ok());
+  EXPECT_EQ(got.lfd().version(), 2u);
+}
+
 TEST_F(ShardServiceTest, ConcurrentPutsAndSearches) {
   std::mt19937 rng(13);
   const std::string anchor = RandomDescriptor(&rng);
