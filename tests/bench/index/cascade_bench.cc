@@ -7,12 +7,12 @@
 // scale, mirror), copy 2 +-1% per-axis vertex noise then a similarity, copy 3 20% of the
 // faces deleted then a similarity (further copies repeat the cycle with other seeds).
 // Extraction takes a few minutes of CPU once; the set is cached in
-// $TMPDIR/lightbone_cascade_real_v<variants>.bin.
+// $TMPDIR/lightbone_cascade_real_d<descriptor version>_v<variants>.bin.
 // A catalogue of N models: the real set, then synthetic models, each a random real
 // descriptor with its 10 light fields in a random order, each light field's views
 // permuted by one of the 60 dodecahedron rotations (both leave every LightField distance
-// unchanged but change every byte position), and every coefficient byte moved by an
-// independent offset in [-noise, +noise] (clamped).
+// unchanged but change every byte position), and every coefficient and depth byte moved
+// by an independent offset in [-noise, +noise] (clamped).
 //
 // Queries: --queries real descriptors spread over the real set (originals and
 // transformed copies), each excluded from its own search. For each catalogue size:
@@ -110,7 +110,8 @@ absl::StatusOr<mesh::TriangleMesh> Variant(const mesh::TriangleMesh& m, int t, u
 RealSet LoadReal(int variants) {
   RealSet out;
   const std::string cache = (std::filesystem::temp_directory_path() /
-                             ("lightbone_cascade_real_v" + std::to_string(variants) + ".bin"))
+                             ("lightbone_cascade_real_d" + std::to_string(lfd::kDescriptorVersion) + "_v" +
+                              std::to_string(variants) + ".bin"))
                                 .string();
   {
     std::ifstream in(cache, std::ios::binary);
@@ -205,7 +206,7 @@ void Synthetic(const RealSet& real, size_t i, int noise, uint8_t* out) {
       const uint8_t* src = parent.data() + (order[k] * lfd::kViews + p[w]) * kImageStride;
       uint8_t* dst = out + (k * lfd::kViews + w) * kImageStride;
       std::memcpy(dst, src, kImageStride);
-      for (int c = 0; c < lfd::kCoefficients; ++c) {
+      for (int c = 0; c < lfd::kDepthOffset + 2; ++c) {  // coefficients and depth bytes
         const int off = noise == 0 ? 0 : static_cast<int>(rng() % (2 * noise + 1)) - noise;
         dst[c] = static_cast<uint8_t>(std::clamp(int{dst[c]} + off, 0, 255));
       }

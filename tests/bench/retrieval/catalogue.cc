@@ -283,7 +283,7 @@ size_t Catalogue::Fill(size_t i, uint8_t* out) const {
       std::memcpy(to, from, kImageStride);
       if (amplitude == 0) continue;
       uint64_t bits = 0;
-      for (int c = 0; c < lfd::kCoefficients; ++c) {
+      for (int c = 0; c < lfd::kDepthOffset + 2; ++c) {  // coefficients and depth bytes
         if (c % 8 == 0) bits = SplitMix(&state);
         const int offset = static_cast<int>(((bits & 0xff) * span) >> 8) - amplitude;
         bits >>= 8;

@@ -856,7 +856,7 @@ int Main() {
       {"how", "models 0..R-1: real descriptors (furniture-dev + CGAL meshes, each also re-extracted after "
               "T random similarity / 1% noise + similarity / 20% face deletion + similarity transforms); "
               "model i >= R: real parent (uniform), light fields shuffled, each light field's views "
-              "permuted by a random dodecahedron rotation, every coefficient +U[-a,a], a log-uniform in [noise/2, 2 noise] per model"}};
+              "permuted by a random dodecahedron rotation, every coefficient and depth byte +U[-a,a], a log-uniform in [noise/2, 2 noise] per model"}};
   std::fprintf(stderr, "catalogue: %zu models, %zu real (%zu meshes)\n", n, std::min(n, real->size()), families);
   {
     const auto t0 = Clock::now();
