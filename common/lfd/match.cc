@@ -254,10 +254,11 @@ uint32_t SketchDistance(const uint8_t* sketch, int count, const uint8_t* model) 
 namespace internal {
 
 uint32_t ImageDistanceScalar(const uint8_t* a, const uint8_t* b) {
+  // All 48 bytes once (a loop the compiler vectorizes), then the depth bytes' extra weight.
   uint32_t sum = 0, depth = 0;
-  for (int i = 0; i < kDepthOffset; ++i) sum += static_cast<uint32_t>(std::abs(a[i] - b[i]));
+  for (int i = 0; i < kImageStride; ++i) sum += static_cast<uint32_t>(std::abs(a[i] - b[i]));
   for (int i = kDepthOffset; i < kImageStride; ++i) depth += static_cast<uint32_t>(std::abs(a[i] - b[i]));
-  return sum + kDepthWeight * depth;
+  return sum + (kDepthWeight - 1) * depth;
 }
 
 uint32_t ModelDistanceScalar(const uint8_t* a, const uint8_t* b) {
