@@ -15,6 +15,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "common/lfd/cameras.h"
+#include "common/lfd/depth.h"
 #include "common/lfd/features.h"
 #include "common/mesh/principal_frame.h"
 
@@ -162,15 +163,26 @@ void Rescale(double s, mesh::TriangleMesh* m) {
   }
 }
 
-// Appends the silhouettes of `normalized` for `dirs` to `images`.
+// Appends the silhouettes of `normalized` for `dirs` to `images` and, with `depth`, their
+// depth statistics (Renderer::RenderSilhouettes) to `depth`. The scan converter draws
+// both in one pass; with OSMesa silhouettes (a study option) the depth statistics come
+// from a scan-converter pass of their own.
 absl::Status Render(const mesh::TriangleMesh& normalized, const std::vector<mesh::Vec3>& dirs,
                     render::Renderer* renderer, const ExtractOptions& options,
-                    std::vector<uint8_t>* images) {
+                    std::vector<uint8_t>* images, std::vector<float>* depth) {
   std::vector<uint8_t> part;
-  absl::Status rendered =
-      options.silhouettes == SilhouetteRenderer::kOsMesa
-          ? renderer->RenderSilhouettesOsMesa(normalized, dirs, kImageSize, &part)
-          : renderer->RenderSilhouettes(normalized, dirs, kImageSize, &part);
+  std::vector<float> stats;
+  std::vector<float>* want = depth != nullptr ? &stats : nullptr;
+  absl::Status rendered;
+  if (options.silhouettes == SilhouetteRenderer::kOsMesa) {
+    rendered = renderer->RenderSilhouettesOsMesa(normalized, dirs, kImageSize, &part);
+    if (rendered.ok() && want != nullptr) {
+      std::vector<uint8_t> unused;
+      rendered = renderer->RenderSilhouettes(normalized, dirs, kImageSize, &unused, want);
+    }
+  } else {
+    rendered = renderer->RenderSilhouettes(normalized, dirs, kImageSize, &part, want);
+  }
   if (!rendered.ok()) return rendered;
   const size_t pixels = size_t{kImageSize} * kImageSize;
   if (part.size() != pixels * dirs.size()) {
@@ -182,6 +194,7 @@ absl::Status Render(const mesh::TriangleMesh& normalized, const std::vector<mesh
   } else {
     images->insert(images->end(), part.begin(), part.end());
   }
+  if (depth != nullptr) depth->insert(depth->end(), stats.begin(), stats.end());
   return absl::OkStatus();
 }
 
@@ -189,13 +202,15 @@ absl::Status Render(const mesh::TriangleMesh& normalized, const std::vector<mesh
 
 absl::StatusOr<std::vector<uint8_t>> RenderViews(const mesh::TriangleMesh& normalized,
                                                  render::Renderer* renderer, int orientation,
-                                                 const ExtractOptions& options) {
+                                                 const ExtractOptions& options,
+                                                 std::vector<float>* depth) {
   if (renderer == nullptr) return absl::InvalidArgumentError("no renderer");
   absl::Status valid = CheckOrientation(orientation);
   if (!valid.ok()) return valid;
   std::vector<uint8_t> images;
-  absl::Status rendered =
-      Render(normalized, ViewDirections(orientation, 0, kLightFields), renderer, options, &images);
+  if (depth != nullptr) depth->clear();
+  absl::Status rendered = Render(normalized, ViewDirections(orientation, 0, kLightFields),
+                                 renderer, options, &images, depth);
   if (!rendered.ok()) return rendered;
   return images;
 }
@@ -203,7 +218,8 @@ absl::StatusOr<std::vector<uint8_t>> RenderViews(const mesh::TriangleMesh& norma
 absl::StatusOr<std::vector<uint8_t>> RenderModelViews(const mesh::TriangleMesh& mesh,
                                                       render::Renderer* renderer,
                                                       int orientation,
-                                                      const ExtractOptions& options) {
+                                                      const ExtractOptions& options,
+                                                      std::vector<float>* depth) {
   if (renderer == nullptr) return absl::InvalidArgumentError("no renderer");
   absl::Status valid = CheckOrientation(orientation);
   if (!valid.ok()) return valid;
@@ -211,31 +227,35 @@ absl::StatusOr<std::vector<uint8_t>> RenderModelViews(const mesh::TriangleMesh& 
     auto normalized = NormalizedForViews(mesh, options.frame);
     if (!normalized.ok()) return normalized.status();
     Rescale(options.view_scale, &*normalized);
-    return RenderViews(*normalized, renderer, orientation, options);
+    return RenderViews(*normalized, renderer, orientation, options, depth);
   }
   // Light field 0 from the principal frame, the others from the model's own.
   auto principal = NormalizedForViews(mesh, ViewFrame::kPrincipalAxes);
   if (!principal.ok()) return principal.status();
   Rescale(options.view_scale, &*principal);
   std::vector<uint8_t> images;
+  if (depth != nullptr) depth->clear();
   absl::Status rendered =
-      Render(*principal, ViewDirections(orientation, 0, 1), renderer, options, &images);
+      Render(*principal, ViewDirections(orientation, 0, 1), renderer, options, &images, depth);
   if (!rendered.ok()) return rendered;
   auto own = NormalizedForViews(mesh, ViewFrame::kModel);
   if (!own.ok()) return own.status();
   Rescale(options.view_scale, &*own);
-  rendered = Render(*own, ViewDirections(orientation, 1, kLightFields), renderer, options, &images);
+  rendered = Render(*own, ViewDirections(orientation, 1, kLightFields), renderer, options,
+                    &images, depth);
   if (!rendered.ok()) return rendered;
   return images;
 }
 
-DescriptorBytes DescribeViews(const std::vector<uint8_t>& images, const FeatureOptions& features) {
+DescriptorBytes DescribeViews(const std::vector<uint8_t>& images, const FeatureOptions& features,
+                              const std::vector<float>* depth) {
   const size_t pixels = size_t{kImageSize} * kImageSize;
   DescriptorBytes out(kDescriptorBytes);
   for (int i = 0; i < kImages; ++i) {
     ImageRecord(images.data() + pixels * i, kImageSize, out.data() + size_t{kImageStride} * i,
                 features);
   }
+  if (depth != nullptr) WriteDepthBytes(*depth, out.data());
   return out;
 }
 
@@ -245,9 +265,10 @@ absl::StatusOr<DescriptorBytes> ExtractDescriptor(const mesh::TriangleMesh& mesh
                                                   render::Renderer* renderer,
                                                   const ExtractOptions& options) {
   if (renderer == nullptr) return absl::InvalidArgumentError("no renderer");
-  auto images = internal::RenderModelViews(mesh, renderer, 0, options);
+  std::vector<float> depth;
+  auto images = internal::RenderModelViews(mesh, renderer, 0, options, &depth);
   if (!images.ok()) return images.status();
-  return internal::DescribeViews(*images);
+  return internal::DescribeViews(*images, {}, &depth);
 }
 
 absl::StatusOr<std::vector<DescriptorBytes>> ExtractQueryDescriptors(
@@ -265,17 +286,23 @@ absl::StatusOr<std::vector<DescriptorBytes>> ExtractQueryDescriptors(
   std::vector<DescriptorBytes> out;
   out.reserve(orientations + (erosion > 0 ? 1 : 0));
   std::vector<uint8_t> first;
+  std::vector<float> first_depth;
   for (int o = 0; o < orientations; ++o) {
     // Normalizing again per orientation costs one pass over the mesh against 100 renders.
-    auto images = internal::RenderModelViews(mesh, renderer, o, options);
+    std::vector<float> depth;
+    auto images = internal::RenderModelViews(mesh, renderer, o, options, &depth);
     if (!images.ok()) return images.status();
-    out.push_back(internal::DescribeViews(*images));
-    if (o == 0 && erosion > 0) first = std::move(images).value();
+    out.push_back(internal::DescribeViews(*images, {}, &depth));
+    if (o == 0 && erosion > 0) {
+      first = std::move(images).value();
+      first_depth = std::move(depth);
+    }
   }
   if (erosion > 0) {
+    // The eroded silhouettes' features with the depth statistics of the views as drawn.
     FeatureOptions eroded;
     eroded.erosion = erosion;
-    out.push_back(internal::DescribeViews(first, eroded));
+    out.push_back(internal::DescribeViews(first, eroded, &first_depth));
   }
   return out;
 }

@@ -78,8 +78,7 @@ void DepthStats(const mesh::TriangleMesh& m, const std::vector<mesh::Vec3>& dirs
 namespace {
 
 
-// DepthStats of `dirs`, or (symmetric) the averages of those of dirs and -dirs, into
-// out[2 v], out[2 v + 1].
+// DepthStats of `dirs` into out[2 v], out[2 v + 1]; symmetric: averaged with -dirs.
 void Stats(const mesh::TriangleMesh& m, const std::vector<mesh::Vec3>& dirs, bool symmetric,
            float* out) {
   DepthStats(m, dirs, kImageSize, out, out + 1, 2);

@@ -13,6 +13,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "common/lfd/cameras.h"
+#include "common/lfd/depth.h"
 #include "common/lfd/features.h"
 #include "common/lfd/match.h"
 #include "common/mesh/principal_frame.h"
@@ -71,12 +72,84 @@ TEST(ExtractDescriptor, SizeDeterminismAndPadding) {
   const DescriptorBytes a = Extract(pig);
   ASSERT_EQ(a.size(), kDescriptorBytes);
   EXPECT_EQ(Extract(pig), a);
-  int nonzero = 0;
+  int nonzero = 0, depth_spread = 0;
   for (int i = 0; i < kImages; ++i) {
-    for (int c = kCoefficients; c < kImageStride; ++c) EXPECT_EQ(a[i * kImageStride + c], 0);
+    for (int c = kDepthOffset + 2; c < kImageStride; ++c) EXPECT_EQ(a[i * kImageStride + c], 0);
     nonzero += a[i * kImageStride] != 0;  // A_00: covered fraction of the disc
+    // Every view of the pig sees its surface in front of the far side of the unit
+    // sphere, at varying depth.
+    EXPECT_GT(a[i * kImageStride + kDepthOffset], 0) << i;
+    depth_spread += a[i * kImageStride + kDepthOffset + 1] != 0;
   }
   EXPECT_EQ(nonzero, kImages);
+  EXPECT_EQ(depth_spread, kImages);
+}
+
+// The depth statistics the scan converter draws in the silhouettes' pass
+// (Renderer::RenderSilhouettes), on CGAL's cube (axis-aligned, corners at distance 1 once
+// normalized): seen along an axis, one face at constant depth (1 + 1/sqrt 3) / 2; seen
+// along a diagonal, three faces at depths spread over [1/3, 1]. The same with the faces
+// turned inside out (the other half of the faces is drawn) and with one face missing
+// (an open mesh: every face is drawn); the silhouettes are the same with or without depth.
+TEST(DepthStatistics, CubeFacesAndCorners) {
+  mesh::TriangleMesh cube = Load("cube.off");
+  ASSERT_TRUE(mesh::NormalizeToUnitSphere(&cube).ok());
+  mesh::TriangleMesh inverted = cube;
+  for (mesh::Face& f : inverted.faces) std::swap(f[1], f[2]);
+  const float d = 1.f / std::sqrt(3.f);
+  const std::vector<mesh::Vec3> dirs = {{0, 0, 1}, {0, 0, -1}, {d, d, d}, {1, 0, 0}};
+  const float face = (1 + 1 / std::sqrt(3.f)) / 2;
+  for (const mesh::TriangleMesh* m : {&cube, &inverted}) {
+    std::vector<uint8_t> images, plain;
+    std::vector<float> s;
+    ASSERT_TRUE(R()->RenderSilhouettes(*m, dirs, kImageSize, &images, &s).ok());
+    ASSERT_TRUE(R()->RenderSilhouettes(*m, dirs, kImageSize, &plain).ok());
+    EXPECT_EQ(images, plain);
+    ASSERT_EQ(s.size(), 8u);
+    for (int v : {0, 1, 3}) {
+      EXPECT_NEAR(s[2 * v], face, 1e-3) << v;
+      EXPECT_NEAR(s[2 * v + 1], 0, 1e-3) << v;
+    }
+    // Along the diagonal each of the three faces spans depths 1 (the nearest corner), 2/3
+    // (two corners) and 1/3 (one): mean 2/3.
+    EXPECT_NEAR(s[4], 2.f / 3, 0.01);
+    EXPECT_GT(s[5], 0.05);
+  }
+  // Without the two triangles of the face at +z the view from +z sees the inside of the
+  // face at -z, at depth (1 - 1/sqrt 3) / 2 over the same square.
+  mesh::TriangleMesh open = cube;
+  std::vector<mesh::Face> kept;
+  for (const mesh::Face& f : open.faces) {
+    const bool top = open.vertices[f[0]][2] > 0 && open.vertices[f[1]][2] > 0 &&
+                     open.vertices[f[2]][2] > 0;
+    if (!top) kept.push_back(f);
+  }
+  ASSERT_EQ(kept.size() + 2, open.faces.size());
+  open.faces = kept;
+  std::vector<uint8_t> images;
+  std::vector<float> s;
+  ASSERT_TRUE(R()->RenderSilhouettes(open, {{0, 0, 1}, {0, 0, -1}}, kImageSize, &images, &s).ok());
+  EXPECT_NEAR(s[0], (1 - 1 / std::sqrt(3.f)) / 2, 1e-3);
+  EXPECT_NEAR(s[2], face, 1e-3);
+  // A view that covers no pixel gives {0, 0}.
+  mesh::TriangleMesh tiny = cube;
+  for (mesh::Vec3& p : tiny.vertices) {
+    for (float& c : p) c *= 1e-4f;
+  }
+  ASSERT_TRUE(R()->RenderSilhouettes(tiny, {{0, 0, 1}}, kImageSize, &images, &s).ok());
+  EXPECT_EQ(s[0], 0);
+  EXPECT_EQ(s[1], 0);
+  // Quantized: bytes 45, 46 of each record, other bytes untouched.
+  std::vector<uint8_t> record(kDescriptorBytes, 7);
+  std::vector<float> stats(2 * kImages, 0.f);
+  stats[0] = internal::StoredDepthScales()[0];
+  stats[1] = internal::StoredDepthScales()[1] / 2;
+  WriteDepthBytes(stats, record.data());
+  EXPECT_EQ(record[kDepthOffset], 255);
+  EXPECT_EQ(record[kDepthOffset + 1], 128);
+  EXPECT_EQ(record[kDepthOffset + kImageStride], 0);
+  EXPECT_EQ(record[kDepthOffset - 1], 7);
+  EXPECT_EQ(record[kDepthOffset + 2], 7);
 }
 
 // The paper's premise: a model and a rotated, scaled, translated copy are much closer
@@ -366,11 +439,12 @@ TEST(ExtractQueryDescriptors, ErodedVariantBringsNoisyQueriesCloser) {
     ASSERT_TRUE(all.ok()) << all.status();
     ASSERT_EQ(all->size(), 2u);
     EXPECT_EQ((*all)[0], Extract(*noisy));
-    auto images = internal::RenderModelViews(*noisy, R(), 0, {});
+    std::vector<float> depth;
+    auto images = internal::RenderModelViews(*noisy, R(), 0, {}, &depth);
     ASSERT_TRUE(images.ok()) << images.status();
     FeatureOptions eroded;
     eroded.erosion = 2;
-    EXPECT_EQ((*all)[1], internal::DescribeViews(*images, eroded));
+    EXPECT_EQ((*all)[1], internal::DescribeViews(*images, eroded, &depth));
     const uint32_t plain = ModelDistance((*all)[0].data(), original.data());
     const uint32_t best = std::min(plain, ModelDistance((*all)[1].data(), original.data()));
     std::printf("%s: noisy query to its original %u, with the eroded descriptor %u\n",
