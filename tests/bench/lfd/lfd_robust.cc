@@ -604,6 +604,7 @@ int main(int argc, char** argv) {
     std::vector<lfd::DescriptorBytes> qd;
     const double c0 = ThreadCpuSeconds();
     std::vector<uint8_t> images0;
+    std::vector<float> depth0;  // orientation 0's depth statistics, for the variants
     for (int o = 0; o < max_n; ++o) {
       lfd::ExtractOptions query_options = options;
       query_options.view_scale = query_scale;
@@ -614,7 +615,10 @@ int main(int argc, char** argv) {
         return;
       }
       qd.push_back(lfd::internal::DescribeViews(*images, {}, &depth));
-      if (o == 0) images0 = std::move(*images);
+      if (o == 0) {
+        images0 = std::move(*images);
+        depth0 = std::move(depth);
+      }
     }
     if (!dump_dir.empty() && qi < 12) {
       // Light field 1 (the model's own frame), 10 views in a row: clean above, query below.
@@ -633,7 +637,7 @@ int main(int argc, char** argv) {
     for (const Variant& v : variants) {
       std::vector<uint8_t> images = images0;
       ApplyVariant(v, &images);
-      qd.push_back(lfd::internal::DescribeViews(images));
+      qd.push_back(lfd::internal::DescribeViews(images, {}, &depth0));
     }
     std::vector<float> qstats[2];
     for (int kind = 0; kind < 2; ++kind) {
