@@ -19,20 +19,12 @@
 
 namespace lightbone::implicit {
 
-bool CholeskySolveAvx512(double* a, long n, double* b, long k) {
-  namespace E = lightbone_eigen_avx512;
-  E::Map<E::MatrixXd> A(a, n, n);
-  E::Map<E::MatrixXd> B(b, n, k);
-  E::LLT<E::Ref<E::MatrixXd>, E::Lower> llt(A);
-  if (llt.info() != E::Success) return false;
-  llt.solveInPlace(B);
-  return true;
-}
-
 #define LB_EIGEN_NS lightbone_eigen_avx512
+#define LB_CHOLESKY_FN CholeskySolveAvx512
 #define LB_SADDLE_FN SaddleSolveMixedAvx512
 #include "common/implicit/saddle_mixed.inc"
 #undef LB_SADDLE_FN
+#undef LB_CHOLESKY_FN
 #undef LB_EIGEN_NS
 
 }  // namespace lightbone::implicit

@@ -1,11 +1,22 @@
 // File: saddle_mixed.inc
 //
-// The body of the mixed-precision RBF saddle solve (cholesky_avx2.h), included by
-// cholesky_avx2.cc (AVX2 + FMA build, SaddleSolveMixedAvx2) and cholesky_avx512.cc
-// (AVX-512 build, SaddleSolveMixedAvx512), each with Eigen under its own namespace name
-// (LB_EIGEN_NS) so that no template instance is shared between the builds. Not a header:
-// include it only there, inside namespace lightbone::implicit, after <cmath> and Eigen's
-// Cholesky, Core and LU modules.
+// The bodies of the double Cholesky solve and the mixed-precision RBF saddle solve
+// (cholesky_avx2.h), included by cholesky_avx2.cc (AVX2 + FMA build: CholeskySolveAvx2,
+// SaddleSolveMixedAvx2) and cholesky_avx512.cc (AVX-512 build: CholeskySolveAvx512,
+// SaddleSolveMixedAvx512), each with Eigen under its own namespace name (LB_EIGEN_NS) so
+// that no template instance is shared between the builds. Not a header: include it only
+// there, inside namespace lightbone::implicit, after <cmath> and Eigen's Cholesky, Core
+// and LU modules.
+bool LB_CHOLESKY_FN(double* a, long n, double* b, long k) {
+  namespace E = LB_EIGEN_NS;
+  E::Map<E::MatrixXd> A(a, n, n);
+  E::Map<E::MatrixXd> B(b, n, k);
+  E::LLT<E::Ref<E::MatrixXd>, E::Lower> llt(A);
+  if (llt.info() != E::Success) return false;
+  llt.solveInPlace(B);
+  return true;
+}
+
 bool LB_SADDLE_FN(const double* a, long n, const double* p, const double* h, float* work,
                   double* d, double* s, MixedSolveReport* report) {
   namespace E = LB_EIGEN_NS;
