@@ -29,8 +29,13 @@
 // "depth": the depth mean and sd of each view (depth_views.h; the views of --frame, in
 // the frames RenderModelViews uses) in padding bytes 45, 46, quantized on the 99th
 // percentile over the --scale-meshes' views (never the catalogue's); "zfW": the Zernike
-// and Fourier bytes multiplied by W (rounded), so "depth+zf0.25" is the depth descriptor
-// chosen by lightbone-lfd-features-cv's cross-validation. Variants without other tokens
+// and Fourier bytes multiplied by W (rounded), so "depth+zf0.25" was the depth descriptor
+// chosen by lightbone-lfd-features-cv's cross-validation, studied on version 2. Since
+// descriptor version 3 the stored records already hold depth in bytes 45, 46 and the
+// match weighs those bytes x4: "depth" now replaces the stored depth bytes with the
+// reference rasterizer's, and "zfW" scales Zernike and Fourier against depth weighted x4
+// (so "base" is version 3 itself, "depth+zf0.25" is no longer its emulation). Variants
+// without other tokens
 // reuse the stored records (no second feature pass). The catalogue's depth statistics
 // are cached in --cache FILE.depth. "depthsym": the same with each view's statistics
 // averaged with those of the opposite direction (DepthViewStats symmetric), its own scales.
