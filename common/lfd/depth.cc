@@ -9,7 +9,8 @@ namespace lightbone::lfd {
 namespace {
 
 // Measured by lightbone-lfd-robust --features depth (99th percentile over the views of
-// data/cgal/meshes/*.off, each normalized into the unit sphere in its own frame).
+// data/cgal/meshes/*.off, each normalized into the unit sphere in its own frame);
+// `lightbone-lfd-scales data/cgal/meshes/*.off` prints the same two from this pass.
 constexpr float kDepthScales[2] = {0.8320f, 0.2691f};
 
 }  // namespace

@@ -9,6 +9,7 @@
 #include "common/lfd/descriptor.h"
 #include "common/lfd/layout.h"
 #include "common/mesh/mesh_io.h"
+#include "common/mesh/roughness.h"
 #include "common/render/renderer.h"
 #include "common/service/status_macros.h"
 
@@ -77,10 +78,19 @@ absl::Status HandleExtract(const v1::ExtractRequest& request, v1::ExtractRespons
                                                    " pixels is too large; at most ",
                                                    lfd::kMaxQueryErosion));
   }
+  const float min_fold = request.query_erosion_min_fold_degrees();
+  if (!(min_fold >= 0 && min_fold <= 180)) {
+    return absl::InvalidArgumentError(absl::StrCat("query_erosion_min_fold_degrees ", min_fold,
+                                                   " is outside [0, 180]"));
+  }
   LB_ASSIGN_OR_RETURN(mesh::TriangleMesh mesh, LoadMesh(request.mesh()));
   LB_ASSIGN_OR_RETURN(render::Renderer * renderer, render::ThreadRenderer());
+  // The roughness of a valid mesh only (ExtractQueryDescriptors validates first).
+  const bool valid = mesh::Validate(mesh).ok();
+  const double fold = valid ? mesh::MeasureRoughness(mesh).p25_degrees : 0;
+  const bool erode = request.query_erosion() > 0 && (min_fold == 0 || fold > min_fold);
   auto all = lfd::ExtractQueryDescriptors(mesh, renderer, static_cast<int>(orientations), options,
-                                          static_cast<int>(request.query_erosion()));
+                                          erode ? static_cast<int>(request.query_erosion()) : 0);
   if (!all.ok()) return AboutMesh(request.mesh(), all.status());
   for (const lfd::DescriptorBytes& d : *all) {
     if (d.size() != lfd::kDescriptorBytes) {
@@ -96,6 +106,8 @@ absl::Status HandleExtract(const v1::ExtractRequest& request, v1::ExtractRespons
   }
   response->mutable_lfd()->set_data(stored.data(), stored.size());
   response->mutable_lfd()->set_version(lfd::kDescriptorVersion);
+  response->set_fold_degrees(static_cast<float>(fold));
+  response->set_eroded(erode);
   for (size_t o = 1; o < all->size(); ++o) {
     v1::LightFieldDescriptor* extra = response->add_extra_lfd();
     extra->set_data((*all)[o].data(), (*all)[o].size());

@@ -25,10 +25,15 @@ ABSL_FLAG(int, shard_timeout_ms, 5000, "Default deadline of each shard call, mil
 ABSL_FLAG(int, query_orientations, 1,
           "Mesh queries are described in this many camera orientations (1..16); each model "
           "scores the smallest distance over them. 1 = the stored descriptor only.");
-ABSL_FLAG(int, query_erosion, 0,
-          "Mesh queries are also described with their silhouettes eroded by this many pixels "
-          "(0..16; 0 = not); each model scores the smallest distance over the descriptors. "
-          "Helps queries with noisy surfaces (BENCHMARKS.md \"Robustness\").");
+ABSL_FLAG(int, query_erosion, 3,
+          "Mesh queries with a rough surface (see --query_erosion_min_fold) are also described "
+          "with their silhouettes eroded by this many pixels (0..16; 0 = never); each model "
+          "scores the smallest distance over the descriptors. Helps queries with noisy "
+          "surfaces (BENCHMARKS.md \"Robustness\").");
+ABSL_FLAG(double, query_erosion_min_fold, 15,
+          "A mesh query is rough, and gets the eroded descriptor, when a quarter of its edge "
+          "length folds by more than this many degrees between neighbouring triangles "
+          "(0..180; 0 = every query is).");
 ABSL_FLAG(int, describe_timeout_ms, 120000,
           "Deadline of each descriptor-service call (extraction), milliseconds.");
 
@@ -58,6 +63,11 @@ int main(int argc, char** argv) {
     return 2;
   }
 
+  const double min_fold = absl::GetFlag(FLAGS_query_erosion_min_fold);
+  if (!(min_fold >= 0 && min_fold <= 180)) {
+    std::fprintf(stderr, "lightbone-gateway: --query_erosion_min_fold must be in [0, 180]\n");
+    return 2;
+  }
   if (absl::GetFlag(FLAGS_query_erosion) < 0 || absl::GetFlag(FLAGS_query_erosion) > 16) {
     std::fprintf(stderr, "lightbone-gateway: --query_erosion must be in [0, 16]\n");
     return 2;
@@ -72,6 +82,7 @@ int main(int argc, char** argv) {
   gateway_options.query_orientations =
       static_cast<uint32_t>(absl::GetFlag(FLAGS_query_orientations));
   gateway_options.query_erosion = static_cast<uint32_t>(absl::GetFlag(FLAGS_query_erosion));
+  gateway_options.query_erosion_min_fold_degrees = static_cast<float>(min_fold);
 
   std::vector<std::unique_ptr<lightbone::gateway::ShardClient>> shards;
   for (const std::string& address : shard_addresses) {
@@ -88,7 +99,8 @@ int main(int argc, char** argv) {
       absl::StrCat("descriptor=", gateway_options.descriptor_address,
                    " shards=", absl::GetFlag(FLAGS_shards),
                    " query_orientations=", gateway_options.query_orientations,
-                   " query_erosion=", gateway_options.query_erosion));
+                   " query_erosion=", gateway_options.query_erosion, " query_erosion_min_fold=",
+                   gateway_options.query_erosion_min_fold_degrees));
   const absl::Status status = lightbone::service::ServeUntilSignal(options, {&service});
   if (!status.ok()) {
     std::fprintf(stderr, "lightbone-gateway: %s\n", std::string(status.message()).c_str());

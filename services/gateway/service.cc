@@ -166,6 +166,7 @@ absl::Status GatewayServiceImpl::Describe(absl::Time deadline, const v1::SearchR
         extract.set_query_orientations(options_.query_orientations);
       }
       extract.set_query_erosion(options_.query_erosion);
+      extract.set_query_erosion_min_fold_degrees(options_.query_erosion_min_fold_degrees);
       v1::ExtractResponse described;
       LB_RETURN_IF_ERROR(CallDescriptor(
           [this](grpc::ClientContext* c, const v1::ExtractRequest& q, v1::ExtractResponse* r) {

@@ -32,11 +32,14 @@ struct GatewayOptions {
   // by the smallest distance over them (ShardSearchRequest.extra_lfd). At most
   // lfd::kMaxQueryOrientations (16).
   uint32_t query_orientations = 1;
-  // Mesh queries are also described with their silhouettes eroded by this many pixels
-  // (ExtractRequest.query_erosion; 0 = not), one more descriptor the shards take the
-  // minimum over, so that a query with surface noise still finds its kind. At most
-  // lfd::kMaxQueryErosion (16).
-  uint32_t query_erosion = 0;
+  // Mesh queries whose surface is rough (a quarter of its edge length folds by more than
+  // query_erosion_min_fold_degrees; 0 = every query) are also described with their
+  // silhouettes eroded by this many pixels (ExtractRequest.query_erosion; 0 = never), one
+  // more descriptor the shards take the minimum over, so that a query with surface noise
+  // still finds its kind while clean queries are described as stored. At most
+  // lfd::kMaxQueryErosion (16). Defaults: BENCHMARKS.md "Vertex noise: rough queries only".
+  uint32_t query_erosion = 3;
+  float query_erosion_min_fold_degrees = 15;
 };
 
 class GatewayServiceImpl final : public v1::GatewayService::Service {

@@ -5,7 +5,9 @@
 // CGAL sample meshes in data/cgal/meshes. For every mesh, the 100 silhouettes of the
 // descriptor are rendered and the raw (unquantized) Zernike magnitudes and Fourier
 // coefficients computed; the chosen percentile of each coefficient over all silhouettes
-// is printed as the value mapped to 255 (larger values saturate).
+// is printed as the value mapped to 255 (larger values saturate). The same for the depth
+// statistics of descriptor version 3 (common/lfd/depth.h: mean and standard deviation of
+// each view's depth, drawn in the silhouettes' pass), over the views that cover a pixel.
 // Usage: lightbone-lfd-scales [--percentile 99] mesh1.off mesh2.off ...
 #include <algorithm>
 #include <cstdio>
@@ -38,6 +40,7 @@ int main(int argc, char** argv) {
     return 1;
   }
   std::vector<std::vector<float>> values(lfd::kCoefficients);
+  std::vector<float> depth_values[2];  // mean, sd
   const std::vector<mesh::Vec3> dirs = lfd::AllViewDirections();
   int used = 0;
   for (const std::string& f : files) {
@@ -48,7 +51,8 @@ int main(int argc, char** argv) {
     }
     if (!mesh::NormalizeToUnitSphere(&*m).ok()) continue;
     std::vector<uint8_t> images;
-    if (!(*renderer)->RenderSilhouettes(*m, dirs, lfd::kImageSize, &images).ok()) continue;
+    std::vector<float> depth;
+    if (!(*renderer)->RenderSilhouettes(*m, dirs, lfd::kImageSize, &images, &depth).ok()) continue;
     ++used;
     const size_t px = size_t{lfd::kImageSize} * lfd::kImageSize;
     for (int i = 0; i < lfd::kImages; ++i) {
@@ -56,22 +60,32 @@ int main(int argc, char** argv) {
       const auto fc = lfd::FourierCoefficients(images.data() + px * i, lfd::kImageSize);
       for (int c = 0; c < lfd::kZernike; ++c) values[c].push_back(z[c]);
       for (int c = 0; c < lfd::kFourier; ++c) values[lfd::kZernike + c].push_back(fc[c]);
+      if (depth[2 * i] > 0) {  // {0, 0}: the view covers no pixel
+        depth_values[0].push_back(depth[2 * i]);
+        depth_values[1].push_back(depth[2 * i + 1]);
+      }
     }
   }
   std::printf("// %d meshes, %zu silhouettes, percentile %.1f\n", used, values[0].size(), percentile);
   std::printf("// coefficient: p50 p90 p99 max -> scale\n");
   std::vector<float> scales;
-  for (int c = 0; c < lfd::kCoefficients; ++c) {
-    std::vector<float>& v = values[c];
+  auto summarize = [&](const char* label, std::vector<float>& v) {
     std::sort(v.begin(), v.end());
     auto at = [&](double p) { return v.empty() ? 0.f : v[std::min(v.size() - 1, static_cast<size_t>(p / 100 * v.size()))]; };
-    std::printf("// %2d: %.5f %.5f %.5f %.5f\n", c, at(50), at(90), at(99), v.empty() ? 0.f : v.back());
+    std::printf("// %s: %.5f %.5f %.5f %.5f\n", label, at(50), at(90), at(99), v.empty() ? 0.f : v.back());
     scales.push_back(at(percentile));
+  };
+  for (int c = 0; c < lfd::kCoefficients; ++c) {
+    char label[8];
+    std::snprintf(label, sizeof label, "%2d", c);
+    summarize(label, values[c]);
   }
+  summarize("depth mean", depth_values[0]);
+  summarize("depth sd", depth_values[1]);
   std::printf("zernike:");
   for (int c = 0; c < lfd::kZernike; ++c) std::printf(" %.4gf,", scales[c]);
   std::printf("\nfourier:");
   for (int c = lfd::kZernike; c < lfd::kCoefficients; ++c) std::printf(" %.4gf,", scales[c]);
-  std::printf("\n");
+  std::printf("\ndepth: %.4ff, %.4ff,\n", scales[lfd::kCoefficients], scales[lfd::kCoefficients + 1]);
   return 0;
 }

@@ -15,3 +15,6 @@ lightbone_add_bench(NAME lightbone-lfd-robust SRCS lfd_robust.cc
 # Offline k-fold cross-validated study of extra per-silhouette features and weightings.
 lightbone_add_bench(NAME lightbone-lfd-features-cv SRCS lfd_features_cv.cc
   DEPS lightbone_lfd_depth_bench lightbone_lfd lightbone_eval lightbone_mesh opencv_imgproc)
+# Study: surface roughness of clean and perturbed queries (common/mesh/roughness.h).
+lightbone_add_bench(NAME lightbone-lfd-roughness SRCS lfd_roughness.cc
+  DEPS lightbone_lfd lightbone_mesh opencv_imgproc)

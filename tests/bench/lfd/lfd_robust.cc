@@ -40,12 +40,15 @@
 // are cached in --cache FILE.depth. "depthsym": the same with each view's statistics
 // averaged with those of the opposite direction (DepthViewStats symmetric), its own scales.
 // --query-scale S (< 1): queries drawn S times smaller in the view volume (resolution).
+// --rough-only T: the --variants apply only to queries whose surface is rough, a quarter
+// of its edge length folding by more than T degrees (mesh::MeasureRoughness p25); the
+// others' variant columns are their plain descriptor's.
 // --dump DIR: light field 1 of the first 12 queries, clean above perturbed, as PGM.
 // Usage: lightbone-lfd-robust --tsv furniture-dev.tsv --root data/furniture
 //        --perturb similarity|noise|noise-axis|decimate|none|similarity+P [--seed 1] [--max-n 8]
 //        [--threads 2] [--cache FILE] [--diagnose] [--variants erode1,erode2,...]
 //        [--frame model|pca|pca0] [--features base,rms1.73,...] [--scale-meshes DIR]
-//        [--query-scale S] [--dump DIR]
+//        [--query-scale S] [--rough-only T] [--dump DIR]
 #include <algorithm>
 #include <array>
 #include <atomic>
@@ -74,6 +77,7 @@
 #include "common/lfd/query_orientations.h"
 #include "common/mesh/mesh_io.h"
 #include "common/mesh/perturb.h"
+#include "common/mesh/roughness.h"
 #include "common/render/renderer.h"
 #include "tests/bench/lfd/depth_views.h"
 
@@ -218,6 +222,7 @@ int main(int argc, char** argv) {
   std::string dump_dir, scale_meshes = "data/cgal/meshes";
   std::vector<FeatureVariant> features;
   double query_scale = 1.0;
+  double rough_only = -1;  // < 0: variants for every query
   lfd::ExtractOptions options;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -233,6 +238,7 @@ int main(int argc, char** argv) {
     else if (a == "--dump") dump_dir = next();
     else if (a == "--scale-meshes") scale_meshes = next();
     else if (a == "--query-scale") query_scale = std::atof(next().c_str());
+    else if (a == "--rough-only") rough_only = std::atof(next().c_str());
     else if (a == "--features") {
       for (const std::string& f : Split(next(), ',')) {
         features.push_back(ParseFeatureVariant(f));
@@ -264,7 +270,7 @@ int main(int argc, char** argv) {
                    "usage: %s --tsv FILE --root DIR --perturb P|none [--seed S] [--max-n N] "
                    "[--threads T] [--cache FILE] [--diagnose] [--variants erode1,open2,...] "
                    "[--frame model|pca|pca0] [--features base,rmsC,sigmaS,fill,dilateK,...] "
-                   "[--scale-meshes DIR] [--query-scale S] [--dump DIR]\n",
+                   "[--scale-meshes DIR] [--query-scale S] [--rough-only T] [--dump DIR]\n",
                    argv[0]);
       return 2;
     }
@@ -562,6 +568,7 @@ int main(int argc, char** argv) {
   std::vector<double> cpu_per_orientation(queries.size(), 0);
   std::vector<double> gap(queries.size(), -1);  // SmallestRelativeGap of the clean model
   std::atomic<int> failed{0};
+  std::atomic<int> rough_queries{0};
   const auto t0 = std::chrono::steady_clock::now();
   ParallelFor(queries.size(), threads, [&](size_t qi) {
     const size_t row = queries[qi];
@@ -639,7 +646,13 @@ int main(int argc, char** argv) {
       }
     }
     cpu_per_orientation[qi] = (ThreadCpuSeconds() - c0) / max_n;
+    const bool rough = rough_only < 0 || mesh::MeasureRoughness(query).p25_degrees > rough_only;
+    if (rough) ++rough_queries;
     for (const Variant& v : variants) {
+      if (!rough) {  // the variant's column is the plain query's
+        qd.push_back(qd[0]);
+        continue;
+      }
       std::vector<uint8_t> images = images0;
       ApplyVariant(v, &images);
       qd.push_back(lfd::internal::DescribeViews(images, {}, &depth0));
@@ -678,6 +691,10 @@ int main(int argc, char** argv) {
               "median CPU per query orientation %.1f ms\n",
               perturb_name.c_str(), static_cast<unsigned long long>(seed), n, queries.size(),
               failed.load(), wall, 1000 * sorted_cpu[sorted_cpu.size() / 2]);
+  if (rough_only >= 0) {
+    std::printf("variants applied to the %d queries whose dihedral angle p25 > %g degrees\n",
+                rough_queries.load(), rough_only);
+  }
 
   // 3. Scoring of a distance function d(qi, b).
   struct Score {

@@ -2,6 +2,7 @@
 // an in-process server: the worker pool bounds concurrency and dead calls stop waiting.
 #include <grpcpp/grpcpp.h>
 
+#include <cmath>
 #include <fstream>
 #include <future>
 #include <sstream>
@@ -15,6 +16,7 @@
 #include "common/lfd/layout.h"
 #include "common/lfd/query_orientations.h"
 #include "common/mesh/mesh_io.h"
+#include "common/mesh/perturb.h"
 #include "common/service/server.h"
 #include "gtest/gtest.h"
 #include "services/descriptor/handlers.h"
@@ -123,6 +125,39 @@ TEST(HandleExtractTest, QueryOrientationsAddExtraDescriptors) {
   EXPECT_EQ(eroded.extra_lfd(0).data(), four.extra_lfd(0).data());
   EXPECT_EQ(eroded.extra_lfd(1).data().size(), lfd::kDescriptorBytes);
   EXPECT_NE(eroded.extra_lfd(1).data(), plain.lfd().data());
+  EXPECT_TRUE(eroded.eroded());
+  // Only for rough queries when asked: the pig's smooth surface folds by a few degrees
+  // over a quarter of its edge length, the same pig with vertex noise by tens.
+  EXPECT_GT(eroded.fold_degrees(), 1);
+  EXPECT_LT(eroded.fold_degrees(), 15);
+  request.set_query_erosion_min_fold_degrees(15);
+  v1::ExtractResponse smooth;
+  ASSERT_TRUE(HandleExtract(request, &smooth).ok());
+  EXPECT_FALSE(smooth.eroded());
+  ASSERT_EQ(smooth.extra_lfd_size(), 1);
+  EXPECT_EQ(smooth.extra_lfd(0).data(), four.extra_lfd(0).data());
+  {
+    auto pig = mesh::LoadMeshFile(testing::CgalMesh("pig.off"));
+    ASSERT_TRUE(pig.ok()) << pig.status();
+    auto noisy = mesh::JitterVertices(*pig, 3);
+    ASSERT_TRUE(noisy.ok()) << noisy.status();
+    v1::ExtractRequest rough = request;
+    rough.mutable_mesh()->set_data(mesh::ToOffString(*noisy));
+    rough.mutable_mesh()->set_filename("noisy.off");
+    v1::ExtractResponse answer;
+    ASSERT_TRUE(HandleExtract(rough, &answer).ok());
+    EXPECT_TRUE(answer.eroded());
+    EXPECT_GT(answer.fold_degrees(), 15);
+    EXPECT_EQ(answer.extra_lfd_size(), 2);
+  }
+  for (float bad : {-1.0f, 181.0f, std::nanf("")}) {
+    request.set_query_erosion_min_fold_degrees(bad);
+    v1::ExtractResponse refused;
+    const absl::Status st = HandleExtract(request, &refused);
+    EXPECT_EQ(st.code(), absl::StatusCode::kInvalidArgument) << bad;
+    EXPECT_NE(std::string(st.message()).find("query_erosion_min_fold_degrees"), std::string::npos) << st;
+  }
+  request.set_query_erosion_min_fold_degrees(0);
   request.set_query_erosion(lfd::kMaxQueryErosion + 1);
   v1::ExtractResponse too_wide;
   const absl::Status wide = HandleExtract(request, &too_wide);

@@ -1,6 +1,6 @@
 // What the gateway asks of the descriptor service and sends to the shards for the
-// query-side options: a gateway with query_orientations = 3 and query_erosion = 2 over a
-// real descriptor service and one real shard (RocksDB in a temporary folder), the shard
+// query-side options: a gateway with query_orientations = 3 and query_erosion = 2 (rough
+// queries only, the default fold angle) over a real descriptor service and one real shard (RocksDB in a temporary folder), the shard
 // reached through a recording ShardClient that keeps a copy of every ShardSearchRequest
 // before forwarding it unchanged. Real meshes: CGAL samples.
 #include <grpcpp/grpcpp.h>
@@ -17,6 +17,7 @@
 #include "common/lfd/layout.h"
 #include "common/mesh/mesh.h"
 #include "common/mesh/mesh_io.h"
+#include "common/mesh/perturb.h"
 #include "common/service/server.h"
 #include "gtest/gtest.h"
 #include "lightbone/v1/gateway.grpc.pb.h"
@@ -144,7 +145,8 @@ TEST(GatewayForwarding, QueryOrientationsAndExhaustiveReachTheShard) {
   }
 
   // A rotated, scaled copy of the pig: the shard gets the stored-style descriptor plus 2
-  // turned ones and the eroded one, and exhaustive as asked; the pig comes first.
+  // turned ones (the pig's surface is smooth: no eroded one), and exhaustive as asked;
+  // the pig comes first.
   auto pig = mesh::LoadMeshFile(testing::CgalMesh("pig.off"));
   ASSERT_TRUE(pig.ok()) << pig.status();
   mesh::TriangleMesh posed = *pig;
@@ -159,7 +161,7 @@ TEST(GatewayForwarding, QueryOrientationsAndExhaustiveReachTheShard) {
   EXPECT_EQ(answer.hits(0).id(), "pig");
   v1::ShardSearchRequest sent = recorder->Last();
   EXPECT_EQ(sent.lfd().data().size(), lfd::kDescriptorBytes);
-  ASSERT_EQ(sent.extra_lfd_size(), 3);
+  ASSERT_EQ(sent.extra_lfd_size(), 2);
   for (const auto& extra : sent.extra_lfd()) {
     EXPECT_EQ(extra.data().size(), lfd::kDescriptorBytes);
     EXPECT_NE(extra.data(), sent.lfd().data());
@@ -170,7 +172,19 @@ TEST(GatewayForwarding, QueryOrientationsAndExhaustiveReachTheShard) {
   query.set_exhaustive(false);
   ASSERT_TRUE(call(query, &answer).ok());
   EXPECT_FALSE(recorder->Last().exhaustive());
-  EXPECT_EQ(recorder->Last().extra_lfd_size(), 3);
+  EXPECT_EQ(recorder->Last().extra_lfd_size(), 2);
+
+  // The same copy with the paper's vertex noise is rough: the eroded descriptor follows
+  // the turned ones, and the pig still comes first.
+  auto noisy = mesh::JitterVertices(posed, 7);
+  ASSERT_TRUE(noisy.ok()) << noisy.status();
+  v1::SearchRequest rough = MeshQuery(mesh::ToOffString(*noisy), "noisy.off");
+  ASSERT_TRUE(call(rough, &answer).ok());
+  ASSERT_GT(answer.hits_size(), 0);
+  EXPECT_EQ(answer.hits(0).id(), "pig");
+  sent = recorder->Last();
+  ASSERT_EQ(sent.extra_lfd_size(), 3);
+  for (const auto& extra : sent.extra_lfd()) EXPECT_NE(extra.data(), sent.lfd().data());
 
   // A stored model as the query: its stored descriptor only (no mesh to turn).
   v1::SearchRequest by_id;
