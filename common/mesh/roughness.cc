@@ -2,12 +2,13 @@
 #include "common/mesh/roughness.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
-#include <cstring>
 #include <utility>
 #include <vector>
 
 #include "absl/container/flat_hash_map.h"
+#include "common/mesh/topology.h"
 
 namespace lightbone::mesh {
 namespace {
@@ -18,37 +19,13 @@ struct EdgeUse {
   int count = 0;
 };
 
-uint64_t PositionKey(const Vec3& p) {
-  uint32_t b[3];
-  std::memcpy(b, p.data(), sizeof b);
-  uint64_t h = b[0];
-  h = h * 0x9E3779B97F4A7C15ull ^ b[1];
-  return h * 0x9E3779B97F4A7C15ull ^ b[2];
-}
-
 }  // namespace
 
 Roughness MeasureRoughness(const TriangleMesh& mesh) {
   Roughness out;
-  // Weld vertices at bitwise the same position (files store per-face corner copies).
-  std::vector<uint32_t> canon(mesh.vertices.size());
-  {
-    absl::flat_hash_map<uint64_t, std::vector<uint32_t>> seen;
-    seen.reserve(mesh.vertices.size());
-    for (uint32_t i = 0; i < mesh.vertices.size(); ++i) {
-      auto& bucket = seen[PositionKey(mesh.vertices[i])];
-      canon[i] = i;
-      for (uint32_t j : bucket) {
-        if (mesh.vertices[j] == mesh.vertices[i]) {
-          canon[i] = j;
-          break;
-        }
-      }
-      if (canon[i] == i) bucket.push_back(i);
-    }
-  }
+  // Weld the corner copies files store per face.
+  const std::vector<uint32_t> canon = PositionVertexIds(mesh);
   std::vector<std::array<double, 3>> normal(mesh.faces.size());
-  std::vector<bool> usable(mesh.faces.size(), false);
   absl::flat_hash_map<uint64_t, EdgeUse> edges;
   edges.reserve(mesh.faces.size() * 2);
   for (uint32_t f = 0; f < mesh.faces.size(); ++f) {
@@ -64,7 +41,6 @@ Roughness MeasureRoughness(const TriangleMesh& mesh) {
     if (!(len > 0)) continue;
     for (double& x : n) x /= len;
     normal[f] = n;
-    usable[f] = true;
     for (int k = 0; k < 3; ++k) {
       const uint32_t p = v[k], q = v[(k + 1) % 3];
       const uint64_t key = (uint64_t{std::min(p, q)} << 32) | std::max(p, q);

@@ -13,17 +13,9 @@ namespace {
 
 // Vertex ids: the index, or the smallest index of an equal position.
 std::vector<uint32_t> VertexIds(const TriangleMesh& m, VertexIdentity identity) {
+  if (identity == VertexIdentity::kPosition) return PositionVertexIds(m);
   std::vector<uint32_t> id(m.vertices.size());
   std::iota(id.begin(), id.end(), 0u);
-  if (identity == VertexIdentity::kIndex) return id;
-  std::vector<uint32_t> order(m.vertices.size());
-  std::iota(order.begin(), order.end(), 0u);
-  std::sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) {
-    return m.vertices[a] != m.vertices[b] ? m.vertices[a] < m.vertices[b] : a < b;
-  });
-  for (size_t i = 1; i < order.size(); ++i) {
-    if (m.vertices[order[i]] == m.vertices[order[i - 1]]) id[order[i]] = id[order[i - 1]];
-  }
   return id;
 }
 
@@ -37,6 +29,20 @@ struct EdgeRecord {
 };
 
 }  // namespace
+
+std::vector<uint32_t> PositionVertexIds(const TriangleMesh& m) {
+  std::vector<uint32_t> id(m.vertices.size());
+  std::iota(id.begin(), id.end(), 0u);
+  std::vector<uint32_t> order(m.vertices.size());
+  std::iota(order.begin(), order.end(), 0u);
+  std::sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) {
+    return m.vertices[a] != m.vertices[b] ? m.vertices[a] < m.vertices[b] : a < b;
+  });
+  for (size_t i = 1; i < order.size(); ++i) {
+    if (m.vertices[order[i]] == m.vertices[order[i - 1]]) id[order[i]] = id[order[i - 1]];
+  }
+  return id;
+}
 
 SurfaceTopology ComputeSurfaceTopology(const TriangleMesh& m, VertexIdentity identity) {
   SurfaceTopology t;

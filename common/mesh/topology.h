@@ -12,6 +12,7 @@
 #define LIGHTBONE_COMMON_MESH_TOPOLOGY_H_
 
 #include <cstdint>
+#include <vector>
 
 #include "common/mesh/mesh.h"
 
@@ -30,6 +31,10 @@ struct SurfaceTopology {
   int genus = 0;             // sum over components of max(0, (2 - chi - b) / 2)
   int pinched_vertices = 0;  // vertices with more than one fan
 };
+
+// For each vertex, the smallest index of a vertex at exactly the same position (the
+// welding of VertexIdentity::kPosition). O(V log V).
+std::vector<uint32_t> PositionVertexIds(const TriangleMesh& mesh);
 
 // Precondition: every index is in range (mesh::Validate). O(F log F) time, O(F) memory.
 SurfaceTopology ComputeSurfaceTopology(const TriangleMesh& mesh,
