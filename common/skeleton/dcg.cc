@@ -21,6 +21,7 @@
 #include "common/mesh/topology.h"
 #include "common/mesh/union_find.h"
 #include "common/meshopt/prongs.h"
+#include "common/skeleton/centring.h"
 #include "common/skeleton/dcg_bvh.h"
 #include "common/skeleton/dcg_internal.h"
 
@@ -103,42 +104,14 @@ std::vector<Vector3d> Resample(const std::vector<Vector3d>& line, double step, i
   return out;
 }
 
-// Centring (after the graph and after the snake): p climbs the distance to the surface in
-// the plane through p normal to `tangent`, by steps of at most half its current distance
-// (each step stays inside the empty ball at the current point, so the climb cannot cross
-// the surface), each step taken only when it increases the distance and lands inside,
-// halved otherwise, `iterations` tries in all. It stops at the cross-section's most central
-// point (the medial axis of a limb), and moves at most `max_move` from where it started.
-// `distance` (when not null) receives the distance at the returned point.
-Vector3d CentreInPlane(const dcg_internal::MeshOracle& oracle, const Vector3d& start,
-                       const Vector3d& tangent, double max_move, int iterations,
-                       double* distance = nullptr) {
-  const Vector3d t = tangent.norm() > 0 ? Vector3d(tangent.normalized()) : Vector3d::Zero();
-  Vector3d p = start;
-  Vector3d closest;
-  double d = oracle.Distance(p, &closest);
-  double step = 0.5 * d;
-  for (int it = 0; it < iterations && step > 1e-4 * d; ++it) {
-    Vector3d g = p - closest;  // the distance's gradient direction
-    g -= g.dot(t) * t;
-    if (!(g.norm() > 0)) break;
-    const Vector3d q = p + step * g.normalized();
-    if ((q - start).norm() > max_move) {
-      step *= 0.5;
-      continue;
-    }
-    Vector3d cq;
-    const double dq = oracle.Distance(q, &cq);
-    if (dq > d && oracle.Inside(q)) {
-      p = q;
-      d = dq;
-      closest = cq;
-    } else {
-      step *= 0.5;
-    }
-  }
-  if (distance != nullptr) *distance = d;
-  return p;
+// Centring (after the graph and after the snake, centring.h) on the mesh oracle.
+Vector3d CentreWithOracle(const dcg_internal::MeshOracle& oracle, const Vector3d& start,
+                          const Vector3d& tangent, double max_move, int iterations,
+                          double* distance = nullptr) {
+  return skeleton::CentreInPlane(
+      [&oracle](const Vector3d& p, Vector3d* closest) { return oracle.Distance(p, closest); },
+      [&oracle](const Vector3d& p) { return oracle.Inside(p); }, start, tangent, max_move,
+      iterations, distance);
 }
 
 struct Ball {
@@ -928,7 +901,7 @@ absl::StatusOr<Skeleton> ExtractOutward(const mesh::TriangleMesh& mesh, const Dc
         neighbour[found++] = node_pos[links[li].a == k ? links[li].b : links[li].a];
       }
       if (found != 2) continue;
-      node_pos[k] = CentreInPlane(oracle, node_pos[k], neighbour[1] - neighbour[0], kInf,
+      node_pos[k] = CentreWithOracle(oracle, node_pos[k], neighbour[1] - neighbour[0], kInf,
                                   options.centring_iterations);
     }
   }
@@ -994,7 +967,7 @@ absl::StatusOr<Skeleton> ExtractOutward(const mesh::TriangleMesh& mesh, const Dc
       std::vector<Vector3d> moved = line;
       std::vector<double> moved_d(line.size(), 0);
       for (size_t j = 1; j + 1 < line.size(); ++j) {
-        moved[j] = CentreInPlane(oracle, line[j], line[j + 1] - line[j - 1],
+        moved[j] = CentreWithOracle(oracle, line[j], line[j + 1] - line[j - 1],
                                  oracle.Distance(line[j]), options.centring_iterations,
                                  &moved_d[j]);
       }

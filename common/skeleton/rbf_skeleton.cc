@@ -30,6 +30,7 @@
 #include "common/skeleton/mesh_query.h"
 #include "common/skeleton/point_grid.h"
 #include "common/skeleton/quality.h"
+#include "common/skeleton/centring.h"
 #include "common/skeleton/snake.h"
 
 namespace lightbone::skeleton {
@@ -204,6 +205,7 @@ absl::Status ValidateOptions(const RbfSkeletonOptions& o) {
   if (o.snake_iterations < 0 || o.snake_iterations > 100000) return bad("snake_iterations");
   if (!(o.snake_spacing > 0 && o.snake_spacing <= 1)) return bad("snake_spacing");
   if (!(o.inside_spacing >= 1e-4 && o.inside_spacing <= 1)) return bad("inside_spacing [1e-4, 1]");
+  if (o.centring_iterations < 0 || o.centring_iterations > 1000) return bad("centring_iterations [0, 1000]");
   if (o.threads < 0 || o.threads > 1024) return bad("threads");
   if (!(o.field_perturbation >= 0 && o.field_perturbation <= 1e-2)) return bad("field_perturbation [0, 1e-2]");
   return absl::OkStatus();
@@ -641,6 +643,9 @@ class InsideTest {
     const MeshQuery* q = Query();
     return q != nullptr ? absl::OkStatus() : status_;
   }
+
+  // Every edge has an even number of faces: the surface bounds a solid without holes.
+  bool closed() const { return even_edges_; }
 
   bool operator()(const Eigen::Vector3d& p) const {
     if (even_edges_) {
@@ -1235,6 +1240,24 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
         // A candidate the snake moved outside goes back to its start.
         for (size_t i = 1; i + 1 < poly.size(); ++i) {
           if (!inside(poly[i]) && inside(before[i])) poly[i] = before[i];
+        }
+        // Centring: each inside interior point climbs the distance in its normal plane
+        // (tangent from its neighbours as the snake left them), within its empty ball.
+        if (o.centring_iterations > 0) {
+          const std::vector<Eigen::Vector3d> snaked = poly;
+          auto distance = [&bvh](const Eigen::Vector3d& p, Eigen::Vector3d* c) {
+            return bvh->Closest(p, c, nullptr);
+          };
+          // A step never leaves the empty ball at the current point, so on a closed
+          // surface it stays inside without a test; through a hole it could leave.
+          const bool closed = inside.closed();
+          auto is_inside = [&inside, closed](const Eigen::Vector3d& p) { return closed || inside(p); };
+          for (size_t i = 1; i + 1 < poly.size(); ++i) {
+            if (!inside(snaked[i])) continue;
+            poly[i] = CentreInPlane(distance, is_inside, snaked[i], snaked[i + 1] - snaked[i - 1],
+                                    bvh->Closest(snaked[i], nullptr, nullptr),
+                                    o.centring_iterations);
+          }
         }
       }
       // Every point of the polyline inside the mesh: resample at inside_spacing and push

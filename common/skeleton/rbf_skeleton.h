@@ -129,6 +129,10 @@ struct RbfSkeletonOptions {
   double w2 = 0.5;
   int snake_iterations = 40;
   double snake_spacing = 0.01;    // rest spacing of snake candidates, x diagonal
+  // After the snakes, every interior polyline point climbs the distance to the surface in
+  // its normal plane, at most its own distance away (centring.h, as the DCG's last step),
+  // this many tries; 0: the snakes' polylines as they are.
+  int centring_iterations = 8;
   double inside_spacing = 0.002;  // polylines checked inside the mesh at this step, x diag
   int threads = 1;                // ascent and snakes; 0 = hardware concurrency
   // ExtractRbfSkeleton works on the mesh turned into its area-weighted principal axes

@@ -359,6 +359,33 @@ TEST(RbfSkeleton, StableUnderTinyPerturbationsOfTheFit) {
   }
 }
 
+TEST(RbfSkeleton, CentringMovesPolylinesToTheMiddleOfTheirLimbs) {
+  // The snakes follow the ridge of f, which runs off the middle of thick parts; centring
+  // then moves each polyline point to the centre of its cross-section. Same graph (the
+  // same nodes, which stay put), every sample still inside, the Appendix B median down.
+  const mesh::TriangleMesh m = testing::LoadCgal("camel.off");
+  RbfSkeletonOptions off;
+  off.centring_iterations = 0;
+  absl::StatusOr<Skeleton> before = ExtractRbfSkeleton(m, off);
+  absl::StatusOr<Skeleton> after = ExtractRbfSkeleton(m, {});
+  ASSERT_TRUE(before.ok()) << before.status();
+  ASSERT_TRUE(after.ok()) << after.status();
+  ASSERT_EQ(after->nodes.size(), before->nodes.size());
+  ASSERT_EQ(after->edges.size(), before->edges.size());
+  for (size_t i = 0; i < after->nodes.size(); ++i) {
+    EXPECT_EQ(after->nodes[i].type, before->nodes[i].type) << i;
+    EXPECT_EQ(after->nodes[i].position, before->nodes[i].position) << i;
+  }
+  QualityOptions q;
+  q.surface_samples = 20000;  // the bench's density (the measure grows with it)
+  absl::StatusOr<SkeletonQuality> qb = EvaluateSkeleton(m, *before, q);
+  absl::StatusOr<SkeletonQuality> qa = EvaluateSkeleton(m, *after, q);
+  ASSERT_TRUE(qb.ok()) << qb.status();
+  ASSERT_TRUE(qa.ok()) << qa.status();
+  EXPECT_EQ(qa->inside_fraction, 1.0) << "max outside " << qa->max_outside_distance;
+  EXPECT_LT(qa->appendix_b_median, 0.85 * qb->appendix_b_median);
+}
+
 TEST(RbfSkeleton, BadInputAndCancellation) {
   RbfSkeletonOptions o;
   EXPECT_EQ(ExtractRbfSkeleton(mesh::TriangleMesh{}, o).status().code(),
@@ -378,6 +405,9 @@ TEST(RbfSkeleton, BadInputAndCancellation) {
   EXPECT_EQ(ExtractRbfSkeleton(m, small).status().code(), absl::StatusCode::kInvalidArgument);
   small = o;
   small.field_perturbation = 0.5;
+  EXPECT_EQ(ExtractRbfSkeleton(m, small).status().code(), absl::StatusCode::kInvalidArgument);
+  small = o;
+  small.centring_iterations = -1;
   EXPECT_EQ(ExtractRbfSkeleton(m, small).status().code(), absl::StatusCode::kInvalidArgument);
   small = o;
   small.max_ascent_steps = 1'000'000'000;
