@@ -6,7 +6,8 @@
 // the current point, so the climb cannot cross the surface), each step taken only when
 // it increases the distance and lands inside, halved otherwise, `iterations` tries in
 // all. It stops at the cross-section's most central point (the medial axis of a limb)
-// and moves at most `max_move` from where it started. Header-only (templates over the
+// and moves at most `max_move` from where it started (max_move < 0: the start's own
+// distance to the surface, so it stays in its empty ball). Header-only (templates over the
 // callers' distance and inside tests); Eigen only.
 #ifndef LIGHTBONE_COMMON_SKELETON_CENTRING_H_
 #define LIGHTBONE_COMMON_SKELETON_CENTRING_H_
@@ -27,6 +28,7 @@ Eigen::Vector3d CentreInPlane(const DistanceFn& distance, const InsideFn& inside
   Eigen::Vector3d p = start;
   Eigen::Vector3d closest;
   double d = distance(p, &closest);
+  if (max_move < 0) max_move = d;
   double step = 0.5 * d;
   for (int it = 0; it < iterations && step > 1e-4 * d; ++it) {
     Eigen::Vector3d g = p - closest;  // the distance's gradient direction

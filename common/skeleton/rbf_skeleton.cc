@@ -1242,21 +1242,20 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
           if (!inside(poly[i]) && inside(before[i])) poly[i] = before[i];
         }
         // Centring: each inside interior point climbs the distance in its normal plane
-        // (tangent from its neighbours as the snake left them), within its empty ball.
-        if (o.centring_iterations > 0) {
+        // (tangent from its neighbours as the snake left them), within its empty ball,
+        // which on a closed surface keeps it inside without a test. Not on an open
+        // surface: there the distance to the surface does not bound the solid (a point
+        // climbs towards a hole, and out of it).
+        if (o.centring_iterations > 0 && inside.closed()) {
           const std::vector<Eigen::Vector3d> snaked = poly;
           auto distance = [&bvh](const Eigen::Vector3d& p, Eigen::Vector3d* c) {
             return bvh->Closest(p, c, nullptr);
           };
-          // A step never leaves the empty ball at the current point, so on a closed
-          // surface it stays inside without a test; through a hole it could leave.
-          const bool closed = inside.closed();
-          auto is_inside = [&inside, closed](const Eigen::Vector3d& p) { return closed || inside(p); };
+          auto is_inside = [](const Eigen::Vector3d&) { return true; };
           for (size_t i = 1; i + 1 < poly.size(); ++i) {
             if (!inside(snaked[i])) continue;
             poly[i] = CentreInPlane(distance, is_inside, snaked[i], snaked[i + 1] - snaked[i - 1],
-                                    bvh->Closest(snaked[i], nullptr, nullptr),
-                                    o.centring_iterations);
+                                    -1.0, o.centring_iterations);
           }
         }
       }

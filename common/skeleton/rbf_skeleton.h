@@ -129,9 +129,11 @@ struct RbfSkeletonOptions {
   double w2 = 0.5;
   int snake_iterations = 40;
   double snake_spacing = 0.01;    // rest spacing of snake candidates, x diagonal
-  // After the snakes, every interior polyline point climbs the distance to the surface in
-  // its normal plane, at most its own distance away (centring.h, as the DCG's last step),
-  // this many tries; 0: the snakes' polylines as they are.
+  // After the snakes, on a closed surface, every interior polyline point climbs the
+  // distance to the surface in its normal plane, at most its own distance away
+  // (centring.h, as the DCG's last step), this many tries; 0: the snakes' polylines as
+  // they are. Open surfaces keep the snakes' polylines (the distance to a surface with
+  // holes does not bound the solid).
   int centring_iterations = 8;
   double inside_spacing = 0.002;  // polylines checked inside the mesh at this step, x diag
   int threads = 1;                // ascent and snakes; 0 = hardware concurrency

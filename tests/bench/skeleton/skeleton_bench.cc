@@ -69,6 +69,7 @@ void ApplyOverrides(RbfSkeletonOptions* o) {
     else if (k == "w1") o->w1 = v;
     else if (k == "w2") o->w2 = v;
     else if (k == "centring_iterations") o->centring_iterations = static_cast<int>(v);
+    else if (k == "snake_iterations") o->snake_iterations = static_cast<int>(v);
     else if (k == "field_perturbation") o->field_perturbation = v;
     else if (k == "principal_frame") o->principal_frame = v != 0;
     else if (k == "ascent_step") o->ascent_step = v;
