@@ -104,6 +104,14 @@ void AddImqScalar(double c2, const double* cx, const double* cy, const double* c
 // results differ from the scalar loop only by summation order). The scalar loops below
 // cannot vectorize their reductions without -ffast-math, and the IMQ sum is the hot loop
 // of the skeleton's ascent and snakes. Chosen at run time (__builtin_cpu_supports).
+//
+// Both sums end with an explicit vzeroupper (_mm256_zeroupper) once their wide registers
+// are reduced: GCC inserts none in these target("avx...") functions of a baseline
+// translation unit (objdump shows them returning with dirty upper halves), and every SSE
+// instruction the caller runs afterwards then pays for it. Measured on this machine (AMD
+// EPYC, AVX-512): the skeleton's mean-shift contraction, plain SSE2 code run after the
+// ascent's sums, took 1.6-1.8 ms per step with the upper halves dirty and 0.7-0.9 ms
+// after a vzeroupper.
 __attribute__((target("avx2,fma"))) inline double HorizontalSum(__m256d v) {
   const __m128d lo = _mm_add_pd(_mm256_castpd256_pd128(v), _mm256_extractf128_pd(v, 1));
   return _mm_cvtsd_f64(_mm_add_sd(lo, _mm_unpackhi_pd(lo, lo)));
@@ -144,6 +152,7 @@ __attribute__((target("avx2,fma"))) double SumImqAvx2(double c2, const double* c
   }
   double fs = HorizontalSum(f);
   double gs[3] = {HorizontalSum(gx), HorizontalSum(gy), HorizontalSum(gz)};
+  _mm256_zeroupper();  // see the note above HorizontalSum
   AddImqScalar(c2, cx + j, cy + j, cz + j, d + j, n - j, x, grad != nullptr, &fs, gs);
   if (grad != nullptr) *grad = Vector3d(gs[0], gs[1], gs[2]);
   return fs;
@@ -191,6 +200,7 @@ __attribute__((target("avx2,fma,avx512f,avx512vl,avx512dq"))) double SumImqAvx51
   }
   double fs = _mm512_reduce_add_pd(f);
   double gs[3] = {_mm512_reduce_add_pd(gx), _mm512_reduce_add_pd(gy), _mm512_reduce_add_pd(gz)};
+  _mm256_zeroupper();  // see the note above HorizontalSum
   AddImqScalar(c2, cx + j, cy + j, cz + j, d + j, n - j, x, grad != nullptr, &fs, gs);
   if (grad != nullptr) *grad = Vector3d(gs[0], gs[1], gs[2]);
   return fs;
