@@ -224,6 +224,38 @@ __attribute__((target("avx2,fma"))) void ImqColumnAvx2(double c2, const double* 
   }
 }
 
+// ImqColumnAvx2 eight rows per step (exact square root and division as there, and the
+// same fused radicand, so the column is the same to the last bit: the rows past the last
+// multiple of 4 take the scalar formula in both).
+__attribute__((target("avx2,fma,avx512f,avx512vl,avx512dq"))) void ImqColumnAvx512(
+    double c2, const double* cx, const double* cy, const double* cz, size_t n, const Vector3d& x,
+    double* out) {
+  const __m512d px = _mm512_set1_pd(x.x()), py = _mm512_set1_pd(x.y()), pz = _mm512_set1_pd(x.z());
+  const __m512d vc2 = _mm512_set1_pd(c2), one = _mm512_set1_pd(1.0);
+  size_t j = 0;
+  for (; j + 8 <= n; j += 8) {
+    const __m512d dx = _mm512_sub_pd(px, _mm512_loadu_pd(cx + j));
+    const __m512d dy = _mm512_sub_pd(py, _mm512_loadu_pd(cy + j));
+    const __m512d dz = _mm512_sub_pd(pz, _mm512_loadu_pd(cz + j));
+    const __m512d s =
+        _mm512_fmadd_pd(dx, dx, _mm512_fmadd_pd(dy, dy, _mm512_fmadd_pd(dz, dz, vc2)));
+    _mm512_storeu_pd(out + j, _mm512_div_pd(one, _mm512_sqrt_pd(s)));
+  }
+  if (j + 4 <= n) {
+    __m256d dx, dy, dz;
+    const __m256d s = ImqSquare(_mm256_set1_pd(x.x()), _mm256_set1_pd(x.y()),
+                                _mm256_set1_pd(x.z()), _mm256_set1_pd(c2), cx + j, cy + j, cz + j,
+                                &dx, &dy, &dz);
+    _mm256_storeu_pd(out + j, _mm256_div_pd(_mm256_set1_pd(1.0), _mm256_sqrt_pd(s)));
+    j += 4;
+  }
+  _mm256_zeroupper();  // see the note above HorizontalSum
+  for (; j < n; ++j) {
+    const double dx = x.x() - cx[j], dy = x.y() - cy[j], dz = x.z() - cz[j];
+    out[j] = 1.0 / std::sqrt(dx * dx + dy * dy + dz * dz + c2);
+  }
+}
+
 // Sum of d_j w(|x - c_j|) and its gradient over one set of centres (SoA, frame units).
 // Written per basis so that the inner loops vectorize.
 double SumKernels(const Kernel& k, const double* cx, const double* cy, const double* cz,
@@ -430,7 +462,8 @@ class MatrixBuffer {
 };
 
 // The lower triangle of W + Lambda into the column-major n x n matrix at `w` (column i
-// holds rows i..n-1), one IMQ column per constraint with AVX2, on `threads` threads.
+// holds rows i..n-1), one IMQ column per constraint with AVX2 (AVX-512 where the CPU has
+// it: the same values), on `threads` threads.
 void FillLowerTriangle(const std::vector<Constraint>& cons, const Kernel& kernel, int threads,
                        double* w) {
   const size_t n = cons.size();
@@ -441,10 +474,14 @@ void FillLowerTriangle(const std::vector<Constraint>& cons, const Kernel& kernel
     pz[i] = cons[i].p.z();
   }
   const bool imq_avx2 = kernel.basis == RbfBasis::kInverseMultiquadric && CpuHasAvx2Fma();
+  const bool imq_avx512 = imq_avx2 && CpuHasAvx512();
   ParallelFor(n, threads, 64, [&](size_t begin, size_t end) {
     for (size_t i = begin; i < end; ++i) {
       double* col = w + i * n;
-      if (imq_avx2) {
+      if (imq_avx512) {
+        ImqColumnAvx512(kernel.c2, px.data() + i, py.data() + i, pz.data() + i, n - i,
+                        cons[i].p, col + i);
+      } else if (imq_avx2) {
         ImqColumnAvx2(kernel.c2, px.data() + i, py.data() + i, pz.data() + i, n - i, cons[i].p,
                       col + i);
       } else {
@@ -744,27 +781,41 @@ std::vector<Constraint> BuildConstraints(const std::vector<Centre>& centres, dou
 void DecimateCentres(size_t max_vertices, std::vector<Centre>* out) {
     // Voxel-grid decimation: the smallest voxel (bisection on its size) that leaves at most
     // max_vertices occupied voxels; per voxel the vertex nearest its centre (deterministic).
+    // The voxels are keyed in an open-addressing table (linear probing, at most half
+    // full) reused by the 40 bisection steps: a node-based map allocated a node per
+    // vertex and step, most of the fit's time outside the solve on a 1,000-centre mesh.
+    size_t slots = 16;
+    while (slots < 2 * out->size()) slots *= 2;
+    const int shift = 64 - __builtin_ctzll(slots);
+    std::vector<uint64_t> slot_key(slots);
+    std::vector<size_t> slot_pick(slots);
+    std::vector<char> slot_used(slots);
     auto decimate = [&](double cell, std::vector<size_t>* keep) {
-      std::unordered_map<uint64_t, size_t> pick;
-      pick.reserve(out->size());
+      std::fill(slot_used.begin(), slot_used.end(), 0);
+      size_t count = 0;
       for (size_t i = 0; i < out->size(); ++i) {
         const Eigen::Array3d q = (((*out)[i].p.array() + 2.0) / cell).floor();
         const Vector3d c = ((q + 0.5) * cell - 2.0).matrix();
         const uint64_t k = (static_cast<uint64_t>(q.x()) << 42) ^
                            (static_cast<uint64_t>(q.y()) << 21) ^ static_cast<uint64_t>(q.z());
-        auto it = pick.find(k);
-        if (it == pick.end()) {
-          pick.emplace(k, i);
-        } else if (((*out)[i].p - c).squaredNorm() < ((*out)[it->second].p - c).squaredNorm()) {
-          it->second = i;
+        size_t h = static_cast<size_t>((k * 0x9E3779B97F4A7C15ull) >> shift);
+        while (slot_used[h] && slot_key[h] != k) h = (h + 1) & (slots - 1);
+        if (!slot_used[h]) {
+          slot_used[h] = 1;
+          slot_key[h] = k;
+          slot_pick[h] = i;
+          ++count;
+        } else if (((*out)[i].p - c).squaredNorm() < ((*out)[slot_pick[h]].p - c).squaredNorm()) {
+          slot_pick[h] = i;
         }
       }
       if (keep != nullptr) {
         keep->clear();
-        for (const auto& [k, i] : pick) keep->push_back(i);
+        for (size_t h = 0; h < slots; ++h)
+          if (slot_used[h]) keep->push_back(slot_pick[h]);
         std::sort(keep->begin(), keep->end());
       }
-      return pick.size();
+      return count;
     };
     double lo_cell = 1e-6, hi_cell = 4.0;  // hi: one voxel holds everything
     for (int iter = 0; iter < 40; ++iter) {
