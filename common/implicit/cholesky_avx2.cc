@@ -29,7 +29,11 @@ namespace lightbone::implicit {
 #define LB_EIGEN_NS lightbone_eigen_avx2
 #define LB_CHOLESKY_FN CholeskySolveAvx2
 #define LB_SADDLE_FN SaddleSolveMixedAvx2
+#define LB_SADDLE_OP_FN SaddleSolveMixedOpAvx2
+#define LB_SADDLE_STORED StoredMatrixAvx2
 #include "common/implicit/saddle_mixed.inc"
+#undef LB_SADDLE_STORED
+#undef LB_SADDLE_OP_FN
 #undef LB_SADDLE_FN
 #undef LB_CHOLESKY_FN
 #undef LB_EIGEN_NS

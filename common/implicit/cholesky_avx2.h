@@ -44,11 +44,26 @@ struct MixedSolveReport {
 bool SaddleSolveMixedAvx2(const double* a, long n, const double* p, const double* h,
                           float* work, double* d, double* s, MixedSolveReport* report);
 
-// The same two built for AVX-512 (cholesky_avx512.cc; 8-wide double and 16-wide float
+// r -= A x for the n x n matrix A that `context` describes (x, r: n doubles).
+using SubtractProductFn = void (*)(const void* context, const double* x, double* r);
+
+// SaddleSolveMixedAvx2 without the double matrix: `work` holds the lower triangle of A
+// rounded to float on entry (n x n column-major; the strictly upper part is neither read
+// nor written, so its pages need never be touched) and is factored in place, and every
+// refinement step gets the double residual from subtract_product (A applied without being
+// stored: the dense fit recomputes its kernel values, saving the n x n double matrix).
+bool SaddleSolveMixedOpAvx2(SubtractProductFn subtract_product, const void* context, long n,
+                            const double* p, const double* h, float* work, double* d,
+                            double* s, MixedSolveReport* report);
+
+// The same three built for AVX-512 (cholesky_avx512.cc; 8-wide double and 16-wide float
 // kernels). Call only when CpuHasAvx512() is true.
 bool CholeskySolveAvx512(double* a, long n, double* b, long k);
 bool SaddleSolveMixedAvx512(const double* a, long n, const double* p, const double* h,
                             float* work, double* d, double* s, MixedSolveReport* report);
+bool SaddleSolveMixedOpAvx512(SubtractProductFn subtract_product, const void* context, long n,
+                              const double* p, const double* h, float* work, double* d,
+                              double* s, MixedSolveReport* report);
 
 // True when the CPU runs AVX-512 F, VL, DQ and BW on top of AVX2 + FMA and the environment
 // does not set LIGHTBONE_NO_AVX512 (to compare the paths on one machine); in rbf.cc.

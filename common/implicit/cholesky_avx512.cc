@@ -22,7 +22,11 @@ namespace lightbone::implicit {
 #define LB_EIGEN_NS lightbone_eigen_avx512
 #define LB_CHOLESKY_FN CholeskySolveAvx512
 #define LB_SADDLE_FN SaddleSolveMixedAvx512
+#define LB_SADDLE_OP_FN SaddleSolveMixedOpAvx512
+#define LB_SADDLE_STORED StoredMatrixAvx512
 #include "common/implicit/saddle_mixed.inc"
+#undef LB_SADDLE_STORED
+#undef LB_SADDLE_OP_FN
 #undef LB_SADDLE_FN
 #undef LB_CHOLESKY_FN
 #undef LB_EIGEN_NS

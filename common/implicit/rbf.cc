@@ -15,6 +15,7 @@
 #include <cstring>
 #include <ctime>
 #include <limits>
+#include <memory>
 #include <new>
 #include <thread>
 #include <unordered_map>
@@ -256,6 +257,46 @@ __attribute__((target("avx2,fma,avx512f,avx512vl,avx512dq"))) void ImqColumnAvx5
   }
 }
 
+// dot(col, x) over j < n, and y[j] += col[j] * xi (one column's share of a symmetric
+// product), 8 and 4 wide.
+__attribute__((target("avx2,fma,avx512f,avx512vl,avx512dq"))) double ColumnProductAvx512(
+    const double* col, const double* x, double xi, size_t n, double* y) {
+  const __m512d vxi = _mm512_set1_pd(xi);
+  __m512d acc = _mm512_setzero_pd();
+  size_t j = 0;
+  for (; j + 8 <= n; j += 8) {
+    const __m512d c = _mm512_loadu_pd(col + j);
+    acc = _mm512_fmadd_pd(c, _mm512_loadu_pd(x + j), acc);
+    _mm512_storeu_pd(y + j, _mm512_fmadd_pd(c, vxi, _mm512_loadu_pd(y + j)));
+  }
+  double dot = _mm512_reduce_add_pd(acc);
+  _mm256_zeroupper();  // see the note above HorizontalSum
+  for (; j < n; ++j) {
+    dot += col[j] * x[j];
+    y[j] += col[j] * xi;
+  }
+  return dot;
+}
+
+__attribute__((target("avx2,fma"))) double ColumnProductAvx2(const double* col, const double* x,
+                                                             double xi, size_t n, double* y) {
+  const __m256d vxi = _mm256_set1_pd(xi);
+  __m256d acc = _mm256_setzero_pd();
+  size_t j = 0;
+  for (; j + 4 <= n; j += 4) {
+    const __m256d c = _mm256_loadu_pd(col + j);
+    acc = _mm256_fmadd_pd(c, _mm256_loadu_pd(x + j), acc);
+    _mm256_storeu_pd(y + j, _mm256_fmadd_pd(c, vxi, _mm256_loadu_pd(y + j)));
+  }
+  double dot = HorizontalSum(acc);
+  _mm256_zeroupper();  // see the note above HorizontalSum
+  for (; j < n; ++j) {
+    dot += col[j] * x[j];
+    y[j] += col[j] * xi;
+  }
+  return dot;
+}
+
 // Sum of d_j w(|x - c_j|) and its gradient over one set of centres (SoA, frame units).
 // Written per basis so that the inner loops vectorize.
 double SumKernels(const Kernel& k, const double* cx, const double* cy, const double* cz,
@@ -492,6 +533,68 @@ void FillLowerTriangle(const std::vector<Constraint>& cons, const Kernel& kernel
   });
 }
 
+// The IMQ system W + Lambda of the dense fit without storing it (W's columns recomputed
+// by ImqColumnAvx512 / ImqColumnAvx2: the same values FillLowerTriangle stores).
+struct ImqSystem {
+  std::vector<double> px, py, pz, lambda;
+  double c2 = 0;
+  bool avx512 = false;
+
+  explicit ImqSystem(const std::vector<Constraint>& cons, double c2_in)
+      : px(cons.size()), py(cons.size()), pz(cons.size()), lambda(cons.size()), c2(c2_in),
+        avx512(CpuHasAvx512()) {
+    for (size_t i = 0; i < cons.size(); ++i) {
+      px[i] = cons[i].p.x();
+      py[i] = cons[i].p.y();
+      pz[i] = cons[i].p.z();
+      lambda[i] = cons[i].lambda;
+    }
+  }
+  size_t size() const { return px.size(); }
+
+  // Rows i..n-1 of column i of W + Lambda into col[0 .. n - i).
+  void Column(size_t i, double* col) const {
+    const size_t n = size();
+    const Vector3d x(px[i], py[i], pz[i]);
+    if (avx512) {
+      ImqColumnAvx512(c2, px.data() + i, py.data() + i, pz.data() + i, n - i, x, col);
+    } else {
+      ImqColumnAvx2(c2, px.data() + i, py.data() + i, pz.data() + i, n - i, x, col);
+    }
+    col[0] += lambda[i];
+  }
+
+  // The lower triangle rounded to float into the column-major n x n matrix at `f` (only
+  // rows i..n-1 of column i are written), on `threads` threads.
+  void FillFloat(int threads, float* f) const {
+    const size_t n = size();
+    ParallelFor(n, threads, 64, [&](size_t begin, size_t end) {
+      std::vector<double> col(n);
+      for (size_t i = begin; i < end; ++i) {
+        Column(i, col.data());
+        float* out = f + i * n + i;
+        for (size_t j = 0; j < n - i; ++j) out[j] = static_cast<float>(col[j]);
+      }
+    });
+  }
+
+  // r -= (W + Lambda) x, one recomputed column at a time (SubtractProductFn).
+  static void SubtractProduct(const void* context, const double* x, double* r) {
+    const ImqSystem& sys = *static_cast<const ImqSystem*>(context);
+    const size_t n = sys.size();
+    std::vector<double> col(n), y(n, 0.0);
+    for (size_t i = 0; i < n; ++i) {
+      sys.Column(i, col.data());
+      // Below the diagonal: y_i += sum_j W_ji x_j and y_j += W_ji x_i.
+      const double dot =
+          sys.avx512 ? ColumnProductAvx512(col.data() + 1, x + i + 1, x[i], n - i - 1, y.data() + i + 1)
+                     : ColumnProductAvx2(col.data() + 1, x + i + 1, x[i], n - i - 1, y.data() + i + 1);
+      y[i] += col[0] * x[i] + dot;
+    }
+    for (size_t i = 0; i < n; ++i) r[i] -= y[i];
+  }
+};
+
 // The (n + 4) system with a positive definite basis (IMQ, Gaussian; W + Lambda is then
 // positive definite): Cholesky of W and the 4x4 Schur complement of the polynomial block (half the flops of
 // LU on the whole system): s = (P^T W^-1 P)^-1 P^T W^-1 h, d = W^-1 (h - P s). Only W's
@@ -505,12 +608,7 @@ bool SolveCholeskySchur(const std::vector<Constraint>& cons, const Kernel& kerne
                         const Vector3d& origin, double pscale, int threads, bool mixed,
                         RbfFitStats* stats, Eigen::VectorXd* x) {
   const size_t n = cons.size();
-  // W, then (mixed precision) room for its float factor: one allocation, so that both
-  // are in huge pages.
   const bool mixed_avx2 = mixed && CpuHasAvx2Fma();
-  MatrixBuffer buffer(n * n + (mixed_avx2 ? (n * n + 1) / 2 : 0));
-  Eigen::Map<Eigen::MatrixXd> W(buffer.data(), n, n);
-  FillLowerTriangle(cons, kernel, threads, W.data());
   Eigen::MatrixXd P(n, 4);
   Eigen::VectorXd h(n);
   for (size_t i = 0; i < n; ++i) {
@@ -520,7 +618,42 @@ bool SolveCholeskySchur(const std::vector<Constraint>& cons, const Kernel& kerne
   }
   stats->mixed_precision_solve = false;
   stats->refinement_steps = 0;
-  if (mixed_avx2) {
+  const bool imq = kernel.basis == RbfBasis::kInverseMultiquadric;
+  if (mixed_avx2 && imq) {
+    // The IMQ system in mixed precision without the double matrix: only the float
+    // factor's lower triangle is stored, in ordinary pages (those of the upper triangle
+    // are never touched), and the refinement recomputes W's columns. A fresh 48 MB of
+    // huge pages (W and its float copy at 2,000 constraints) cost 1.5 ms when the kernel
+    // had them at hand and up to 0.1 s when this virtual machine's host had to supply
+    // them (the first dense fit of a process, one run in two or three here); 8 MB of
+    // ordinary pages cost ~3.5 ms, every time.
+    const ImqSystem sys(cons, kernel.c2);
+    std::unique_ptr<float[]> work(new float[n * n]);
+    sys.FillFloat(threads, work.get());
+    MixedSolveReport report;
+    x->resize(n + 4);
+    const bool solved =
+        CpuHasAvx512()
+            ? SaddleSolveMixedOpAvx512(&ImqSystem::SubtractProduct, &sys, static_cast<long>(n),
+                                       P.data(), h.data(), work.get(), x->data(),
+                                       x->data() + n, &report)
+            : SaddleSolveMixedOpAvx2(&ImqSystem::SubtractProduct, &sys, static_cast<long>(n),
+                                     P.data(), h.data(), work.get(), x->data(), x->data() + n,
+                                     &report);
+    if (solved) {
+      stats->mixed_precision_solve = true;
+      stats->refinement_steps = report.refinements;
+      return true;
+    }
+    // Not converged in float: the double factorization below.
+  }
+  // W, then (mixed precision, other bases) room for its float factor: one allocation, so
+  // that both are in huge pages.
+  const bool mixed_stored = mixed_avx2 && !imq;
+  MatrixBuffer buffer(n * n + (mixed_stored ? (n * n + 1) / 2 : 0));
+  Eigen::Map<Eigen::MatrixXd> W(buffer.data(), n, n);
+  FillLowerTriangle(cons, kernel, threads, W.data());
+  if (mixed_stored) {
     MixedSolveReport report;
     x->resize(n + 4);
     float* work = reinterpret_cast<float*>(buffer.data() + n * n);

@@ -2,8 +2,8 @@
 //
 // The bodies of the double Cholesky solve and the mixed-precision RBF saddle solve
 // (cholesky_avx2.h), included by cholesky_avx2.cc (AVX2 + FMA build: CholeskySolveAvx2,
-// SaddleSolveMixedAvx2) and cholesky_avx512.cc (AVX-512 build: CholeskySolveAvx512,
-// SaddleSolveMixedAvx512), each with Eigen under its own namespace name (LB_EIGEN_NS) so
+// SaddleSolveMixedAvx2, SaddleSolveMixedOpAvx2) and cholesky_avx512.cc (AVX-512 build:
+// the same names ending in Avx512), each with Eigen under its own namespace name (LB_EIGEN_NS) so
 // that no template instance is shared between the builds. Not a header: include it only
 // there, inside namespace lightbone::implicit, after <cmath> and Eigen's Cholesky, Core
 // and LU modules.
@@ -17,8 +17,9 @@ bool LB_CHOLESKY_FN(double* a, long n, double* b, long k) {
   return true;
 }
 
-bool LB_SADDLE_FN(const double* a, long n, const double* p, const double* h, float* work,
-                  double* d, double* s, MixedSolveReport* report) {
+bool LB_SADDLE_OP_FN(SubtractProductFn subtract_product, const void* context, long n,
+                     const double* p, const double* h, float* work, double* d, double* s,
+                     MixedSolveReport* report) {
   namespace E = LB_EIGEN_NS;
   MixedSolveReport local;
   MixedSolveReport& rep = report != nullptr ? *report : local;
@@ -27,11 +28,9 @@ bool LB_SADDLE_FN(const double* a, long n, const double* p, const double* h, flo
   constexpr double kAccept = 1e-9;
   constexpr int kMaxSteps = 12;
   if (n < 1) return false;
-  const E::Map<const E::MatrixXd> A(a, n, n);
   const E::Map<const E::MatrixXd> P(p, n, 4);
   const E::Map<const E::VectorXd> H(h, n);
   E::Map<E::MatrixXf> F(work, n, n);
-  for (long j = 0; j < n; ++j) F.col(j).tail(n - j) = A.col(j).tail(n - j).cast<float>();
   E::LLT<E::Ref<E::MatrixXf>, E::Lower> llt(F);
   if (llt.info() != E::Success) return false;
   rep.float_factor = true;
@@ -62,7 +61,7 @@ bool LB_SADDLE_FN(const double* a, long n, const double* p, const double* h, flo
   bool accepted = false;
   for (int step = 0; step < kMaxSteps; ++step) {
     r1 = H;
-    r1.noalias() -= A.selfadjointView<E::Lower>() * x;
+    subtract_product(context, x.data(), r1.data());
     r1.noalias() -= P * sp;
     const E::Vector4d r2 = -(P.transpose() * x);
     apply(r1, r2);
@@ -98,3 +97,34 @@ bool LB_SADDLE_FN(const double* a, long n, const double* p, const double* h, flo
   return true;
 }
 
+namespace {
+
+// The stored matrix of LB_SADDLE_FN: r -= A x with Eigen's symmetric product.
+struct LB_SADDLE_STORED {
+  const double* a;
+  long n;
+  static void SubtractProduct(const void* context, const double* x, double* r) {
+    namespace E = LB_EIGEN_NS;
+    const auto* m = static_cast<const LB_SADDLE_STORED*>(context);
+    const E::Map<const E::MatrixXd> A(m->a, m->n, m->n);
+    E::Map<E::VectorXd> R(r, m->n);
+    R.noalias() -= A.selfadjointView<E::Lower>() * E::Map<const E::VectorXd>(x, m->n);
+  }
+};
+
+}  // namespace
+
+bool LB_SADDLE_FN(const double* a, long n, const double* p, const double* h, float* work,
+                  double* d, double* s, MixedSolveReport* report) {
+  namespace E = LB_EIGEN_NS;
+  if (n < 1) {
+    if (report != nullptr) *report = MixedSolveReport();
+    return false;
+  }
+  const E::Map<const E::MatrixXd> A(a, n, n);
+  E::Map<E::MatrixXf> F(work, n, n);
+  for (long j = 0; j < n; ++j) F.col(j).tail(n - j) = A.col(j).tail(n - j).cast<float>();
+  const LB_SADDLE_STORED stored{a, n};
+  return LB_SADDLE_OP_FN(&LB_SADDLE_STORED::SubtractProduct, &stored, n, p, h, work, d, s,
+                         report);
+}
