@@ -601,9 +601,11 @@ struct ImqSystem {
 // lower triangle is filled, and it is factored in place: one n x n buffer (page faults on
 // fresh buffers cost as much as the fill here). With `mixed` on an AVX2 + FMA CPU the
 // whole system is solved by a float factor of W refined against the double W
-// (SaddleSolveMixedAvx2; the same buffer holds the float copy), and in double as above
-// only where that does not converge. False when W is not numerically positive definite
-// (the caller then falls back to LU on the whole system).
+// (SaddleSolveMixedAvx2; the same buffer holds the float copy; for the IMQ basis the
+// double W is not stored at all: only the float factor, and the refinement recomputes
+// W's columns, SaddleSolveMixedOpAvx2), and in double as above only where that does not
+// converge. False when W is not numerically positive definite (the caller then falls back
+// to LU on the whole system).
 bool SolveCholeskySchur(const std::vector<Constraint>& cons, const Kernel& kernel,
                         const Vector3d& origin, double pscale, int threads, bool mixed,
                         RbfFitStats* stats, Eigen::VectorXd* x) {

@@ -123,8 +123,10 @@ struct RbfOptions {
 
   // Dense Cholesky solves (the dense fit, the partition of unity's coarse level) on AVX2 +
   // FMA CPUs: factor in float and refine against the double matrix to double accuracy
-  // (cholesky_avx2.h; 2-3x as fast at 2,000 constraints), falling back to the
-  // double factorization where float does not converge. false = always in double.
+  // (cholesky_avx2.h; 2-3x as fast at 2,000 constraints; with the IMQ basis the double
+  // matrix is recomputed column by column in each refinement step instead of stored),
+  // falling back to the double factorization where float does not converge. false =
+  // always in double.
   bool mixed_precision = true;
 };
 
