@@ -278,6 +278,45 @@ __attribute__((target("avx2,fma,avx512f,avx512vl,avx512dq"))) double ColumnProdu
   return dot;
 }
 
+// r -= (W + Lambda) x for the IMQ system of centres (cx, cy, cz) (n of them, diagonal
+// lambda), one column at a time, 8 rows per step with InvSqrtRsqrt14 (within an ulp or two
+// of the exact kernel values ImqColumnAvx512 stores: the refinement's residual, not the
+// factor, so it defines the double system solved, as accurately as the stored one did).
+// Below the diagonal: y_i += sum_j W_ji x_j and y_j += W_ji x_i.
+__attribute__((target("avx2,fma,avx512f,avx512vl,avx512dq"))) void ImqSubtractProductAvx512(
+    double c2, const double* cx, const double* cy, const double* cz, const double* lambda,
+    size_t n, const double* x, double* y, double* r) {
+  const __m512d vc2 = _mm512_set1_pd(c2);
+  const double diag = 1.0 / std::sqrt(c2);
+  for (size_t i = 0; i < n; ++i) y[i] = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const __m512d px = _mm512_set1_pd(cx[i]), py = _mm512_set1_pd(cy[i]),
+                  pz = _mm512_set1_pd(cz[i]), xi = _mm512_set1_pd(x[i]);
+    __m512d acc = _mm512_setzero_pd();
+    size_t j = i + 1;
+    for (; j + 8 <= n; j += 8) {
+      const __m512d dx = _mm512_sub_pd(px, _mm512_loadu_pd(cx + j));
+      const __m512d dy = _mm512_sub_pd(py, _mm512_loadu_pd(cy + j));
+      const __m512d dz = _mm512_sub_pd(pz, _mm512_loadu_pd(cz + j));
+      const __m512d s =
+          _mm512_fmadd_pd(dx, dx, _mm512_fmadd_pd(dy, dy, _mm512_fmadd_pd(dz, dz, vc2)));
+      const __m512d w = InvSqrtRsqrt14(s);
+      acc = _mm512_fmadd_pd(w, _mm512_loadu_pd(x + j), acc);
+      _mm512_storeu_pd(y + j, _mm512_fmadd_pd(w, xi, _mm512_loadu_pd(y + j)));
+    }
+    double dot = _mm512_reduce_add_pd(acc);
+    for (; j < n; ++j) {
+      const double dx = cx[i] - cx[j], dy = cy[i] - cy[j], dz = cz[i] - cz[j];
+      const double w = 1.0 / std::sqrt(dx * dx + dy * dy + dz * dz + c2);
+      dot += w * x[j];
+      y[j] += w * x[i];
+    }
+    y[i] += (diag + lambda[i]) * x[i] + dot;
+  }
+  _mm256_zeroupper();  // see the note above HorizontalSum
+  for (size_t i = 0; i < n; ++i) r[i] -= y[i];
+}
+
 __attribute__((target("avx2,fma"))) double ColumnProductAvx2(const double* col, const double* x,
                                                              double xi, size_t n, double* y) {
   const __m256d vxi = _mm256_set1_pd(xi);
@@ -533,8 +572,10 @@ void FillLowerTriangle(const std::vector<Constraint>& cons, const Kernel& kernel
   });
 }
 
-// The IMQ system W + Lambda of the dense fit without storing it (W's columns recomputed
-// by ImqColumnAvx512 / ImqColumnAvx2: the same values FillLowerTriangle stores).
+// The IMQ system W + Lambda of the dense fit without storing it: the float factor's
+// columns from ImqColumnAvx512 / ImqColumnAvx2 (the values FillLowerTriangle stores),
+// the refinement's products recomputed (ImqSubtractProductAvx512 on AVX-512 CPUs, else
+// the AVX2 columns again).
 struct ImqSystem {
   std::vector<double> px, py, pz, lambda;
   double c2 = 0;
@@ -582,7 +623,13 @@ struct ImqSystem {
   static void SubtractProduct(const void* context, const double* x, double* r) {
     const ImqSystem& sys = *static_cast<const ImqSystem*>(context);
     const size_t n = sys.size();
-    std::vector<double> col(n), y(n, 0.0);
+    std::vector<double> y(n, 0.0);
+    if (sys.avx512) {
+      ImqSubtractProductAvx512(sys.c2, sys.px.data(), sys.py.data(), sys.pz.data(),
+                               sys.lambda.data(), n, x, y.data(), r);
+      return;
+    }
+    std::vector<double> col(n);
     for (size_t i = 0; i < n; ++i) {
       sys.Column(i, col.data());
       // Below the diagonal: y_i += sum_j W_ji x_j and y_j += W_ji x_i.

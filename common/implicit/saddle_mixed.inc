@@ -34,10 +34,13 @@ bool LB_SADDLE_OP_FN(SubtractProductFn subtract_product, const void* context, lo
   E::LLT<E::Ref<E::MatrixXf>, E::Lower> llt(F);
   if (llt.info() != E::Success) return false;
   rep.float_factor = true;
-  // Y = F^-1 P (float), the Schur complement S = P^T Y and its inverse (double, 4 x 4).
-  E::MatrixXf yf = P.cast<float>();
+  // Y = F^-1 P (float), the Schur complement S = P^T Y and its inverse (double, 4 x 4);
+  // F^-1 h for the first step in the same pass over the factor (a fifth column).
+  E::MatrixXf yf(n, 5);
+  yf.leftCols<4>() = P.cast<float>();
+  yf.col(4) = H.cast<float>();
   llt.solveInPlace(yf);
-  const E::MatrixXd Y = yf.cast<double>();
+  const E::MatrixXd Y = yf.leftCols<4>().cast<double>();
   const E::Matrix4d S = P.transpose() * Y;
   const E::FullPivLU<E::Matrix4d> schur(S);
   if (!schur.isInvertible()) return false;
@@ -54,7 +57,10 @@ bool LB_SADDLE_OP_FN(SubtractProductFn subtract_product, const void* context, lo
   };
   E::VectorXd x(n), r1(n);
   E::Vector4d sp;
-  apply(H, E::Vector4d::Zero());
+  // apply(H, 0), its float solve done above.
+  e = yf.col(4).cast<double>();
+  t = schur.solve(P.transpose() * e);
+  e.noalias() -= Y * t;
   x = e;
   sp = t;
   double prev = HUGE_VAL;
