@@ -257,27 +257,6 @@ __attribute__((target("avx2,fma,avx512f,avx512vl,avx512dq"))) void ImqColumnAvx5
   }
 }
 
-// dot(col, x) over j < n, and y[j] += col[j] * xi (one column's share of a symmetric
-// product), 8 and 4 wide.
-__attribute__((target("avx2,fma,avx512f,avx512vl,avx512dq"))) double ColumnProductAvx512(
-    const double* col, const double* x, double xi, size_t n, double* y) {
-  const __m512d vxi = _mm512_set1_pd(xi);
-  __m512d acc = _mm512_setzero_pd();
-  size_t j = 0;
-  for (; j + 8 <= n; j += 8) {
-    const __m512d c = _mm512_loadu_pd(col + j);
-    acc = _mm512_fmadd_pd(c, _mm512_loadu_pd(x + j), acc);
-    _mm512_storeu_pd(y + j, _mm512_fmadd_pd(c, vxi, _mm512_loadu_pd(y + j)));
-  }
-  double dot = _mm512_reduce_add_pd(acc);
-  _mm256_zeroupper();  // see the note above HorizontalSum
-  for (; j < n; ++j) {
-    dot += col[j] * x[j];
-    y[j] += col[j] * xi;
-  }
-  return dot;
-}
-
 // r -= (W + Lambda) x for the IMQ system of centres (cx, cy, cz) (n of them, diagonal
 // lambda), one column at a time, 8 rows per step with InvSqrtRsqrt14 (within an ulp or two
 // of the exact kernel values ImqColumnAvx512 stores: the refinement's residual, not the
@@ -317,6 +296,8 @@ __attribute__((target("avx2,fma,avx512f,avx512vl,avx512dq"))) void ImqSubtractPr
   for (size_t i = 0; i < n; ++i) r[i] -= y[i];
 }
 
+// dot(col, x) over j < n, and y[j] += col[j] * xi (one column's share of a symmetric
+// product), 4 wide.
 __attribute__((target("avx2,fma"))) double ColumnProductAvx2(const double* col, const double* x,
                                                              double xi, size_t n, double* y) {
   const __m256d vxi = _mm256_set1_pd(xi);
@@ -634,8 +615,7 @@ struct ImqSystem {
       sys.Column(i, col.data());
       // Below the diagonal: y_i += sum_j W_ji x_j and y_j += W_ji x_i.
       const double dot =
-          sys.avx512 ? ColumnProductAvx512(col.data() + 1, x + i + 1, x[i], n - i - 1, y.data() + i + 1)
-                     : ColumnProductAvx2(col.data() + 1, x + i + 1, x[i], n - i - 1, y.data() + i + 1);
+          ColumnProductAvx2(col.data() + 1, x + i + 1, x[i], n - i - 1, y.data() + i + 1);
       y[i] += col[0] * x[i] + dot;
     }
     for (size_t i = 0; i < n; ++i) r[i] -= y[i];
