@@ -15,6 +15,7 @@
 #include <cstring>
 #include <ctime>
 #include <limits>
+#include <memory>
 #include <new>
 #include <thread>
 #include <unordered_map>
@@ -104,6 +105,14 @@ void AddImqScalar(double c2, const double* cx, const double* cy, const double* c
 // results differ from the scalar loop only by summation order). The scalar loops below
 // cannot vectorize their reductions without -ffast-math, and the IMQ sum is the hot loop
 // of the skeleton's ascent and snakes. Chosen at run time (__builtin_cpu_supports).
+//
+// Both sums end with an explicit vzeroupper (_mm256_zeroupper) once their wide registers
+// are reduced: GCC inserts none in these target("avx...") functions of a baseline
+// translation unit (objdump shows them returning with dirty upper halves), and every SSE
+// instruction the caller runs afterwards then pays for it. Measured on this machine (AMD
+// EPYC, AVX-512): the skeleton's mean-shift contraction, plain SSE2 code run after the
+// ascent's sums, took 1.6-1.8 ms per step with the upper halves dirty and 0.7-0.9 ms
+// after a vzeroupper.
 __attribute__((target("avx2,fma"))) inline double HorizontalSum(__m256d v) {
   const __m128d lo = _mm_add_pd(_mm256_castpd256_pd128(v), _mm256_extractf128_pd(v, 1));
   return _mm_cvtsd_f64(_mm_add_sd(lo, _mm_unpackhi_pd(lo, lo)));
@@ -144,6 +153,7 @@ __attribute__((target("avx2,fma"))) double SumImqAvx2(double c2, const double* c
   }
   double fs = HorizontalSum(f);
   double gs[3] = {HorizontalSum(gx), HorizontalSum(gy), HorizontalSum(gz)};
+  _mm256_zeroupper();  // see the note above HorizontalSum
   AddImqScalar(c2, cx + j, cy + j, cz + j, d + j, n - j, x, grad != nullptr, &fs, gs);
   if (grad != nullptr) *grad = Vector3d(gs[0], gs[1], gs[2]);
   return fs;
@@ -191,6 +201,7 @@ __attribute__((target("avx2,fma,avx512f,avx512vl,avx512dq"))) double SumImqAvx51
   }
   double fs = _mm512_reduce_add_pd(f);
   double gs[3] = {_mm512_reduce_add_pd(gx), _mm512_reduce_add_pd(gy), _mm512_reduce_add_pd(gz)};
+  _mm256_zeroupper();  // see the note above HorizontalSum
   AddImqScalar(c2, cx + j, cy + j, cz + j, d + j, n - j, x, grad != nullptr, &fs, gs);
   if (grad != nullptr) *grad = Vector3d(gs[0], gs[1], gs[2]);
   return fs;
@@ -212,6 +223,98 @@ __attribute__((target("avx2,fma"))) void ImqColumnAvx2(double c2, const double* 
     const double dx = x.x() - cx[j], dy = x.y() - cy[j], dz = x.z() - cz[j];
     out[j] = 1.0 / std::sqrt(dx * dx + dy * dy + dz * dz + c2);
   }
+}
+
+// ImqColumnAvx2 eight rows per step (exact square root and division as there, and the
+// same fused radicand, so the column is the same to the last bit: the rows past the last
+// multiple of 4 take the scalar formula in both).
+__attribute__((target("avx2,fma,avx512f,avx512vl,avx512dq"))) void ImqColumnAvx512(
+    double c2, const double* cx, const double* cy, const double* cz, size_t n, const Vector3d& x,
+    double* out) {
+  const __m512d px = _mm512_set1_pd(x.x()), py = _mm512_set1_pd(x.y()), pz = _mm512_set1_pd(x.z());
+  const __m512d vc2 = _mm512_set1_pd(c2), one = _mm512_set1_pd(1.0);
+  size_t j = 0;
+  for (; j + 8 <= n; j += 8) {
+    const __m512d dx = _mm512_sub_pd(px, _mm512_loadu_pd(cx + j));
+    const __m512d dy = _mm512_sub_pd(py, _mm512_loadu_pd(cy + j));
+    const __m512d dz = _mm512_sub_pd(pz, _mm512_loadu_pd(cz + j));
+    const __m512d s =
+        _mm512_fmadd_pd(dx, dx, _mm512_fmadd_pd(dy, dy, _mm512_fmadd_pd(dz, dz, vc2)));
+    _mm512_storeu_pd(out + j, _mm512_div_pd(one, _mm512_sqrt_pd(s)));
+  }
+  if (j + 4 <= n) {
+    __m256d dx, dy, dz;
+    const __m256d s = ImqSquare(_mm256_set1_pd(x.x()), _mm256_set1_pd(x.y()),
+                                _mm256_set1_pd(x.z()), _mm256_set1_pd(c2), cx + j, cy + j, cz + j,
+                                &dx, &dy, &dz);
+    _mm256_storeu_pd(out + j, _mm256_div_pd(_mm256_set1_pd(1.0), _mm256_sqrt_pd(s)));
+    j += 4;
+  }
+  _mm256_zeroupper();  // see the note above HorizontalSum
+  for (; j < n; ++j) {
+    const double dx = x.x() - cx[j], dy = x.y() - cy[j], dz = x.z() - cz[j];
+    out[j] = 1.0 / std::sqrt(dx * dx + dy * dy + dz * dz + c2);
+  }
+}
+
+// r -= (W + Lambda) x for the IMQ system of centres (cx, cy, cz) (n of them, diagonal
+// lambda), one column at a time, 8 rows per step with InvSqrtRsqrt14 (within an ulp or two
+// of the exact kernel values ImqColumnAvx512 stores: the refinement's residual, not the
+// factor, so it defines the double system solved, as accurately as the stored one did).
+// Below the diagonal: y_i += sum_j W_ji x_j and y_j += W_ji x_i.
+__attribute__((target("avx2,fma,avx512f,avx512vl,avx512dq"))) void ImqSubtractProductAvx512(
+    double c2, const double* cx, const double* cy, const double* cz, const double* lambda,
+    size_t n, const double* x, double* y, double* r) {
+  const __m512d vc2 = _mm512_set1_pd(c2);
+  const double diag = 1.0 / std::sqrt(c2);
+  for (size_t i = 0; i < n; ++i) y[i] = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const __m512d px = _mm512_set1_pd(cx[i]), py = _mm512_set1_pd(cy[i]),
+                  pz = _mm512_set1_pd(cz[i]), xi = _mm512_set1_pd(x[i]);
+    __m512d acc = _mm512_setzero_pd();
+    size_t j = i + 1;
+    for (; j + 8 <= n; j += 8) {
+      const __m512d dx = _mm512_sub_pd(px, _mm512_loadu_pd(cx + j));
+      const __m512d dy = _mm512_sub_pd(py, _mm512_loadu_pd(cy + j));
+      const __m512d dz = _mm512_sub_pd(pz, _mm512_loadu_pd(cz + j));
+      const __m512d s =
+          _mm512_fmadd_pd(dx, dx, _mm512_fmadd_pd(dy, dy, _mm512_fmadd_pd(dz, dz, vc2)));
+      const __m512d w = InvSqrtRsqrt14(s);
+      acc = _mm512_fmadd_pd(w, _mm512_loadu_pd(x + j), acc);
+      _mm512_storeu_pd(y + j, _mm512_fmadd_pd(w, xi, _mm512_loadu_pd(y + j)));
+    }
+    double dot = _mm512_reduce_add_pd(acc);
+    for (; j < n; ++j) {
+      const double dx = cx[i] - cx[j], dy = cy[i] - cy[j], dz = cz[i] - cz[j];
+      const double w = 1.0 / std::sqrt(dx * dx + dy * dy + dz * dz + c2);
+      dot += w * x[j];
+      y[j] += w * x[i];
+    }
+    y[i] += (diag + lambda[i]) * x[i] + dot;
+  }
+  _mm256_zeroupper();  // see the note above HorizontalSum
+  for (size_t i = 0; i < n; ++i) r[i] -= y[i];
+}
+
+// dot(col, x) over j < n, and y[j] += col[j] * xi (one column's share of a symmetric
+// product), 4 wide.
+__attribute__((target("avx2,fma"))) double ColumnProductAvx2(const double* col, const double* x,
+                                                             double xi, size_t n, double* y) {
+  const __m256d vxi = _mm256_set1_pd(xi);
+  __m256d acc = _mm256_setzero_pd();
+  size_t j = 0;
+  for (; j + 4 <= n; j += 4) {
+    const __m256d c = _mm256_loadu_pd(col + j);
+    acc = _mm256_fmadd_pd(c, _mm256_loadu_pd(x + j), acc);
+    _mm256_storeu_pd(y + j, _mm256_fmadd_pd(c, vxi, _mm256_loadu_pd(y + j)));
+  }
+  double dot = HorizontalSum(acc);
+  _mm256_zeroupper();  // see the note above HorizontalSum
+  for (; j < n; ++j) {
+    dot += col[j] * x[j];
+    y[j] += col[j] * xi;
+  }
+  return dot;
 }
 
 // Sum of d_j w(|x - c_j|) and its gradient over one set of centres (SoA, frame units).
@@ -420,7 +523,8 @@ class MatrixBuffer {
 };
 
 // The lower triangle of W + Lambda into the column-major n x n matrix at `w` (column i
-// holds rows i..n-1), one IMQ column per constraint with AVX2, on `threads` threads.
+// holds rows i..n-1), one IMQ column per constraint with AVX2 (AVX-512 where the CPU has
+// it: the same values), on `threads` threads.
 void FillLowerTriangle(const std::vector<Constraint>& cons, const Kernel& kernel, int threads,
                        double* w) {
   const size_t n = cons.size();
@@ -431,10 +535,14 @@ void FillLowerTriangle(const std::vector<Constraint>& cons, const Kernel& kernel
     pz[i] = cons[i].p.z();
   }
   const bool imq_avx2 = kernel.basis == RbfBasis::kInverseMultiquadric && CpuHasAvx2Fma();
+  const bool imq_avx512 = imq_avx2 && CpuHasAvx512();
   ParallelFor(n, threads, 64, [&](size_t begin, size_t end) {
     for (size_t i = begin; i < end; ++i) {
       double* col = w + i * n;
-      if (imq_avx2) {
+      if (imq_avx512) {
+        ImqColumnAvx512(kernel.c2, px.data() + i, py.data() + i, pz.data() + i, n - i,
+                        cons[i].p, col + i);
+      } else if (imq_avx2) {
         ImqColumnAvx2(kernel.c2, px.data() + i, py.data() + i, pz.data() + i, n - i, cons[i].p,
                       col + i);
       } else {
@@ -445,25 +553,91 @@ void FillLowerTriangle(const std::vector<Constraint>& cons, const Kernel& kernel
   });
 }
 
+// The IMQ system W + Lambda of the dense fit without storing it: the float factor's
+// columns from ImqColumnAvx512 / ImqColumnAvx2 (the values FillLowerTriangle stores),
+// the refinement's products recomputed (ImqSubtractProductAvx512 on AVX-512 CPUs, else
+// the AVX2 columns again).
+struct ImqSystem {
+  std::vector<double> px, py, pz, lambda;
+  double c2 = 0;
+  bool avx512 = false;
+
+  explicit ImqSystem(const std::vector<Constraint>& cons, double c2_in)
+      : px(cons.size()), py(cons.size()), pz(cons.size()), lambda(cons.size()), c2(c2_in),
+        avx512(CpuHasAvx512()) {
+    for (size_t i = 0; i < cons.size(); ++i) {
+      px[i] = cons[i].p.x();
+      py[i] = cons[i].p.y();
+      pz[i] = cons[i].p.z();
+      lambda[i] = cons[i].lambda;
+    }
+  }
+  size_t size() const { return px.size(); }
+
+  // Rows i..n-1 of column i of W + Lambda into col[0 .. n - i).
+  void Column(size_t i, double* col) const {
+    const size_t n = size();
+    const Vector3d x(px[i], py[i], pz[i]);
+    if (avx512) {
+      ImqColumnAvx512(c2, px.data() + i, py.data() + i, pz.data() + i, n - i, x, col);
+    } else {
+      ImqColumnAvx2(c2, px.data() + i, py.data() + i, pz.data() + i, n - i, x, col);
+    }
+    col[0] += lambda[i];
+  }
+
+  // The lower triangle rounded to float into the column-major n x n matrix at `f` (only
+  // rows i..n-1 of column i are written), on `threads` threads.
+  void FillFloat(int threads, float* f) const {
+    const size_t n = size();
+    ParallelFor(n, threads, 64, [&](size_t begin, size_t end) {
+      std::vector<double> col(n);
+      for (size_t i = begin; i < end; ++i) {
+        Column(i, col.data());
+        float* out = f + i * n + i;
+        for (size_t j = 0; j < n - i; ++j) out[j] = static_cast<float>(col[j]);
+      }
+    });
+  }
+
+  // r -= (W + Lambda) x, one recomputed column at a time (SubtractProductFn).
+  static void SubtractProduct(const void* context, const double* x, double* r) {
+    const ImqSystem& sys = *static_cast<const ImqSystem*>(context);
+    const size_t n = sys.size();
+    std::vector<double> y(n, 0.0);
+    if (sys.avx512) {
+      ImqSubtractProductAvx512(sys.c2, sys.px.data(), sys.py.data(), sys.pz.data(),
+                               sys.lambda.data(), n, x, y.data(), r);
+      return;
+    }
+    std::vector<double> col(n);
+    for (size_t i = 0; i < n; ++i) {
+      sys.Column(i, col.data());
+      // Below the diagonal: y_i += sum_j W_ji x_j and y_j += W_ji x_i.
+      const double dot =
+          ColumnProductAvx2(col.data() + 1, x + i + 1, x[i], n - i - 1, y.data() + i + 1);
+      y[i] += col[0] * x[i] + dot;
+    }
+    for (size_t i = 0; i < n; ++i) r[i] -= y[i];
+  }
+};
+
 // The (n + 4) system with a positive definite basis (IMQ, Gaussian; W + Lambda is then
 // positive definite): Cholesky of W and the 4x4 Schur complement of the polynomial block (half the flops of
 // LU on the whole system): s = (P^T W^-1 P)^-1 P^T W^-1 h, d = W^-1 (h - P s). Only W's
 // lower triangle is filled, and it is factored in place: one n x n buffer (page faults on
 // fresh buffers cost as much as the fill here). With `mixed` on an AVX2 + FMA CPU the
 // whole system is solved by a float factor of W refined against the double W
-// (SaddleSolveMixedAvx2; the same buffer holds the float copy), and in double as above
-// only where that does not converge. False when W is not numerically positive definite
-// (the caller then falls back to LU on the whole system).
+// (SaddleSolveMixedAvx2; the same buffer holds the float copy; for the IMQ basis the
+// double W is not stored at all: only the float factor, and the refinement recomputes
+// W's columns, SaddleSolveMixedOpAvx2), and in double as above only where that does not
+// converge. False when W is not numerically positive definite (the caller then falls back
+// to LU on the whole system).
 bool SolveCholeskySchur(const std::vector<Constraint>& cons, const Kernel& kernel,
                         const Vector3d& origin, double pscale, int threads, bool mixed,
                         RbfFitStats* stats, Eigen::VectorXd* x) {
   const size_t n = cons.size();
-  // W, then (mixed precision) room for its float factor: one allocation, so that both
-  // are in huge pages.
   const bool mixed_avx2 = mixed && CpuHasAvx2Fma();
-  MatrixBuffer buffer(n * n + (mixed_avx2 ? (n * n + 1) / 2 : 0));
-  Eigen::Map<Eigen::MatrixXd> W(buffer.data(), n, n);
-  FillLowerTriangle(cons, kernel, threads, W.data());
   Eigen::MatrixXd P(n, 4);
   Eigen::VectorXd h(n);
   for (size_t i = 0; i < n; ++i) {
@@ -473,7 +647,42 @@ bool SolveCholeskySchur(const std::vector<Constraint>& cons, const Kernel& kerne
   }
   stats->mixed_precision_solve = false;
   stats->refinement_steps = 0;
-  if (mixed_avx2) {
+  const bool imq = kernel.basis == RbfBasis::kInverseMultiquadric;
+  if (mixed_avx2 && imq) {
+    // The IMQ system in mixed precision without the double matrix: only the float
+    // factor's lower triangle is stored, in ordinary pages (those of the upper triangle
+    // are never touched), and the refinement recomputes W's columns. A fresh 48 MB of
+    // huge pages (W and its float copy at 2,000 constraints) cost 1.5 ms when the kernel
+    // had them at hand and up to 0.1 s when this virtual machine's host had to supply
+    // them (the first dense fit of a process, one run in two or three here); 8 MB of
+    // ordinary pages cost ~3.5 ms, every time.
+    const ImqSystem sys(cons, kernel.c2);
+    std::unique_ptr<float[]> work(new float[n * n]);
+    sys.FillFloat(threads, work.get());
+    MixedSolveReport report;
+    x->resize(n + 4);
+    const bool solved =
+        CpuHasAvx512()
+            ? SaddleSolveMixedOpAvx512(&ImqSystem::SubtractProduct, &sys, static_cast<long>(n),
+                                       P.data(), h.data(), work.get(), x->data(),
+                                       x->data() + n, &report)
+            : SaddleSolveMixedOpAvx2(&ImqSystem::SubtractProduct, &sys, static_cast<long>(n),
+                                     P.data(), h.data(), work.get(), x->data(), x->data() + n,
+                                     &report);
+    if (solved) {
+      stats->mixed_precision_solve = true;
+      stats->refinement_steps = report.refinements;
+      return true;
+    }
+    // Not converged in float: the double factorization below.
+  }
+  // W, then (mixed precision, other bases) room for its float factor: one allocation, so
+  // that both are in huge pages.
+  const bool mixed_stored = mixed_avx2 && !imq;
+  MatrixBuffer buffer(n * n + (mixed_stored ? (n * n + 1) / 2 : 0));
+  Eigen::Map<Eigen::MatrixXd> W(buffer.data(), n, n);
+  FillLowerTriangle(cons, kernel, threads, W.data());
+  if (mixed_stored) {
     MixedSolveReport report;
     x->resize(n + 4);
     float* work = reinterpret_cast<float*>(buffer.data() + n * n);
@@ -734,27 +943,41 @@ std::vector<Constraint> BuildConstraints(const std::vector<Centre>& centres, dou
 void DecimateCentres(size_t max_vertices, std::vector<Centre>* out) {
     // Voxel-grid decimation: the smallest voxel (bisection on its size) that leaves at most
     // max_vertices occupied voxels; per voxel the vertex nearest its centre (deterministic).
+    // The voxels are keyed in an open-addressing table (linear probing, at most half
+    // full) reused by the 40 bisection steps: a node-based map allocated a node per
+    // vertex and step, most of the fit's time outside the solve on a 1,000-centre mesh.
+    size_t slots = 16;
+    while (slots < 2 * out->size()) slots *= 2;
+    const int shift = 64 - __builtin_ctzll(slots);
+    std::vector<uint64_t> slot_key(slots);
+    std::vector<size_t> slot_pick(slots);
+    std::vector<char> slot_used(slots);
     auto decimate = [&](double cell, std::vector<size_t>* keep) {
-      std::unordered_map<uint64_t, size_t> pick;
-      pick.reserve(out->size());
+      std::fill(slot_used.begin(), slot_used.end(), 0);
+      size_t count = 0;
       for (size_t i = 0; i < out->size(); ++i) {
         const Eigen::Array3d q = (((*out)[i].p.array() + 2.0) / cell).floor();
         const Vector3d c = ((q + 0.5) * cell - 2.0).matrix();
         const uint64_t k = (static_cast<uint64_t>(q.x()) << 42) ^
                            (static_cast<uint64_t>(q.y()) << 21) ^ static_cast<uint64_t>(q.z());
-        auto it = pick.find(k);
-        if (it == pick.end()) {
-          pick.emplace(k, i);
-        } else if (((*out)[i].p - c).squaredNorm() < ((*out)[it->second].p - c).squaredNorm()) {
-          it->second = i;
+        size_t h = static_cast<size_t>((k * 0x9E3779B97F4A7C15ull) >> shift);
+        while (slot_used[h] && slot_key[h] != k) h = (h + 1) & (slots - 1);
+        if (!slot_used[h]) {
+          slot_used[h] = 1;
+          slot_key[h] = k;
+          slot_pick[h] = i;
+          ++count;
+        } else if (((*out)[i].p - c).squaredNorm() < ((*out)[slot_pick[h]].p - c).squaredNorm()) {
+          slot_pick[h] = i;
         }
       }
       if (keep != nullptr) {
         keep->clear();
-        for (const auto& [k, i] : pick) keep->push_back(i);
+        for (size_t h = 0; h < slots; ++h)
+          if (slot_used[h]) keep->push_back(slot_pick[h]);
         std::sort(keep->begin(), keep->end());
       }
-      return pick.size();
+      return count;
     };
     double lo_cell = 1e-6, hi_cell = 4.0;  // hi: one voxel holds everything
     for (int iter = 0; iter < 40; ++iter) {

@@ -2,8 +2,8 @@
 //
 // The bodies of the double Cholesky solve and the mixed-precision RBF saddle solve
 // (cholesky_avx2.h), included by cholesky_avx2.cc (AVX2 + FMA build: CholeskySolveAvx2,
-// SaddleSolveMixedAvx2) and cholesky_avx512.cc (AVX-512 build: CholeskySolveAvx512,
-// SaddleSolveMixedAvx512), each with Eigen under its own namespace name (LB_EIGEN_NS) so
+// SaddleSolveMixedAvx2, SaddleSolveMixedOpAvx2) and cholesky_avx512.cc (AVX-512 build:
+// the same names ending in Avx512), each with Eigen under its own namespace name (LB_EIGEN_NS) so
 // that no template instance is shared between the builds. Not a header: include it only
 // there, inside namespace lightbone::implicit, after <cmath> and Eigen's Cholesky, Core
 // and LU modules.
@@ -17,8 +17,9 @@ bool LB_CHOLESKY_FN(double* a, long n, double* b, long k) {
   return true;
 }
 
-bool LB_SADDLE_FN(const double* a, long n, const double* p, const double* h, float* work,
-                  double* d, double* s, MixedSolveReport* report) {
+bool LB_SADDLE_OP_FN(SubtractProductFn subtract_product, const void* context, long n,
+                     const double* p, const double* h, float* work, double* d, double* s,
+                     MixedSolveReport* report) {
   namespace E = LB_EIGEN_NS;
   MixedSolveReport local;
   MixedSolveReport& rep = report != nullptr ? *report : local;
@@ -27,18 +28,19 @@ bool LB_SADDLE_FN(const double* a, long n, const double* p, const double* h, flo
   constexpr double kAccept = 1e-9;
   constexpr int kMaxSteps = 12;
   if (n < 1) return false;
-  const E::Map<const E::MatrixXd> A(a, n, n);
   const E::Map<const E::MatrixXd> P(p, n, 4);
   const E::Map<const E::VectorXd> H(h, n);
   E::Map<E::MatrixXf> F(work, n, n);
-  for (long j = 0; j < n; ++j) F.col(j).tail(n - j) = A.col(j).tail(n - j).cast<float>();
   E::LLT<E::Ref<E::MatrixXf>, E::Lower> llt(F);
   if (llt.info() != E::Success) return false;
   rep.float_factor = true;
-  // Y = F^-1 P (float), the Schur complement S = P^T Y and its inverse (double, 4 x 4).
-  E::MatrixXf yf = P.cast<float>();
+  // Y = F^-1 P (float), the Schur complement S = P^T Y and its inverse (double, 4 x 4);
+  // F^-1 h for the first step in the same pass over the factor (a fifth column).
+  E::MatrixXf yf(n, 5);
+  yf.leftCols<4>() = P.cast<float>();
+  yf.col(4) = H.cast<float>();
   llt.solveInPlace(yf);
-  const E::MatrixXd Y = yf.cast<double>();
+  const E::MatrixXd Y = yf.leftCols<4>().cast<double>();
   const E::Matrix4d S = P.transpose() * Y;
   const E::FullPivLU<E::Matrix4d> schur(S);
   if (!schur.isInvertible()) return false;
@@ -55,14 +57,17 @@ bool LB_SADDLE_FN(const double* a, long n, const double* p, const double* h, flo
   };
   E::VectorXd x(n), r1(n);
   E::Vector4d sp;
-  apply(H, E::Vector4d::Zero());
+  // apply(H, 0), its float solve done above.
+  e = yf.col(4).cast<double>();
+  t = schur.solve(P.transpose() * e);
+  e.noalias() -= Y * t;
   x = e;
   sp = t;
   double prev = HUGE_VAL;
   bool accepted = false;
   for (int step = 0; step < kMaxSteps; ++step) {
     r1 = H;
-    r1.noalias() -= A.selfadjointView<E::Lower>() * x;
+    subtract_product(context, x.data(), r1.data());
     r1.noalias() -= P * sp;
     const E::Vector4d r2 = -(P.transpose() * x);
     apply(r1, r2);
@@ -98,3 +103,34 @@ bool LB_SADDLE_FN(const double* a, long n, const double* p, const double* h, flo
   return true;
 }
 
+namespace {
+
+// The stored matrix of LB_SADDLE_FN: r -= A x with Eigen's symmetric product.
+struct LB_SADDLE_STORED {
+  const double* a;
+  long n;
+  static void SubtractProduct(const void* context, const double* x, double* r) {
+    namespace E = LB_EIGEN_NS;
+    const auto* m = static_cast<const LB_SADDLE_STORED*>(context);
+    const E::Map<const E::MatrixXd> A(m->a, m->n, m->n);
+    E::Map<E::VectorXd> R(r, m->n);
+    R.noalias() -= A.selfadjointView<E::Lower>() * E::Map<const E::VectorXd>(x, m->n);
+  }
+};
+
+}  // namespace
+
+bool LB_SADDLE_FN(const double* a, long n, const double* p, const double* h, float* work,
+                  double* d, double* s, MixedSolveReport* report) {
+  namespace E = LB_EIGEN_NS;
+  if (n < 1) {
+    if (report != nullptr) *report = MixedSolveReport();
+    return false;
+  }
+  const E::Map<const E::MatrixXd> A(a, n, n);
+  E::Map<E::MatrixXf> F(work, n, n);
+  for (long j = 0; j < n; ++j) F.col(j).tail(n - j) = A.col(j).tail(n - j).cast<float>();
+  const LB_SADDLE_STORED stored{a, n};
+  return LB_SADDLE_OP_FN(&LB_SADDLE_STORED::SubtractProduct, &stored, n, p, h, work, d, s,
+                         report);
+}
