@@ -1238,8 +1238,14 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
         local.max_offset = 0.5 * std::min(crad[piece.front()], crad[piece.back()]);
         RefineSnake(field, scale, local, &poly);
         // A candidate the snake moved outside goes back to its start.
+        std::vector<char> is_in(poly.size(), 1);
         for (size_t i = 1; i + 1 < poly.size(); ++i) {
-          if (!inside(poly[i]) && inside(before[i])) poly[i] = before[i];
+          if (inside(poly[i])) continue;
+          if (inside(before[i])) {
+            poly[i] = before[i];
+          } else {
+            is_in[i] = 0;
+          }
         }
         // Centring: each inside interior point climbs the distance in its normal plane
         // (tangent from its neighbours as the snake left them), within its empty ball,
@@ -1253,7 +1259,7 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
           };
           auto is_inside = [](const Eigen::Vector3d&) { return true; };
           for (size_t i = 1; i + 1 < poly.size(); ++i) {
-            if (!inside(snaked[i])) continue;
+            if (!is_in[i]) continue;
             poly[i] = CentreInPlane(distance, is_inside, snaked[i], snaked[i + 1] - snaked[i - 1],
                                     -1.0, o.centring_iterations);
           }
