@@ -4,6 +4,7 @@
 #include <time.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <array>
 #include <atomic>
 #include <chrono>
@@ -35,6 +36,9 @@
 
 namespace lightbone::skeleton {
 namespace {
+
+// Binomial smoothing passes over the centring's moves along a chain.
+constexpr int kCentringSmoothPasses = 4;
 
 double ThreadCpu() {
   timespec ts;
@@ -1166,7 +1170,9 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
   }
   // Split chains so kept connection nodes are at most node_spacing apart (>= 3 per loop).
   std::vector<std::vector<int>> pieces;
+  std::vector<std::pair<size_t, size_t>> chain_pieces;  // [first, last) piece of each chain
   for (const std::vector<int>& chain : chains) {
+    const size_t first_piece = pieces.size();
     double total = 0;
     for (size_t k = 0; k + 1 < chain.size(); ++k) total += (cpos[chain[k + 1]] - cpos[chain[k]]).norm();
     double spacing = o.node_spacing * diag;
@@ -1183,6 +1189,7 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
       }
     }
     pieces.push_back(piece);
+    chain_pieces.push_back({first_piece, pieces.size()});
   }
   // Gradient scale for the snakes: median |grad f| over the cluster centres.
   const ScalarField field = [&](const Eigen::Vector3d& p, Eigen::Vector3d* grad) {
@@ -1199,6 +1206,8 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
     edges[k].b = add_node(pieces[k].back());
   }
   std::atomic<int> pushed{0}, snake_points{0};
+  std::vector<std::vector<Eigen::Vector3d>> polys(pieces.size());
+  std::vector<std::vector<char>> is_in_all(pieces.size());  // interior points inside
   ParallelFor(pieces.size(), threads, [&](size_t b, size_t e) {
     for (size_t k = b; k < e; ++k) {
       const std::vector<int>& piece = pieces[k];
@@ -1247,24 +1256,86 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
             is_in[i] = 0;
           }
         }
-        // Centring: each inside interior point climbs the distance in its normal plane
-        // (tangent from its neighbours as the snake left them), within its empty ball,
-        // which on a closed surface keeps it inside without a test. Not on an open
-        // surface: there the distance to the surface does not bound the solid (a point
-        // climbs towards a hole, and out of it).
-        if (o.centring_iterations > 0 && inside.closed()) {
-          const std::vector<Eigen::Vector3d> snaked = poly;
-          auto distance = [&bvh](const Eigen::Vector3d& p, Eigen::Vector3d* c) {
-            return bvh->Closest(p, c, nullptr);
-          };
-          auto is_inside = [](const Eigen::Vector3d&) { return true; };
-          for (size_t i = 1; i + 1 < poly.size(); ++i) {
-            if (!is_in[i]) continue;
-            poly[i] = CentreInPlane(distance, is_inside, snaked[i], snaked[i + 1] - snaked[i - 1],
-                                    -1.0, o.centring_iterations);
+        is_in_all[k] = std::move(is_in);
+      }
+      polys[k] = std::move(poly);
+    }
+  });
+  // Centring, chain by chain (centring.h): each inside interior point of a chain's
+  // polylines, the connection nodes between its pieces included, climbs the distance in
+  // its normal plane within its empty ball, which on a closed surface keeps it inside
+  // without a test. Where a cross-section is round and thick its most central point is
+  // flat and independent climbs scatter, so the moves are smoothed along the chain
+  // (binomial passes, the chain's two ends fixed) and kept within each point's own empty
+  // ball: the polyline shifts to the middle without zigzags. Not on an open surface:
+  // there the distance to the surface does not bound the solid (a point climbs towards a
+  // hole, and out of it).
+  if (o.centring_iterations > 0 && inside.closed()) {
+    auto distance = [&bvh](const Eigen::Vector3d& p, Eigen::Vector3d* c) {
+      return bvh->Closest(p, c, nullptr);
+    };
+    auto no_test = [](const Eigen::Vector3d&) { return true; };
+    ParallelFor(chain_pieces.size(), threads, [&](size_t b, size_t e) {
+      for (size_t j = b; j < e; ++j) {
+        const auto [first, last] = chain_pieces[j];
+        // The chain's points in order: (piece, index); a piece's first point is the
+        // previous piece's last (a connection node).
+        std::vector<std::pair<size_t, size_t>> at;
+        for (size_t k = first; k < last; ++k) {
+          if (polys[k].empty()) continue;
+          for (size_t i = (k == first ? 0 : 1); i < polys[k].size(); ++i) at.push_back({k, i});
+        }
+        const size_t n = at.size();
+        if (n < 3) continue;
+        std::vector<Eigen::Vector3d> snaked(n), move(n, Eigen::Vector3d::Zero());
+        std::vector<double> room(n, 0);
+        std::vector<char> ok(n, 0);
+        for (size_t i = 0; i < n; ++i) snaked[i] = polys[at[i].first][at[i].second];
+        for (size_t i = 1; i + 1 < n; ++i) {
+          const auto [k, li] = at[i];
+          // Interior points the snake left inside; connection nodes tested here.
+          ok[i] = li + 1 < polys[k].size() && li < is_in_all[k].size() ? is_in_all[k][li]
+                                                                      : inside(snaked[i]);
+          if (!ok[i]) continue;
+          move[i] = CentreInPlane(distance, no_test, snaked[i], snaked[i + 1] - snaked[i - 1],
+                                  -1.0, o.centring_iterations) - snaked[i];
+          room[i] = bvh->Closest(snaked[i], nullptr, nullptr);
+        }
+        for (int pass = 0; pass < kCentringSmoothPasses; ++pass) {
+          std::vector<Eigen::Vector3d> m = move;
+          for (size_t i = 1; i + 1 < n; ++i) m[i] = 0.25 * move[i - 1] + 0.5 * move[i] + 0.25 * move[i + 1];
+          move.swap(m);
+        }
+        for (size_t i = 1; i + 1 < n; ++i) {
+          if (!ok[i]) continue;
+          const double len = move[i].norm();
+          const double cap = 0.9 * room[i];
+          const Eigen::Vector3d x =
+              snaked[i] + (len > cap ? Eigen::Vector3d(move[i] * (cap / len)) : move[i]);
+          const auto [k, li] = at[i];
+          polys[k][li] = x;
+          if (li + 1 == polys[k].size() && k + 1 < last && !polys[k + 1].empty()) {
+            polys[k + 1][0] = x;  // the connection node, shared with the next piece
           }
         }
       }
+    });
+    // Connection nodes follow their polylines (ends and joints were fixed), their radius
+    // the distance at the new place.
+    for (size_t k = 0; k < pieces.size(); ++k) {
+      if (polys[k].empty()) continue;
+      for (const auto& [node, x] : {std::pair{edges[k].a, polys[k].front()},
+                                    std::pair{edges[k].b, polys[k].back()}}) {
+        if (sk.nodes[node].position == x) continue;
+        sk.nodes[node].position = x;
+        sk.nodes[node].radius = bvh->Closest(x, nullptr, nullptr);
+      }
+    }
+  }
+  ParallelFor(pieces.size(), threads, [&](size_t b, size_t e) {
+    for (size_t k = b; k < e; ++k) {
+      const std::vector<int>& piece = pieces[k];
+      std::vector<Eigen::Vector3d> poly = std::move(polys[k]);
       // Every point of the polyline inside the mesh: resample at inside_spacing and push
       // outside points back in along the surface normal (closest point minus the outward
       // direction times a quarter of the smaller end radius, halved until inside).

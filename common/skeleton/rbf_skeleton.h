@@ -13,6 +13,10 @@
 //      (or whose ascent was rejected, see below) take the cluster of the nearest ascended
 //      vertex along the mesh (multi-source Dijkstra).
 //   5. Snake refinement of every link on planes perpendicular to it (snake.h, Appendix A).
+//   6. (Lightbone, closed surfaces) Centring: the ridge of f the snakes follow runs off the
+//      middle of thick parts, so each chain's points climb the distance to the surface
+//      in their normal planes (centring.h), the moves smoothed along the chain; ends
+//      and joints stay, connection nodes follow (`centring_iterations`).
 //
 // Where the ascent stops (`stop`):
 //  - kLocalMaximum (the paper): until f stops increasing (step below 1e-4 diagonal).

@@ -361,8 +361,9 @@ TEST(RbfSkeleton, StableUnderTinyPerturbationsOfTheFit) {
 
 TEST(RbfSkeleton, CentringMovesPolylinesToTheMiddleOfTheirLimbs) {
   // The snakes follow the ridge of f, which runs off the middle of thick parts; centring
-  // then moves each polyline point to the centre of its cross-section. Same graph (the
-  // same nodes, which stay put), every sample still inside, the Appendix B median down.
+  // then moves each chain (its polylines and connection nodes) to the centre of its
+  // cross-sections. Same graph (ends and joints stay put), every sample still inside, the
+  // Appendix B median down.
   const mesh::TriangleMesh m = testing::LoadCgal("camel.off");
   RbfSkeletonOptions off;
   off.centring_iterations = 0;
@@ -372,10 +373,16 @@ TEST(RbfSkeleton, CentringMovesPolylinesToTheMiddleOfTheirLimbs) {
   ASSERT_TRUE(after.ok()) << after.status();
   ASSERT_EQ(after->nodes.size(), before->nodes.size());
   ASSERT_EQ(after->edges.size(), before->edges.size());
+  int moved = 0;
   for (size_t i = 0; i < after->nodes.size(); ++i) {
     EXPECT_EQ(after->nodes[i].type, before->nodes[i].type) << i;
-    EXPECT_EQ(after->nodes[i].position, before->nodes[i].position) << i;
+    if (after->nodes[i].type != NodeType::kConnection) {
+      EXPECT_EQ(after->nodes[i].position, before->nodes[i].position) << i;  // ends, joints
+    } else {
+      moved += after->nodes[i].position != before->nodes[i].position;
+    }
   }
+  EXPECT_GE(moved, 5);  // connection nodes follow their chains' polylines
   QualityOptions q;
   q.surface_samples = 20000;  // the bench's density (the measure grows with it)
   absl::StatusOr<SkeletonQuality> qb = EvaluateSkeleton(m, *before, q);
