@@ -130,6 +130,16 @@ __attribute__((target("avx2,fma"))) inline __m256d ImqSquare(__m256d px, __m256d
   return _mm256_fmadd_pd(*dx, *dx, _mm256_fmadd_pd(*dy, *dy, _mm256_fmadd_pd(*dz, *dz, vc2)));
 }
 
+// ImqSquare on 8-wide vectors.
+__attribute__((target("avx2,fma,avx512f,avx512vl,avx512dq"))) inline __m512d ImqSquare512(
+    __m512d px, __m512d py, __m512d pz, __m512d vc2, const double* cx, const double* cy,
+    const double* cz, __m512d* dx, __m512d* dy, __m512d* dz) {
+  *dx = _mm512_sub_pd(px, _mm512_loadu_pd(cx));
+  *dy = _mm512_sub_pd(py, _mm512_loadu_pd(cy));
+  *dz = _mm512_sub_pd(pz, _mm512_loadu_pd(cz));
+  return _mm512_fmadd_pd(*dx, *dx, _mm512_fmadd_pd(*dy, *dy, _mm512_fmadd_pd(*dz, *dz, vc2)));
+}
+
 __attribute__((target("avx2,fma"))) double SumImqAvx2(double c2, const double* cx,
                                                       const double* cy, const double* cz,
                                                       const double* d, size_t n,
@@ -184,11 +194,8 @@ __attribute__((target("avx2,fma,avx512f,avx512vl,avx512dq"))) double SumImqAvx51
   __m512d f = _mm512_setzero_pd(), gx = f, gy = f, gz = f;
   size_t j = 0;
   for (; j + 8 <= n; j += 8) {
-    const __m512d dx = _mm512_sub_pd(px, _mm512_loadu_pd(cx + j));
-    const __m512d dy = _mm512_sub_pd(py, _mm512_loadu_pd(cy + j));
-    const __m512d dz = _mm512_sub_pd(pz, _mm512_loadu_pd(cz + j));
-    const __m512d s =
-        _mm512_fmadd_pd(dx, dx, _mm512_fmadd_pd(dy, dy, _mm512_fmadd_pd(dz, dz, vc2)));
+    __m512d dx, dy, dz;
+    const __m512d s = ImqSquare512(px, py, pz, vc2, cx + j, cy + j, cz + j, &dx, &dy, &dz);
     const __m512d inv = InvSqrtRsqrt14(s);
     const __m512d w = _mm512_mul_pd(_mm512_loadu_pd(d + j), inv);
     f = _mm512_add_pd(f, w);
@@ -235,11 +242,8 @@ __attribute__((target("avx2,fma,avx512f,avx512vl,avx512dq"))) void ImqColumnAvx5
   const __m512d vc2 = _mm512_set1_pd(c2), one = _mm512_set1_pd(1.0);
   size_t j = 0;
   for (; j + 8 <= n; j += 8) {
-    const __m512d dx = _mm512_sub_pd(px, _mm512_loadu_pd(cx + j));
-    const __m512d dy = _mm512_sub_pd(py, _mm512_loadu_pd(cy + j));
-    const __m512d dz = _mm512_sub_pd(pz, _mm512_loadu_pd(cz + j));
-    const __m512d s =
-        _mm512_fmadd_pd(dx, dx, _mm512_fmadd_pd(dy, dy, _mm512_fmadd_pd(dz, dz, vc2)));
+    __m512d dx, dy, dz;
+    const __m512d s = ImqSquare512(px, py, pz, vc2, cx + j, cy + j, cz + j, &dx, &dy, &dz);
     _mm512_storeu_pd(out + j, _mm512_div_pd(one, _mm512_sqrt_pd(s)));
   }
   if (j + 4 <= n) {
@@ -274,11 +278,8 @@ __attribute__((target("avx2,fma,avx512f,avx512vl,avx512dq"))) void ImqSubtractPr
     __m512d acc = _mm512_setzero_pd();
     size_t j = i + 1;
     for (; j + 8 <= n; j += 8) {
-      const __m512d dx = _mm512_sub_pd(px, _mm512_loadu_pd(cx + j));
-      const __m512d dy = _mm512_sub_pd(py, _mm512_loadu_pd(cy + j));
-      const __m512d dz = _mm512_sub_pd(pz, _mm512_loadu_pd(cz + j));
-      const __m512d s =
-          _mm512_fmadd_pd(dx, dx, _mm512_fmadd_pd(dy, dy, _mm512_fmadd_pd(dz, dz, vc2)));
+      __m512d dx, dy, dz;
+      const __m512d s = ImqSquare512(px, py, pz, vc2, cx + j, cy + j, cz + j, &dx, &dy, &dz);
       const __m512d w = InvSqrtRsqrt14(s);
       acc = _mm512_fmadd_pd(w, _mm512_loadu_pd(x + j), acc);
       _mm512_storeu_pd(y + j, _mm512_fmadd_pd(w, xi, _mm512_loadu_pd(y + j)));
