@@ -269,6 +269,8 @@ SearchSummary Summarize(const v1::SearchResponse& response) {
   }
   summary.describe_ms = response.describe_ms();
   summary.search_ms = response.search_ms();
+  summary.query_eroded = response.query_eroded();
+  summary.query_fold_degrees = response.query_fold_degrees();
   return summary;
 }
 
@@ -317,7 +319,8 @@ int RunSearch(const Globals& globals, const SearchArgs& args) {
       if (!written.ok()) return Fail(std::string(written.message()));
     }
   }
-  const SearchSummary summary = Summarize(response);
+  SearchSummary summary = Summarize(response);
+  summary.mesh_query = !args.file.empty();
   if (globals.json) {
     std::cout << SearchJson(summary).dump(2) << "\n";
   } else {

@@ -33,6 +33,10 @@ nlohmann::ordered_json SearchJson(const SearchSummary& summary) {
   out["failures"] = std::move(failures);
   out["describe_ms"] = summary.describe_ms;
   out["search_ms"] = summary.search_ms;
+  if (summary.mesh_query) {
+    out["query_eroded"] = summary.query_eroded;
+    out["query_fold_degrees"] = summary.query_fold_degrees;
+  }
   return out;
 }
 
@@ -47,6 +51,12 @@ std::string SearchTable(const SearchSummary& summary) {
                           row.name);
   }
   if (summary.results.empty()) out += "(no matches)\n";
+  if (summary.mesh_query && summary.query_eroded) {
+    absl::StrAppendFormat(&out,
+                          "(rough query surface, folds %.0f degrees: also matched with eroded "
+                          "silhouettes)\n",
+                          summary.query_fold_degrees);
+  }
   if (summary.partial) {
     absl::StrAppendFormat(&out, "partial: answered %d/%d shards\n", summary.shards_answered,
                           summary.shards_total);

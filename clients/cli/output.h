@@ -35,10 +35,15 @@ struct SearchSummary {
   std::vector<SearchFailure> failures;
   double describe_ms = 0;
   double search_ms = 0;
+  // Mesh queries: described also with eroded silhouettes (its surface was rough).
+  bool query_eroded = false;
+  double query_fold_degrees = 0;
+  bool mesh_query = false;
 };
 
 // Exactly {"results":[{"id","name","distance"}...],"partial","shards_answered",
-// "shards_total"} in that order, then "failures", "describe_ms", "search_ms".
+// "shards_total"} in that order, then "failures", "describe_ms", "search_ms", and for mesh
+// queries "query_eroded", "query_fold_degrees".
 nlohmann::ordered_json SearchJson(const SearchSummary& summary);
 
 // A ranked table (rank, distance, id, name), then "partial: answered n/m shards" and the

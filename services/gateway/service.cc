@@ -156,7 +156,8 @@ absl::Status GatewayServiceImpl::DoIngest(absl::Time deadline, const v1::IngestR
 // ---------------------------------------------------------------------------- Search
 
 absl::Status GatewayServiceImpl::Describe(absl::Time deadline, const v1::SearchRequest& request,
-                                          v1::ShardSearchRequest* shard_request) {
+                                          v1::ShardSearchRequest* shard_request,
+                                          v1::SearchResponse* response) {
   const absl::Time describe_deadline = std::min(deadline, absl::Now() + options_.describe_timeout);
   switch (request.query_case()) {
     case v1::SearchRequest::kMesh: {
@@ -177,6 +178,8 @@ absl::Status GatewayServiceImpl::Describe(absl::Time deadline, const v1::SearchR
       for (v1::LightFieldDescriptor& extra : *described.mutable_extra_lfd()) {
         *shard_request->add_extra_lfd() = std::move(extra);
       }
+      response->set_query_eroded(described.eroded());
+      response->set_query_fold_degrees(described.fold_degrees());
       return absl::OkStatus();
     }
     case v1::SearchRequest::kSketch: {
@@ -227,7 +230,7 @@ absl::Status GatewayServiceImpl::DoSearch(grpc::ServerContext* ctx, absl::Time d
   }
   const absl::Time describe_start = absl::Now();
   v1::ShardSearchRequest shard_request;
-  LB_RETURN_IF_ERROR(Describe(deadline, request, &shard_request));
+  LB_RETURN_IF_ERROR(Describe(deadline, request, &shard_request, response));
   shard_request.set_k(k);
   shard_request.set_exhaustive(request.exhaustive());
   response->set_describe_ms(MsSince(describe_start));
@@ -437,6 +440,7 @@ grpc::Status GatewayServiceImpl::Search(grpc::ServerContext* ctx,
     log.Add("hits", response->hits_size());
     log.Add("answered", response->shards_answered());
     log.Add("describe_ms", response->describe_ms());
+    if (request->query_case() == v1::SearchRequest::kMesh) log.Add("eroded", response->query_eroded());
     log.Add("search_ms", response->search_ms());
   }
   return log.Done(service::ToGrpcStatus(status));

@@ -74,8 +74,9 @@ class GatewayServiceImpl final : public v1::GatewayService::Service {
   void DoClusterStatus(absl::Time deadline, v1::ClusterStatusResponse* response);
 
   // The query descriptor of a search, and the ids its hits must not include.
+  // Also fills `response`'s query_eroded and query_fold_degrees for mesh queries.
   absl::Status Describe(absl::Time deadline, const v1::SearchRequest& request,
-                        v1::ShardSearchRequest* shard_request);
+                        v1::ShardSearchRequest* shard_request, v1::SearchResponse* response);
   // Owner shard of `id` and a message prefix naming it.
   uint32_t Owner(const std::string& id) const;
   std::string ShardName(uint32_t shard) const;

@@ -257,6 +257,15 @@ TEST(SearchJsonTest, ExactShape) {
   EXPECT_NE(table.find("   1           0  pig"), std::string::npos) << table;
   summary.partial = false;
   EXPECT_EQ(SearchTable(summary).find("partial"), std::string::npos);
+  // Mesh queries say whether the rough-surface descriptor was added; others do not.
+  EXPECT_FALSE(parsed.contains("query_eroded"));
+  summary.mesh_query = true;
+  summary.query_eroded = true;
+  summary.query_fold_degrees = 41.5;
+  const nlohmann::json mesh = nlohmann::json::parse(SearchJson(summary).dump());
+  EXPECT_EQ(mesh["query_eroded"], true);
+  EXPECT_NEAR(mesh["query_fold_degrees"].get<double>(), 41.5, 1e-9);
+  EXPECT_NE(SearchTable(summary).find("rough query surface, folds 42 degrees"), std::string::npos);
 }
 
 TEST(CollectMeshFilesTest, RecursiveIdsAndExtensions) {

@@ -159,6 +159,8 @@ TEST(GatewayForwarding, QueryOrientationsAndExhaustiveReachTheShard) {
   ASSERT_TRUE(status.ok()) << status.error_message();
   ASSERT_GT(answer.hits_size(), 0);
   EXPECT_EQ(answer.hits(0).id(), "pig");
+  EXPECT_FALSE(answer.query_eroded());
+  EXPECT_LT(answer.query_fold_degrees(), 15);
   v1::ShardSearchRequest sent = recorder->Last();
   EXPECT_EQ(sent.lfd().data().size(), lfd::kDescriptorBytes);
   ASSERT_EQ(sent.extra_lfd_size(), 2);
@@ -182,6 +184,8 @@ TEST(GatewayForwarding, QueryOrientationsAndExhaustiveReachTheShard) {
   ASSERT_TRUE(call(rough, &answer).ok());
   ASSERT_GT(answer.hits_size(), 0);
   EXPECT_EQ(answer.hits(0).id(), "pig");
+  EXPECT_TRUE(answer.query_eroded());
+  EXPECT_GT(answer.query_fold_degrees(), 15);
   sent = recorder->Last();
   ASSERT_EQ(sent.extra_lfd_size(), 3);
   for (const auto& extra : sent.extra_lfd()) EXPECT_NE(extra.data(), sent.lfd().data());
