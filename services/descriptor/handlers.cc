@@ -85,9 +85,11 @@ absl::Status HandleExtract(const v1::ExtractRequest& request, v1::ExtractRespons
   }
   LB_ASSIGN_OR_RETURN(mesh::TriangleMesh mesh, LoadMesh(request.mesh()));
   LB_ASSIGN_OR_RETURN(render::Renderer * renderer, render::ThreadRenderer());
-  // The roughness of a valid mesh only (ExtractQueryDescriptors validates first).
-  const bool valid = mesh::Validate(mesh).ok();
-  const double fold = valid ? mesh::MeasureRoughness(mesh).p25_degrees : 0;
+  // The roughness is measured when it decides something (queries with erosion asked,
+  // gated), and of a valid mesh only (ExtractQueryDescriptors validates first).
+  const bool gated = request.query_erosion() > 0 && min_fold > 0;
+  const double fold =
+      gated && mesh::Validate(mesh).ok() ? mesh::MeasureRoughness(mesh).p25_degrees : 0;
   const bool erode = request.query_erosion() > 0 && (min_fold == 0 || fold > min_fold);
   auto all = lfd::ExtractQueryDescriptors(mesh, renderer, static_cast<int>(orientations), options,
                                           erode ? static_cast<int>(request.query_erosion()) : 0);

@@ -126,14 +126,15 @@ TEST(HandleExtractTest, QueryOrientationsAddExtraDescriptors) {
   EXPECT_EQ(eroded.extra_lfd(1).data().size(), lfd::kDescriptorBytes);
   EXPECT_NE(eroded.extra_lfd(1).data(), plain.lfd().data());
   EXPECT_TRUE(eroded.eroded());
+  EXPECT_EQ(eroded.fold_degrees(), 0);  // not gated: not measured
   // Only for rough queries when asked: the pig's smooth surface folds by a few degrees
   // over a quarter of its edge length, the same pig with vertex noise by tens.
-  EXPECT_GT(eroded.fold_degrees(), 1);
-  EXPECT_LT(eroded.fold_degrees(), 15);
   request.set_query_erosion_min_fold_degrees(15);
   v1::ExtractResponse smooth;
   ASSERT_TRUE(HandleExtract(request, &smooth).ok());
   EXPECT_FALSE(smooth.eroded());
+  EXPECT_GT(smooth.fold_degrees(), 1);
+  EXPECT_LT(smooth.fold_degrees(), 15);
   ASSERT_EQ(smooth.extra_lfd_size(), 1);
   EXPECT_EQ(smooth.extra_lfd(0).data(), four.extra_lfd(0).data());
   {
@@ -313,14 +314,16 @@ TEST_F(DescriptorServerTest, ErrorsCrossTheWireWithTheirCode) {
 }
 
 TEST_F(DescriptorServerTest, CallThatDiesInTheQueueIsSkipped) {
-  // Three extractions queue up on the single worker; a fourth call with a short deadline
-  // waits behind them, gets DEADLINE_EXCEEDED, and its job is dropped unstarted.
+  // Four extractions of the largest CGAL sample queue up on the single worker (each far
+  // longer than the deadline below, on any machine this runs on); a fifth call with a
+  // short deadline waits behind them, gets DEADLINE_EXCEEDED, and its job is dropped
+  // unstarted.
   v1::ExtractRequest request;
-  *request.mutable_mesh() = MeshFileOf(testing::CgalMesh("elephant.off"), "elephant.off");
+  *request.mutable_mesh() = MeshFileOf(testing::CgalMesh("armadillo.off"), "armadillo.off");
   request.set_want_thumbnail(true);
   request.set_thumbnail_size(1024);
   std::vector<std::future<grpc::Status>> busy;
-  for (int i = 0; i < 3; ++i) {
+  for (int i = 0; i < 4; ++i) {
     busy.push_back(std::async(std::launch::async, [&] {
       grpc::ClientContext ctx;
       v1::ExtractResponse response;
