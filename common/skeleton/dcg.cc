@@ -902,7 +902,7 @@ absl::StatusOr<Skeleton> ExtractOutward(const mesh::TriangleMesh& mesh, const Dc
       }
       if (found != 2) continue;
       node_pos[k] = CentreWithOracle(oracle, node_pos[k], neighbour[1] - neighbour[0], kInf,
-                                  options.centring_iterations);
+                                     options.centring_iterations);
     }
   }
   timer.Stage("joints_and_cycles");
@@ -968,8 +968,8 @@ absl::StatusOr<Skeleton> ExtractOutward(const mesh::TriangleMesh& mesh, const Dc
       std::vector<double> moved_d(line.size(), 0);
       for (size_t j = 1; j + 1 < line.size(); ++j) {
         moved[j] = CentreWithOracle(oracle, line[j], line[j + 1] - line[j - 1],
-                                 oracle.Distance(line[j]), options.centring_iterations,
-                                 &moved_d[j]);
+                                    oracle.Distance(line[j]), options.centring_iterations,
+                                    &moved_d[j]);
       }
       line = moved;
       for (size_t j = 1; j + 1 < line.size(); ++j) {

@@ -41,9 +41,19 @@ grep -m 1 RESOURCE_EXHAUSTED "$WORK/huge.out" | cut -c1-200 | sed 's/^ */      /
 log "bad queries"
 cli search "$WORK/nan.off" >"$WORK/search-nan.out" 2>&1
 check "search by a NaN mesh reports INVALID_ARGUMENT" grep -q INVALID_ARGUMENT "$WORK/search-nan.out"
+# A mesh query is measured for roughness (the eroded descriptor's gate) only once valid.
+cli search "$WORK/bad-index.off" >"$WORK/search-bad-index.out" 2>&1
+check "search by a mesh with an out-of-range index reports INVALID_ARGUMENT" \
+  grep -q INVALID_ARGUMENT "$WORK/search-bad-index.out"
 cp "$WORK/x.obj" "$WORK/noise.png"
 cli search --sketch "$WORK/noise.png" >"$WORK/search-noise.out" 2>&1
 check "sketch search by a non-image reports INVALID_ARGUMENT" grep -q INVALID_ARGUMENT "$WORK/search-noise.out"
+
+log "bad gateway flags"
+"$BIN/lightbone-gateway" --shards=127.0.0.1:1 --query_erosion_min_fold=200 >"$WORK/flag.out" 2>&1
+rc=$?
+check "--query_erosion_min_fold=200 is refused (exit $rc)" test "$rc" -eq 2
+check "the refusal names the flag" grep -q 'query_erosion_min_fold must be in' "$WORK/flag.out"
 
 log "every service is still up and serving"
 for svc in descriptor shard-0 shard-1 gateway; do check "$svc alive" alive "$svc"; done

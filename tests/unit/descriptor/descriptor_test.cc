@@ -151,6 +151,15 @@ TEST(HandleExtractTest, QueryOrientationsAddExtraDescriptors) {
     EXPECT_GT(answer.fold_degrees(), 15);
     EXPECT_EQ(answer.extra_lfd_size(), 2);
   }
+  {
+    // A query mesh is measured for roughness only once it is valid.
+    v1::ExtractRequest broken = request;
+    broken.mutable_mesh()->set_data("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 9999\n");
+    broken.mutable_mesh()->set_filename("bad-index.off");
+    v1::ExtractResponse answer;
+    const absl::Status st = HandleExtract(broken, &answer);
+    EXPECT_EQ(st.code(), absl::StatusCode::kInvalidArgument) << st;
+  }
   for (float bad : {-1.0f, 181.0f, std::nanf("")}) {
     request.set_query_erosion_min_fold_degrees(bad);
     v1::ExtractResponse refused;
