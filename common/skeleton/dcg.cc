@@ -992,10 +992,17 @@ absl::StatusOr<Skeleton> ExtractOutward(const mesh::TriangleMesh& mesh, const Dc
     const double margin = 1e-3 * r_end;
     // Returns the point's distance after moving it inside if needed (0 if it failed).
     const Vector3d node_a = node_pos[link.a], node_b = node_pos[link.b];
+    // The radius of a point's empty ball: its distance to the surface and, on an open
+    // mesh, to the holes' discs (the inside test is |winding number| >= 1/2, whose level
+    // 1/2 spans a planar hole exactly on its disc), 0 past a disc.
+    auto clearance = [&](const Vector3d& p, double d) {
+      const double dc = cut_distance(p, d);
+      return dc < 0 ? 0.0 : std::min(d, dc);
+    };
     auto make_inside = [&](Vector3d* p) {
       Vector3d closest;
       uint32_t face = 0;
-      double d = oracle.Distance(*p, &closest, &face);
+      const double d = clearance(*p, oracle.Distance(*p, &closest, &face));
       if (d >= margin && oracle.Inside(*p)) return d;
       ++stats->moved_inside;
       // Inwards along the closest face's normal, else towards either end node (both
@@ -1007,7 +1014,7 @@ absl::StatusOr<Skeleton> ExtractOutward(const mesh::TriangleMesh& mesh, const Dc
         if (!dirs_in[k].allFinite()) continue;
         for (double delta = 0.005 * r_end; delta <= reach[k]; delta *= 1.5) {
           const Vector3d q = closest + delta * dirs_in[k];
-          const double dq = oracle.Distance(q);
+          const double dq = clearance(q, oracle.Distance(q));
           if (dq >= (k == 0 ? 0.5 * delta : margin) && oracle.Inside(q)) {
             *p = q;
             return dq;
@@ -1021,8 +1028,8 @@ absl::StatusOr<Skeleton> ExtractOutward(const mesh::TriangleMesh& mesh, const Dc
     auto cover = [&](std::vector<Vector3d> dense, int* give_ups) {
       *give_ups = 0;
       std::vector<double> dist(dense.size());
-      dist.front() = oracle.Distance(dense.front());
-      dist.back() = oracle.Distance(dense.back());
+      dist.front() = clearance(dense.front(), oracle.Distance(dense.front()));
+      dist.back() = clearance(dense.back(), oracle.Distance(dense.back()));
       std::vector<char> ok(dense.size(), 1);
       for (size_t j = 1; j + 1 < dense.size(); ++j) {
         dist[j] = make_inside(&dense[j]);

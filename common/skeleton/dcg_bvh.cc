@@ -337,10 +337,11 @@ double TriangleBvh::FirstHit(const Vector3d& p, const Vector3d& d) const {
   return best == kInf ? kInf : best * d.norm();
 }
 
-bool TriangleBvh::Crossings(const Vector3d& p, const Vector3d& d, int* count) const {
-  int crossings = 0;
+bool TriangleBvh::Crossings(const Vector3d& p, const Vector3d& d, int* count, int* winding) const {
+  int crossings = 0, signed_crossings = 0;
   if (nodes4_.empty()) {
     *count = 0;
+    if (winding != nullptr) *winding = 0;
     return true;
   }
   __m128 o[3], inv[3];
@@ -373,6 +374,7 @@ bool TriangleBvh::Crossings(const Vector3d& p, const Vector3d& d, int* count) co
         if (t < 0) continue;
         if (u <= kBaryEps || v <= kBaryEps || u + v >= 1 - kBaryEps) return false;
         ++crossings;
+        signed_crossings += det < 0 ? 1 : -1;  // det = -d . (e1 x e2)
       }
       continue;
     }
@@ -391,6 +393,7 @@ bool TriangleBvh::Crossings(const Vector3d& p, const Vector3d& d, int* count) co
     }
   }
   *count = crossings;
+  if (winding != nullptr) *winding = signed_crossings;
   return true;
 }
 

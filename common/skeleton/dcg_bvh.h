@@ -32,10 +32,13 @@ class TriangleBvh {
   // Distance from p to the nearest triangle; its closest point and id when not null.
   double Closest(const Eigen::Vector3d& p, Eigen::Vector3d* closest, uint32_t* id) const;
 
-  // Counts the triangles the ray p + t d, t > 0, crosses, for a parity inside test.
+  // Counts the triangles the ray p + t d, t > 0, crosses, for a parity inside test;
+  // `winding` (if not null) receives the signed count, +1 for a triangle the ray leaves
+  // along its normal (b - a) x (c - a): the winding number at p of a closed 2-cycle.
   // False when the count cannot be trusted: the ray passes within rounding of a
   // triangle's edge or grazes its plane, or p lies on a triangle (then *count is unset).
-  bool Crossings(const Eigen::Vector3d& p, const Eigen::Vector3d& d, int* count) const;
+  bool Crossings(const Eigen::Vector3d& p, const Eigen::Vector3d& d, int* count,
+                 int* winding = nullptr) const;
 
   size_t size() const { return tri_a_.size(); }
 

@@ -20,9 +20,10 @@ namespace lightbone::skeleton::dcg_internal {
 // Geometric queries against a closed triangle mesh (dcg_oracle.cc): inside test, closest
 // point, first ray hit, and the repulsive force field of section 5, on a BVH of the
 // triangles (dcg_bvh.h). The inside test is the crossing parity of a ray when every edge
-// has an even number of faces (then the parity does not depend on the ray), else, or
-// when the rays pass within rounding of an edge, CGAL::Side_of_triangle_mesh (on the
-// boundary counts as inside).
+// has an even number of faces (then the parity does not depend on the ray; when the rays
+// pass within rounding of an edge, CGAL::Side_of_triangle_mesh, on the boundary counting
+// as inside); on an open mesh |generalized winding number| >= 1/2 (winding_number.h), as
+// the quality measures judge it.
 class MeshOracle {
  public:
   // InvalidArgument when no face is non-degenerate. `mesh` must outlive the oracle.

@@ -1,7 +1,8 @@
 // File: dcg_oracle.cc
 //
-// CGAL side of the DCG skeleton: AABB tree of the surface, Side_of_triangle_mesh inside
-// test, ray hits for the repulsive force field.
+// Geometric side of the DCG skeleton: the BVH's ray parity inside test (a closed mesh),
+// the generalized winding number (an open one), CGAL's Side_of_triangle_mesh for a closed
+// mesh's grazing rays, ray hits for the repulsive force field.
 #include <algorithm>
 #include <cmath>
 #include <mutex>
@@ -17,6 +18,7 @@
 
 #include "common/skeleton/dcg_bvh.h"
 #include "common/skeleton/dcg_internal.h"
+#include "common/skeleton/winding_number.h"
 
 namespace lightbone::skeleton::dcg_internal {
 namespace {
@@ -37,8 +39,12 @@ struct MeshOracle::Impl {
   // Every edge has an even number of faces: the crossing parity of a ray does not depend
   // on its direction, and the BVH's count decides the inside test.
   bool even_edges = false;
-  // CGAL's inside test for an open mesh and for the rare point whose rays all pass too
-  // close to an edge or lie on the surface; built on first use.
+  // An open mesh's inside test: |winding number| >= 1/2 (winding_number.h), the
+  // definition the quality measures use; built on first use.
+  mutable std::once_flag winding_once;
+  mutable std::unique_ptr<OpenMeshInside> winding;
+  // CGAL's inside test for the rare point of a closed mesh whose rays all pass too close
+  // to an edge or lie on the surface; built on first use.
   mutable std::once_flag cgal_once;
   mutable Mesh sm;
   mutable std::unique_ptr<Tree> tree;
@@ -119,6 +125,12 @@ bool MeshOracle::Inside(const Eigen::Vector3d& p) const {
       int count = 0;
       if (impl_->bvh->Crossings(p, d, &count)) return count % 2 == 1;
     }
+  } else {
+    // CGAL's Side_of_triangle_mesh needs a closed surface: on an open one its answer
+    // depends on which ray it casts (through a hole or not).
+    std::call_once(impl_->winding_once,
+                   [this] { impl_->winding = std::make_unique<OpenMeshInside>(*impl_->mesh); });
+    return impl_->winding->Inside(p);
   }
   return impl_->CgalSide()(Point(p.x(), p.y(), p.z())) != CGAL::ON_UNBOUNDED_SIDE;
 }

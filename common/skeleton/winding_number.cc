@@ -3,9 +3,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 
 #include <Eigen/Geometry>
+
+#include "common/mesh/topology.h"
+#include "common/skeleton/dcg_bvh.h"
 
 namespace lightbone::skeleton {
 namespace {
@@ -22,6 +26,33 @@ inline double SolidAngle(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
   const double det = a.dot(b.cross(c));
   const double den = la * lb * lc + a.dot(b) * lc + a.dot(c) * lb + b.dot(c) * la;
   return 2 * std::atan2(det, den);
+}
+
+// atan2(y, x) in [-pi, pi] without branches (so that a loop of them vectorizes): octant
+// reduction to t = min / max in [0, 1], then t > tan(pi/8) to (t - 1) / (t + 1) (plus
+// pi/4), where atan(t) = t + t^3 P(t^2) with P of degree 5, fitted here by weighted least
+// squares on Chebyshev nodes of [0, tan^2(pi/8)]: relative error below 3e-11 over the
+// range (std::atan as the reference), far below the far-field expansion's (>= 7e-6 at
+// beta = 8). atan2(0, 0) = 0.
+inline double FastAtan2(double y, double x) {
+  constexpr double kTanPi8 = 0.41421356237309503;
+  const double ay = std::abs(y), ax = std::abs(x);
+  const double hi = std::max(ay, ax), lo = std::min(ay, ax);
+  const double t0 = lo / std::max(hi, std::numeric_limits<double>::min());  // 0 / tiny = 0
+  const double t1 = (t0 - 1) / (t0 + 1);  // both computed: a select, not a branch
+  const bool shift = t0 > kTanPi8;
+  const double t = shift ? t1 : t0;
+  const double u = t * t;
+  double poly = 0.047345510917283652;
+  poly = poly * u - 0.084713367406351353;
+  poly = poly * u + 0.11043730597356963;
+  poly = poly * u - 0.14281921623883342;
+  poly = poly * u + 0.19999900460292572;
+  poly = poly * u - 0.33333332452206388;
+  double r = t + t * u * poly + (shift ? M_PI / 4 : 0.0);
+  r = ay > ax ? M_PI / 2 - r : r;
+  r = x < 0 ? M_PI - r : r;
+  return std::copysign(r, y);
 }
 
 // Symmetric 3x3 storage: xx yy zz xy xz yz.
@@ -61,6 +92,16 @@ WindingNumber::WindingNumber(const mesh::TriangleMesh& mesh, double beta)
   Build(0, static_cast<int>(nf));
   centroid_.clear();
   centroid_.shrink_to_fit();
+  // Leaf-ordered coordinates, one array per coordinate (ax, ay, az, bx, ..., cz).
+  leaf_xyz_.resize(9 * nf);
+  for (size_t i = 0; i < nf; ++i) {
+    const uint32_t f = order_[i];
+    for (int k = 0; k < 3; ++k) {
+      leaf_xyz_[k * nf + i] = a_[f][k];
+      leaf_xyz_[(3 + k) * nf + i] = b_[f][k];
+      leaf_xyz_[(6 + k) * nf + i] = c_[f][k];
+    }
+  }
 }
 
 int WindingNumber::Build(int begin, int end) {
@@ -202,10 +243,30 @@ double WindingNumber::Evaluate(const Eigen::Vector3d& p, double beta) const {
       continue;
     }
     if (node.count > 0) {
-      for (int i = node.first; i < node.first + node.count; ++i) {
-        const uint32_t f = order_[i];
-        sum += SolidAngle(a_[f] - p, b_[f] - p, c_[f] - p);
+      // The exact solid angles of the leaf's triangles (SolidAngle's formula with
+      // FastAtan2), from the leaf-ordered coordinates: a loop the compiler vectorizes.
+      const double* v = leaf_xyz_.data();
+      const size_t stride = order_.size();
+      double angle[kLeafSize];
+      const int first = node.first, count = node.count;
+      for (int j = 0; j < count; ++j) {
+        const int i = first + j;
+        const double ax = v[i] - p[0], ay = v[stride + i] - p[1], az = v[2 * stride + i] - p[2];
+        const double bx = v[3 * stride + i] - p[0], by = v[4 * stride + i] - p[1],
+                     bz = v[5 * stride + i] - p[2];
+        const double cx = v[6 * stride + i] - p[0], cy = v[7 * stride + i] - p[1],
+                     cz = v[8 * stride + i] - p[2];
+        const double la = std::sqrt(ax * ax + ay * ay + az * az);
+        const double lb = std::sqrt(bx * bx + by * by + bz * bz);
+        const double lc = std::sqrt(cx * cx + cy * cy + cz * cz);
+        const double det = ax * (by * cz - bz * cy) + ay * (bz * cx - bx * cz) + az * (bx * cy - by * cx);
+        const double den = la * lb * lc + (ax * bx + ay * by + az * bz) * lc +
+                           (ax * cx + ay * cy + az * cz) * lb + (bx * cx + by * cy + bz * cz) * la;
+        angle[j] = FastAtan2(det, den);
       }
+      double leaf = 0;
+      for (int j = 0; j < count; ++j) leaf += angle[j];
+      sum += 2 * leaf;
       continue;
     }
     const int index = static_cast<int>(&node - nodes_.data());
@@ -227,6 +288,122 @@ bool WindingNumber::Inside(const Eigen::Vector3d& p, bool* exact, bool* refined)
   if (std::abs(fine - 0.5) >= kFineBand) return fine >= 0.5;
   if (exact != nullptr) *exact = true;
   return std::abs(Exact(p)) >= 0.5;
+}
+
+OpenMeshInside::OpenMeshInside(const mesh::TriangleMesh& mesh) : mesh_(&mesh) {
+  const std::vector<uint32_t> id = mesh::PositionVertexIds(mesh);
+  // Net multiplicity of every directed edge (u -> v counts +1 for (u, v), -1 for (v, u)).
+  std::vector<std::pair<uint64_t, int>> net;
+  net.reserve(3 * mesh.faces.size());
+  for (const mesh::Face& f : mesh.faces) {
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t u = id[f[k]], v = id[f[(k + 1) % 3]];
+      if (u == v) continue;
+      net.emplace_back(u < v ? (uint64_t{u} << 32 | v) : (uint64_t{v} << 32 | u), u < v ? 1 : -1);
+    }
+  }
+  std::sort(net.begin(), net.end());
+  // Boundary halfedges: |net| copies of the uncancelled direction, as out-lists by vertex.
+  std::vector<std::pair<uint32_t, uint32_t>> boundary;  // (from, to)
+  for (size_t i = 0; i < net.size();) {
+    size_t j = i;
+    int sum = 0;
+    while (j < net.size() && net[j].first == net[i].first) sum += net[j++].second;
+    const uint32_t lo = static_cast<uint32_t>(net[i].first >> 32);
+    const uint32_t hi = static_cast<uint32_t>(net[i].first & 0xffffffffu);
+    for (int c = 0; c < std::abs(sum); ++c) boundary.emplace_back(sum > 0 ? lo : hi, sum > 0 ? hi : lo);
+    i = j;
+  }
+  std::sort(boundary.begin(), boundary.end());
+  // Closed walks along unused boundary halfedges (in-degree = out-degree everywhere: the
+  // boundary of a 2-chain is a cycle); each gets a fan (c, to, from) from its centroid,
+  // which cancels its halfedges, consecutive spokes cancelling each other.
+  std::vector<char> used(boundary.size(), 0);
+  std::vector<size_t> next_out(boundary.size());
+  auto first_out = [&](uint32_t v) {
+    return static_cast<size_t>(std::lower_bound(boundary.begin(), boundary.end(),
+                                                std::pair<uint32_t, uint32_t>{v, 0}) -
+                               boundary.begin());
+  };
+  auto vec = [&](uint32_t v) { return V(mesh.vertices[v]); };
+  bool closed_walks = true;
+  for (size_t start = 0; start < boundary.size() && closed_walks; ++start) {
+    if (used[start]) continue;
+    std::vector<std::pair<uint32_t, uint32_t>> loop;
+    size_t e = start;
+    const uint32_t origin = boundary[start].first;
+    for (;;) {
+      used[e] = 1;
+      loop.push_back(boundary[e]);
+      const uint32_t at = boundary[e].second;
+      if (at == origin) break;
+      size_t k = first_out(at);
+      while (k < boundary.size() && boundary[k].first == at && used[k]) ++k;
+      if (k >= boundary.size() || boundary[k].first != at) {
+        closed_walks = false;  // cannot happen for a 2-chain's boundary; kept as a guard
+        break;
+      }
+      e = k;
+    }
+    if (!closed_walks) break;
+    Eigen::Vector3d c = Eigen::Vector3d::Zero();
+    for (const auto& h : loop) c += vec(h.first);
+    c /= static_cast<double>(loop.size());
+    const uint32_t ci = static_cast<uint32_t>(fans_.vertices.size());
+    fans_.vertices.push_back({static_cast<float>(c.x()), static_cast<float>(c.y()), static_cast<float>(c.z())});
+    for (const auto& h : loop) {
+      // Fan vertices copy the mesh's (float) positions exactly.
+      const uint32_t a = static_cast<uint32_t>(fans_.vertices.size());
+      fans_.vertices.push_back(mesh.vertices[h.second]);
+      fans_.vertices.push_back(mesh.vertices[h.first]);
+      fans_.faces.push_back({ci, a, a + 1});
+    }
+  }
+  mesh_winding_ = std::make_unique<WindingNumber>(mesh);
+  if (!closed_walks) {
+    fans_ = {};
+    return;
+  }
+  fan_winding_ = std::make_unique<WindingNumber>(fans_);
+  // The closed 2-cycle for the rays: the mesh's faces and the fans, the fan centre in the
+  // float position the fan's winding number sees.
+  std::vector<Eigen::Vector3d> ta, tb, tc;
+  std::vector<uint32_t> tid;
+  auto add = [&](const mesh::TriangleMesh& m) {
+    for (const mesh::Face& f : m.faces) {
+      const Eigen::Vector3d a = V(m.vertices[f[0]]), b = V(m.vertices[f[1]]), c = V(m.vertices[f[2]]);
+      if ((b - a).cross(c - a).squaredNorm() == 0) continue;  // no area: never crossed
+      ta.push_back(a);
+      tb.push_back(b);
+      tc.push_back(c);
+      tid.push_back(static_cast<uint32_t>(tid.size()));
+    }
+  };
+  add(mesh);
+  add(fans_);
+  closed_ = std::make_unique<dcg_internal::TriangleBvh>(ta, tb, tc, tid);
+}
+
+OpenMeshInside::~OpenMeshInside() = default;
+
+bool OpenMeshInside::Inside(const Eigen::Vector3d& p) const {
+  if (closed_ != nullptr) {
+    static const Eigen::Vector3d kDirs[3] = {Eigen::Vector3d(0.2672612, 0.5345225, 0.8017837),
+                                             Eigen::Vector3d(-0.7071068, 0.1414214, 0.6928203),
+                                             Eigen::Vector3d(0.3015113, -0.9045340, 0.3015113)};
+    for (const Eigen::Vector3d& d : kDirs) {
+      int count = 0, winding = 0;
+      if (!closed_->Crossings(p, d, &count, &winding)) continue;
+      const double fan = fan_winding_->Evaluate(p);
+      double w = std::abs(winding - fan);
+      if (std::abs(w - 0.5) < WindingNumber::kExactBand) {
+        w = std::abs(winding - fan_winding_->Evaluate(p, WindingNumber::kFineBeta));
+        if (std::abs(w - 0.5) < WindingNumber::kFineBand) w = std::abs(winding - fan_winding_->Exact(p));
+      }
+      return w >= 0.5;
+    }
+  }
+  return mesh_winding_->Inside(p);
 }
 
 }  // namespace lightbone::skeleton

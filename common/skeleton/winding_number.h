@@ -30,6 +30,7 @@
 #define LIGHTBONE_COMMON_SKELETON_WINDING_NUMBER_H_
 
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include <Eigen/Core>
@@ -86,6 +87,41 @@ class WindingNumber {
   // Per face: vertices (in double).
   std::vector<Eigen::Vector3d> a_, b_, c_;
   std::vector<Eigen::Vector3d> centroid_;  // during the build only
+  // The faces' coordinates in leaf order, 9 arrays of faces() doubles: ax, ay, az, bx,
+  // ..., cz (the near field's loop reads them in sequence).
+  std::vector<double> leaf_xyz_;
+};
+
+namespace dcg_internal {
+class TriangleBvh;
+}  // namespace dcg_internal
+
+// The inside test |w| >= 1/2 of an open mesh, as WindingNumber::Inside answers it, from a
+// ray and the holes alone. The mesh's boundary (its directed edges not cancelled by an
+// opposite one, vertices welded by position) is a 1-cycle, so it splits into closed
+// loops; a fan from each loop's centroid closes it, and the mesh with the fans is a
+// closed 2-cycle whose winding number W(p) is an integer: the signed count of the
+// triangles a ray from p crosses (+1 leaving along the normal). Winding numbers add over
+// triangles, so w(p) = W(p) - w_fans(p), with w_fans the fans' winding number (a few
+// triangles per hole; hierarchical, then exact near 1/2 as in WindingNumber::Inside).
+// A ray that passes within rounding of an edge, grazes a plane, or starts on a triangle
+// is replaced by another; when three fail, WindingNumber::Inside answers. Thread-safe.
+class OpenMeshInside {
+ public:
+  // `mesh` must be valid (mesh::Validate) and outlive this object.
+  explicit OpenMeshInside(const mesh::TriangleMesh& mesh);
+  ~OpenMeshInside();
+
+  bool Inside(const Eigen::Vector3d& p) const;
+
+  size_t fan_triangles() const { return fans_.faces.size(); }
+
+ private:
+  const mesh::TriangleMesh* mesh_;
+  mesh::TriangleMesh fans_;
+  std::unique_ptr<dcg_internal::TriangleBvh> closed_;  // mesh + fans
+  std::unique_ptr<WindingNumber> fan_winding_;
+  std::unique_ptr<WindingNumber> mesh_winding_;         // the fallback
 };
 
 }  // namespace lightbone::skeleton

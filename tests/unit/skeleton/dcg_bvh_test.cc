@@ -16,6 +16,7 @@
 
 #include "common/mesh/mesh_io.h"
 #include "common/skeleton/dcg_internal.h"
+#include "common/skeleton/winding_number.h"
 #include "common/skeleton/mesh_query.h"
 #include "gtest/gtest.h"
 #include "tests/util/cgal_mesh.h"
@@ -197,27 +198,37 @@ TEST(DcgBvhTest, ClosestMatchesBruteForceAndBreaksTiesByPlaneDistance) {
   }
 }
 
-TEST(DcgBvhTest, OracleInsideAgreesWithCgal) {
-  for (const char* name : {"elephant.off", "pig.off"}) {  // parity path / CGAL fallback
+// A closed mesh: the parity test agrees with CGAL's Side_of_triangle_mesh. An open one
+// (pig.off: its legs are open tubes): with the brute-force winding number, |w| >= 1/2,
+// the definition the quality measures use (CGAL's test needs a closed surface).
+TEST(DcgBvhTest, OracleInsideAgreesWithCgalOrTheWindingNumber) {
+  for (const char* name : {"elephant.off", "pig.off"}) {
     const mesh::TriangleMesh m = Load(name);
     ASSERT_FALSE(m.faces.empty());
+    const bool open = std::string(name) == "pig.off";
     absl::StatusOr<std::unique_ptr<MeshOracle>> oracle = MeshOracle::Create(m);
     ASSERT_TRUE(oracle.ok()) << oracle.status();
     absl::StatusOr<std::unique_ptr<MeshQuery>> query = MeshQuery::Create(m);
     ASSERT_TRUE(query.ok()) << query.status();
     const Soup s = MakeSoup(m);
-    int inside = 0, outside = 0;
+    int inside = 0, outside = 0, cgal_differs = 0;
     for (const Vector3d& p : QueryPoints(s, 2000, 5)) {
-      const bool want = (*query)->Inside(p);
+      const bool cgal = (*query)->Inside(p);
+      const bool want = open ? std::abs(BruteForceWindingNumber(m, p)) >= 0.5 : cgal;
       EXPECT_EQ((*oracle)->Inside(p), want) << name << " " << p.transpose();
+      cgal_differs += cgal != want;
       ++(want ? inside : outside);
     }
     EXPECT_GT(inside, 50) << name;
     EXPECT_GT(outside, 50) << name;
-    // On the surface counts as inside (vertices: the parity rays start on a triangle and
-    // the exact CGAL test decides).
-    for (size_t i = 0; i < s.a.size(); i += 101) {
-      EXPECT_TRUE((*oracle)->Inside(s.a[i])) << name << " " << s.a[i].transpose();
+    if (open) {
+      EXPECT_GT(cgal_differs, 0) << "no query point near the pig's open soles";
+    } else {
+      // On the surface counts as inside (vertices: the parity rays start on a triangle
+      // and the exact CGAL test decides).
+      for (size_t i = 0; i < s.a.size(); i += 101) {
+        EXPECT_TRUE((*oracle)->Inside(s.a[i])) << name << " " << s.a[i].transpose();
+      }
     }
   }
 }

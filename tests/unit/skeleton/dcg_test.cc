@@ -20,6 +20,7 @@
 #include "tests/bench/meshopt/subdivide.h"
 #include "gtest/gtest.h"
 #include "tests/util/cgal_mesh.h"
+#include "tests/unit/skeleton/skeleton_test_util.h"
 #include "tests/util/test_data.h"
 
 namespace lightbone::skeleton {
@@ -455,50 +456,17 @@ TEST(DcgTest, OpenPigHasAnEndPointPerLeg) {
   // holes are cracks of 3-4 edges). The hind legs are too short to be prongs of the scale
   // function next to the rump; each leg must still end in an end point near its sole.
   const mesh::TriangleMesh m = Load("pig.off");
-  std::map<std::pair<uint32_t, uint32_t>, int> uses;
-  for (const mesh::Face& f : m.faces) {
-    for (int k = 0; k < 3; ++k) {
-      const uint32_t a = f[k], b = f[(k + 1) % 3];
-      ++uses[{std::min(a, b), std::max(a, b)}];
-    }
-  }
-  std::map<uint32_t, std::vector<uint32_t>> adj;
-  for (const auto& [e, n] : uses) {
-    if (n != 1) continue;
-    adj[e.first].push_back(e.second);
-    adj[e.second].push_back(e.first);
-  }
-  std::vector<std::vector<uint32_t>> soles;
-  std::set<uint32_t> seen;
-  for (const auto& [start, nbrs] : adj) {
-    if (!seen.insert(start).second) continue;
-    std::vector<uint32_t> loop, stack{start};
-    while (!stack.empty()) {
-      const uint32_t v = stack.back();
-      stack.pop_back();
-      loop.push_back(v);
-      for (uint32_t w : adj[v])
-        if (seen.insert(w).second) stack.push_back(w);
-    }
-    if (loop.size() >= 8) soles.push_back(loop);
-  }
+  const std::vector<testing::Loop> soles = testing::BoundaryLoops(m, 8);
   ASSERT_EQ(soles.size(), 4u);
   DcgStats stats;
   absl::StatusOr<Skeleton> s = ExtractDcgSkeleton(m, {}, {}, &stats);
   ASSERT_TRUE(s.ok()) << s.status();
   EXPECT_GE(stats.open_ends, 1);
-  for (const std::vector<uint32_t>& sole : soles) {
-    Eigen::Vector3d c = Eigen::Vector3d::Zero();
-    for (uint32_t v : sole) c += Eigen::Vector3d(m.vertices[v][0], m.vertices[v][1], m.vertices[v][2]);
-    c /= static_cast<double>(sole.size());
-    double spread = 0;
-    for (uint32_t v : sole)
-      spread += (Eigen::Vector3d(m.vertices[v][0], m.vertices[v][1], m.vertices[v][2]) - c).norm();
-    spread /= static_cast<double>(sole.size());
+  for (const testing::Loop& sole : soles) {
     double nearest = std::numeric_limits<double>::infinity();
     for (const SkeletonNode& n : s->nodes)
-      if (n.type == NodeType::kEnd) nearest = std::min(nearest, (n.position - c).norm());
-    EXPECT_LT(nearest, 3 * spread) << "sole at " << c.transpose();
+      if (n.type == NodeType::kEnd) nearest = std::min(nearest, (n.position - sole.centre).norm());
+    EXPECT_LT(nearest, 3 * sole.spread) << "sole at " << sole.centre.transpose();
   }
 }
 

@@ -160,6 +160,9 @@ TEST(WindingNumber, HierarchicalMatchesBruteForceOnOpenCgalMeshes) {
     ASSERT_TRUE(MeshGenus(m, nullptr, &loops).ok());
     EXPECT_GT(loops, 0);
     const WindingNumber winding(m);
+    // The same test from a ray through the mesh closed by fans over its holes.
+    const OpenMeshInside by_fans(m);
+    EXPECT_GT(by_fans.fan_triangles(), 0u);
     double worst = 0;
     int in = 0, out = 0;
     for (const Eigen::Vector3d& p : WindingQueries(m, 150, 7)) {
@@ -167,6 +170,7 @@ TEST(WindingNumber, HierarchicalMatchesBruteForceOnOpenCgalMeshes) {
       const double fast = winding.Evaluate(p);
       worst = std::max(worst, std::abs(fast - exact));
       EXPECT_EQ(winding.Inside(p), std::abs(exact) >= 0.5) << p.transpose() << " w " << exact;
+      EXPECT_EQ(by_fans.Inside(p), std::abs(exact) >= 0.5) << p.transpose() << " w " << exact;
       (std::abs(exact) >= 0.5 ? in : out) += 1;
     }
     EXPECT_LT(worst, 0.01);
@@ -175,8 +179,28 @@ TEST(WindingNumber, HierarchicalMatchesBruteForceOnOpenCgalMeshes) {
   }
 }
 
+// Turned inside out (every face reversed), an open mesh has the opposite winding number;
+// |w| >= 1/2 is the same test, with the fans or without.
+TEST(WindingNumber, OpenMeshTurnedInsideOutHasTheSameInside) {
+  const mesh::TriangleMesh m = testing::LoadCgal("pig.off");
+  mesh::TriangleMesh flipped = m;
+  for (mesh::Face& f : flipped.faces) std::swap(f[1], f[2]);
+  const OpenMeshInside a(m), b(flipped);
+  EXPECT_EQ(a.fan_triangles(), b.fan_triangles());
+  int in = 0;
+  for (const Eigen::Vector3d& p : WindingQueries(m, 200, 11)) {
+    const bool want = std::abs(BruteForceWindingNumber(m, p)) >= 0.5;
+    EXPECT_EQ(a.Inside(p), want) << p.transpose();
+    EXPECT_EQ(b.Inside(p), want) << p.transpose();
+    in += want;
+  }
+  EXPECT_GT(in, 10);
+}
+
 TEST(WindingNumber, ClosedMeshIsOneInsideAndZeroOutside) {
   const mesh::TriangleMesh m = testing::LoadCgal("elephant.off");
+  const OpenMeshInside by_fans(m);  // no hole: the signed ray count alone
+  EXPECT_EQ(by_fans.fan_triangles(), 0u);
   const WindingNumber winding(m);
   auto query = MeshQuery::Create(m);
   ASSERT_TRUE(query.ok()) << query.status();
@@ -184,6 +208,7 @@ TEST(WindingNumber, ClosedMeshIsOneInsideAndZeroOutside) {
     const double w = winding.Evaluate(p);
     EXPECT_NEAR(std::abs(w), std::round(std::abs(w)), 0.01) << p.transpose();
     EXPECT_EQ(winding.Inside(p), (*query)->Inside(p)) << p.transpose();
+    EXPECT_EQ(by_fans.Inside(p), (*query)->Inside(p)) << p.transpose();
   }
 }
 
