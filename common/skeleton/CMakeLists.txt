@@ -7,7 +7,7 @@ add_library(lightbone_skeleton export.cc quality.cc mesh_query.cc rbf_skeleton.c
 target_include_directories(lightbone_skeleton PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(lightbone_skeleton
   PUBLIC lightbone_mesh lightbone_implicit Eigen3::Eigen absl::status absl::statusor
-  PRIVATE CGAL::CGAL nlohmann_json::nlohmann_json opencv_imgcodecs opencv_imgproc
+  PRIVATE lightbone_surface_features CGAL::CGAL nlohmann_json::nlohmann_json opencv_imgcodecs opencv_imgproc
           absl::strings absl::str_format Threads::Threads)
 target_compile_options(lightbone_skeleton PRIVATE -O3 -fno-math-errno)
 
@@ -15,3 +15,9 @@ target_compile_options(lightbone_skeleton PRIVATE -O3 -fno-math-errno)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/dcg.cmake)
   include(${CMAKE_CURRENT_SOURCE_DIR}/dcg.cmake)
 endif()
+# The winding number's near-field loop (FastAtan2's selects) vectorizes only when the
+# compiler may evaluate both sides of a select (no floating-point trap is ever enabled)
+# and may assume the default rounding (CGAL's -frounding-math is for its interval
+# arithmetic; this file uses no CGAL).
+set_source_files_properties(winding_number.cc PROPERTIES COMPILE_OPTIONS
+                            "-fno-trapping-math;-fno-rounding-math")

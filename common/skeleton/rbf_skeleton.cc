@@ -32,7 +32,9 @@
 #include "common/skeleton/point_grid.h"
 #include "common/skeleton/quality.h"
 #include "common/skeleton/centring.h"
+#include "common/meshopt/prongs.h"
 #include "common/skeleton/snake.h"
+#include "common/skeleton/winding_number.h"
 
 namespace lightbone::skeleton {
 namespace {
@@ -200,6 +202,10 @@ absl::Status ValidateOptions(const RbfSkeletonOptions& o) {
   if (!(o.min_cluster_radius > 0 && o.min_cluster_radius <= 1)) return bad("min_cluster_radius");
   if (!(o.paper_cluster_radius >= 0 && o.paper_cluster_radius <= 1)) return bad("paper_cluster_radius");
   if (!(o.limb_extrusion >= 0 && o.limb_extrusion < 100)) return bad("limb_extrusion");
+  if (!(o.prong_limb_extrusion >= 0 && o.prong_limb_extrusion <= o.limb_extrusion))
+    return bad("prong_limb_extrusion [0, limb_extrusion]");
+  if (!(o.prong_smoothness_ratio > 0 && o.prong_smoothness_ratio <= 1)) return bad("prong_smoothness_ratio (0, 1]");
+  if (o.prong_geodesic_sources < 1 || o.prong_geodesic_sources > 4096) return bad("prong_geodesic_sources [1, 4096]");
   if (o.contraction_steps < 0 || o.contraction_steps > 100) return bad("contraction_steps");
   if (!(o.centres_per_sqrt_vertex >= 0 && o.centres_per_sqrt_vertex <= 1e4))
     return bad("centres_per_sqrt_vertex [0, 1e4]");
@@ -377,10 +383,13 @@ int CutExtraCycles(const std::vector<Eigen::Vector3d>& pos, int genus, ClusterGr
 // Returns the spurs removed (all kinds).
 int PruneInsignificantBranches(const std::vector<Eigen::Vector3d>& cpos,
                                const std::vector<double>& crad, double limb_extrusion,
+                               double prong_extrusion,
+                               const std::function<const std::vector<char>&()>& prong_clusters,
                                double resolution,
                                const std::function<double(const Eigen::Vector3d&)>& distance,
                                std::vector<std::set<int>>* adj_io, std::vector<char>* alive,
-                               bool inside_hull_rule, int* unresolved_forks, int* hull_spurs) {
+                               bool inside_hull_rule, int* unresolved_forks, int* hull_spurs,
+                               int* prong_spurs) {
   std::vector<std::set<int>>& adj = *adj_io;
   const int nc = static_cast<int>(adj.size());
   int removed = 0;
@@ -478,6 +487,7 @@ int PruneInsignificantBranches(const std::vector<Eigen::Vector3d>& cpos,
     };
     std::map<int, std::vector<Prong>> thin_prongs;  // by thin region
     std::vector<Prong> spurs;                       // every spur, in end-cluster order
+    int n_by_prong = 0;  // spurs limbs by the prong rule only
     // Regions: connected sets of live, non-end clusters thinner than the resolution,
     // labelled by their smallest cluster.
     std::vector<int> region(nc, -1);
@@ -532,17 +542,30 @@ int PruneInsignificantBranches(const std::vector<Eigen::Vector3d>& cpos,
         }
       }
       const double thickness = it->second;
-      const double significance = protrusion / thickness;
+      double significance = protrusion / thickness;
+      bool by_prong = false;
+      if (significance < limb_extrusion && significance >= prong_extrusion && prong_extrusion > 0) {
+        // A spur carrying a prong tip of the surface needs to protrude only by
+        // prong_extrusion: its significance is scaled so that limb_extrusion stays the
+        // one threshold (and the weakest-first order compares margins).
+        const std::vector<char>& tips = prong_clusters();
+        if (std::any_of(chain.begin(), chain.end(), [&](int k) { return tips[k] != 0; })) {
+          significance *= limb_extrusion / prong_extrusion;
+          by_prong = true;
+        }
+      }
       if (region[cur] >= 0 && thickness <= resolution) {
         thin_prongs[region[cur]].push_back({significance, chain, cur});
       }
       spurs.push_back({significance, chain, cur});
+      n_by_prong += by_prong && significance >= limb_extrusion;
       if (significance < weakest) {
         weakest = significance;
         weakest_chain = std::move(chain);
         weakest_joint = cur;
       }
     }
+    *prong_spurs = n_by_prong;
     if (weakest_joint < 0) return removed;
     if (!(weakest < limb_extrusion)) {
       // Every spur is a limb by extrusion. A part thinner than the clustering's
@@ -619,9 +642,11 @@ int PruneInsignificantBranches(const std::vector<Eigen::Vector3d>& cpos,
 // Inside tests for a closed mesh by the crossing parity of a ray on the BVH (as the
 // DCG's oracle does), falling back to MeshQuery (CGAL's Side_of_triangle_mesh: on the
 // surface counts as inside) when a ray grazes an edge or a plane, or when the point lies
-// on the surface; MeshQuery answers every test of an open mesh (an edge without an even
-// number of faces), where parity is undefined. MeshQuery's AABB tree is built only when
-// a test needs it. Thread-safe.
+// on the surface; MeshQuery's AABB tree is built only when a test needs it. On an open
+// mesh (an edge without an even number of faces), where parity is undefined and CGAL's
+// test needs a closed surface, |generalized winding number| >= 1/2 answers every test
+// (winding_number.h's OpenMeshInside: the definition the quality measures use, from a
+// ray through the mesh closed by fans over its holes). Thread-safe.
 class InsideTest {
  public:
   InsideTest(const mesh::TriangleMesh& mesh, const Welded& w, const dcg_internal::TriangleBvh* bvh)
@@ -641,11 +666,10 @@ class InsideTest {
     }
   }
 
-  // The fallback's status (the mesh was validated before; kept for the error path).
+  // Builds an open mesh's winding-number hierarchy (the mesh was validated before).
   absl::Status Prepare() {
-    if (even_edges_) return absl::OkStatus();
-    const MeshQuery* q = Query();
-    return q != nullptr ? absl::OkStatus() : status_;
+    if (!even_edges_) winding_ = std::make_unique<OpenMeshInside>(mesh_);
+    return absl::OkStatus();
   }
 
   // Every edge has an even number of faces: the surface bounds a solid without holes.
@@ -661,6 +685,8 @@ class InsideTest {
         int count = 0;
         if (bvh_->Crossings(p, d, &count)) return count % 2 == 1;
       }
+    } else {
+      return winding_->Inside(p);
     }
     const MeshQuery* q = Query();
     return q != nullptr && q->Inside(p);
@@ -682,6 +708,7 @@ class InsideTest {
   const mesh::TriangleMesh& mesh_;
   const dcg_internal::TriangleBvh* bvh_;
   bool even_edges_ = true;
+  std::unique_ptr<OpenMeshInside> winding_;  // open meshes
   mutable std::once_flag once_;
   mutable std::unique_ptr<MeshQuery> query_;
   mutable absl::Status status_;
@@ -1114,9 +1141,35 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
     // The clustering's scale: no cluster is smaller than this (see rho above).
     const double resolution =
         (ridge ? o.min_cluster_radius : std::max(o.min_cluster_radius, o.paper_cluster_radius)) * diag;
-    st.pruned_spurs = PruneInsignificantBranches(cpos, crad, o.limb_extrusion, resolution, surface_distance, &adj,
-                                                 &alive, o.prune_inside_hull, &st.merged_prongs,
-                                                 &st.hull_spurs);
+    // Clusters holding a prong tip of the surface (meshopt/prongs.h, the DCG's end
+    // points), found only if a spur's significance falls where they decide.
+    std::vector<char> prong_cluster;
+    bool prongs_done = false;
+    auto prong_clusters = [&]() -> const std::vector<char>& {
+      if (prongs_done) return prong_cluster;
+      prongs_done = true;
+      prong_cluster.assign(nc, 0);
+      mesh::TriangleMesh wm;
+      wm.vertices.reserve(w.pos.size());
+      for (const Eigen::Vector3d& p : w.pos)
+        wm.vertices.push_back({static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())});
+      for (const auto& f : w.faces)
+        wm.faces.push_back({static_cast<uint32_t>(f[0]), static_cast<uint32_t>(f[1]), static_cast<uint32_t>(f[2])});
+      meshopt::ProngOptions po;
+      po.smoothness_ratio = o.prong_smoothness_ratio;
+      po.geodesic_sources = o.prong_geodesic_sources;
+      absl::StatusOr<std::vector<meshopt::Prong>> prongs = meshopt::DetectProngs(wm, po);
+      if (prongs.ok()) {
+        for (const meshopt::Prong& pr : *prongs) {
+          if (label[pr.tip] >= 0) prong_cluster[label[pr.tip]] = 1;
+        }
+        st.prongs = static_cast<int>(prongs->size());
+      }
+      return prong_cluster;
+    };
+    st.pruned_spurs = PruneInsignificantBranches(
+        cpos, crad, o.limb_extrusion, o.prong_limb_extrusion, prong_clusters, resolution, surface_distance, &adj,
+        &alive, o.prune_inside_hull, &st.merged_prongs, &st.hull_spurs, &st.prong_spurs);
   }
   graph_timer.Stop(&st.graph_seconds, &st.graph_cpu);
   {
@@ -1362,7 +1415,11 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
           return true;
         };
         // Passes until the polyline, sampled as the quality measures sample it (every
-        // `step` along each segment), is inside (bounded: 16 passes).
+        // `step` along each segment), is inside. Bounded: 64 passes, and none once the
+        // polyline has grown to 4x its first resampling (a link through a region the
+        // inside test rejects almost everywhere, as in a sheet-like open CAD surface,
+        // cannot be brought in by local pushes; its points stay where they are).
+        size_t first_size = 0;
         for (int pass = 0; pass < 64; ++pass) {
           std::vector<Eigen::Vector3d> dense{poly.front()};
           for (size_t i = 0; i + 1 < poly.size(); ++i) {
@@ -1370,6 +1427,8 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
             const int n = std::clamp(static_cast<int>(std::ceil(len / step)), 1, 1000);
             for (int j = 1; j <= n; ++j) dense.push_back(poly[i] + (poly[i + 1] - poly[i]) * (double(j) / n));
           }
+          if (first_size == 0) first_size = dense.size();
+          if (dense.size() > 4 * first_size) break;
           bool any = false;
           for (size_t i = 1; i + 1 < dense.size(); ++i) any |= push_inside(&dense[i], dense[i - 1]);
           if (!any) break;

@@ -123,6 +123,14 @@ struct RbfSkeletonOptions {
   // more than limb_extrusion x its thickness (its largest inscribed radius outside its
   // joint's ball); 2: a limb at least as long as it is wide.
   double limb_extrusion = 2.0;
+  // A spur whose clusters hold the tip of a prong of the surface (the watershed of the
+  // geodesic scale function, common/meshopt/prongs.h, with prong_smoothness_ratio: the
+  // DCG's end points) is kept when it protrudes by more than prong_limb_extrusion x its
+  // thickness instead: two independent signs of a limb. In [0, limb_extrusion]; 0 or
+  // limb_extrusion: off.
+  double prong_limb_extrusion = 1.5;
+  double prong_smoothness_ratio = 0.85;
+  int prong_geodesic_sources = 16;
   // Then spurs whose balls all lie inside the convex hull of the other clusters' balls
   // are removed (not a visible limb: they widen the shape in no direction), unless their
   // joint lies on a cycle; weakest first. false: the extrusion and fork rules alone.
@@ -173,6 +181,8 @@ struct RbfSkeletonStats {
   int pruned_spurs = 0;        // spurs removed, including the merged prongs below
   int merged_prongs = 0;       // prongs of unresolved forks removed (one limb's tip)
   int hull_spurs = 0;          // spurs removed inside the convex hull of the rest
+  int prongs = 0;              // surface prongs found (when a spur's significance needed them)
+  int prong_spurs = 0;         // kept spurs that are limbs by the prong rule only
   int snake_points = 0;
   int pushed_inside = 0;       // polyline points moved back inside after the snakes
   int genus = 0;

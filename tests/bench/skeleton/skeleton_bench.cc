@@ -59,6 +59,9 @@ void ApplyOverrides(RbfSkeletonOptions* o) {
     if (k == "cluster_ratio") o->cluster_ratio = v;
     else if (k == "min_cluster_radius") o->min_cluster_radius = v;
     else if (k == "limb_extrusion") o->limb_extrusion = v;
+    else if (k == "prong_limb_extrusion") o->prong_limb_extrusion = v;
+    else if (k == "prong_smoothness_ratio") o->prong_smoothness_ratio = v;
+    else if (k == "prong_geodesic_sources") o->prong_geodesic_sources = static_cast<int>(v);
     else if (k == "prune_inside_hull") o->prune_inside_hull = v != 0;
     else if (k == "ridge_angle_deg") o->ridge_angle_deg = v;
     else if (k == "max_travel_ratio") o->max_travel_ratio = v;
@@ -117,6 +120,8 @@ absl::Status RunRbf(const mesh::TriangleMesh& m, MethodRun* run, RbfAscentStop s
                    {"pruned_spurs", double(st.pruned_spurs)},
                    {"merged_prongs", double(st.merged_prongs)},
                    {"hull_spurs", double(st.hull_spurs)},
+                   {"prong_spurs", double(st.prong_spurs)},
+                   {"prongs", double(st.prongs)},
                    {"pushed_inside", double(st.pushed_inside)}};
   return absl::OkStatus();
 }

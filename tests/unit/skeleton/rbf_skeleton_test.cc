@@ -1,6 +1,7 @@
 #include "common/skeleton/rbf_skeleton.h"
 
 #include <cmath>
+#include <limits>
 #include <utility>
 #include <vector>
 
@@ -109,8 +110,9 @@ TEST(RbfSkeleton, HandHasThumbAndWristBranches) {
 
 // One end point per limb on meshes whose limbs are unambiguous: CGAL's camel has four
 // long legs, a head at the end of its neck and a hanging tail, and no other part longer
-// than it is wide (its ears and hump are not); the cow has the same six limbs and two
-// horns, thin and longer than wide, which are limbs by the same rule.
+// than it is wide (its ears and hump are not); the cow has the same six limbs, two horns,
+// thin and longer than wide, which are limbs by the same rule, and two ears, short but
+// prongs of the surface (the prong rule keeps one: 9 ends).
 struct EndRange {
   const char* mesh;
   int min_ends, max_ends;
@@ -128,7 +130,7 @@ void ExtractWithEnds(const EndRange& c, RbfSkeletonStats* st, SkeletonQuality* q
 }
 
 TEST(RbfSkeleton, OneEndPointPerLimb) {
-  for (const EndRange& c : {EndRange{"camel.off", 6, 6}, EndRange{"cow.off", 6, 8}}) {
+  for (const EndRange& c : {EndRange{"camel.off", 6, 6}, EndRange{"cow.off", 6, 10}}) {
     RbfSkeletonStats st;
     SkeletonQuality q;
     ExtractWithEnds(c, &st, &q);
@@ -191,6 +193,49 @@ TEST(RbfSkeleton, SpursInsideTheHullOfTheRestAreNotLimbs) {
     EXPECT_EQ(sc.hull_spurs, 0) << c.mesh;
     EXPECT_EQ(qc.cycles, qc.genus) << c.mesh;
   }
+}
+
+// A spur carrying a prong tip of the surface (meshopt/prongs.h) is a limb at a smaller
+// extrusion. pig.off's legs are open tubes, short next to the body: its front legs reach
+// out of the body by 1.7-1.9 times their thickness, under limb_extrusion, but their soles
+// are prongs of the geodesic scale function; with the rule they get their end points.
+TEST(RbfSkeleton, SpursCarryingAProngNeedLessExtrusion) {
+  const mesh::TriangleMesh pig = testing::LoadCgal("pig.off");
+  const std::vector<testing::Loop> soles = testing::BoundaryLoops(pig, 8);
+  ASSERT_EQ(soles.size(), 4u);
+  auto soles_with_an_end = [&](const Skeleton& s) {
+    int n = 0;
+    for (const testing::Loop& sole : soles) {
+      double nearest = std::numeric_limits<double>::infinity();
+      for (const SkeletonNode& node : s.nodes)
+        if (node.type == NodeType::kEnd) nearest = std::min(nearest, (node.position - sole.centre).norm());
+      n += nearest < 3 * sole.spread;
+    }
+    return n;
+  };
+  RbfSkeletonOptions off;
+  off.prong_limb_extrusion = 0;
+  RbfSkeletonStats st0, st;
+  auto s0 = ExtractRbfSkeleton(pig, off, {}, &st0);
+  auto s = ExtractRbfSkeleton(pig, RbfSkeletonOptions{}, {}, &st);
+  ASSERT_TRUE(s0.ok()) << s0.status();
+  ASSERT_TRUE(s.ok()) << s.status();
+  EXPECT_EQ(st0.prong_spurs, 0);
+  EXPECT_EQ(st0.prongs, 0);  // not even detected when off
+  EXPECT_GE(st.prong_spurs, 2);
+  EXPECT_GT(st.prongs, 4);
+  const SkeletonQuality q0 = Evaluate(pig, *s0), q = Evaluate(pig, *s);
+  EXPECT_GE(q.end_points, q0.end_points + 2);
+  EXPECT_GE(soles_with_an_end(*s), soles_with_an_end(*s0) + 2);
+  EXPECT_GE(soles_with_an_end(*s), 3);
+  EXPECT_DOUBLE_EQ(q.inside_fraction, 1.0);  // by the winding number: the pig is open
+  EXPECT_EQ(q.cycles, 0);
+  // A closed regular cylinder: its two caps are prongs, and its two ends were limbs anyway.
+  RbfSkeletonStats sc;
+  auto c = ExtractRbfSkeleton(testing::Cylinder(0.2f, 2.0f), RbfSkeletonOptions{}, {}, &sc);
+  ASSERT_TRUE(c.ok()) << c.status();
+  EXPECT_EQ(Evaluate(testing::Cylinder(0.2f, 2.0f), *c).end_points, 2);
+  EXPECT_EQ(sc.prong_spurs, 0);
 }
 
 TEST(RbfSkeleton, CentreAndSeedBudgetsBoundTheFitAndTheAscent) {
@@ -415,6 +460,15 @@ TEST(RbfSkeleton, BadInputAndCancellation) {
   EXPECT_EQ(ExtractRbfSkeleton(m, small).status().code(), absl::StatusCode::kInvalidArgument);
   small = o;
   small.centring_iterations = -1;
+  EXPECT_EQ(ExtractRbfSkeleton(m, small).status().code(), absl::StatusCode::kInvalidArgument);
+  small = o;
+  small.prong_limb_extrusion = 2.5;  // above limb_extrusion
+  EXPECT_EQ(ExtractRbfSkeleton(m, small).status().code(), absl::StatusCode::kInvalidArgument);
+  small = o;
+  small.prong_smoothness_ratio = std::nan("");
+  EXPECT_EQ(ExtractRbfSkeleton(m, small).status().code(), absl::StatusCode::kInvalidArgument);
+  small = o;
+  small.prong_geodesic_sources = 0;
   EXPECT_EQ(ExtractRbfSkeleton(m, small).status().code(), absl::StatusCode::kInvalidArgument);
   small = o;
   small.max_ascent_steps = 1'000'000'000;
