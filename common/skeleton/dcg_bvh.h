@@ -19,6 +19,17 @@
 
 namespace lightbone::skeleton::dcg_internal {
 
+// The rays of the parity (and signed-count) inside tests, tried in turn until one gives a
+// trustworthy count: unit directions off the axes and diagonals (axis-aligned meshes have
+// edges along them).
+inline const Eigen::Vector3d* ParityRayDirections() {
+  static const Eigen::Vector3d kDirs[3] = {Eigen::Vector3d(0.2672612, 0.5345225, 0.8017837),
+                                           Eigen::Vector3d(-0.7071068, 0.1414214, 0.6928203),
+                                           Eigen::Vector3d(0.3015113, -0.9045340, 0.3015113)};
+  return kDirs;
+}
+constexpr int kParityRays = 3;
+
 class TriangleBvh {
  public:
   // Triangle i is (a[i], b[i], c[i]); `id[i]` is what Closest reports for it.

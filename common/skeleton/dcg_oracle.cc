@@ -117,11 +117,8 @@ absl::StatusOr<std::unique_ptr<MeshOracle>> MeshOracle::Create(
 
 bool MeshOracle::Inside(const Eigen::Vector3d& p) const {
   if (impl_->even_edges) {
-    // Directions off the axes and diagonals (axis-aligned meshes have edges along them).
-    static const Eigen::Vector3d kDirs[3] = {Eigen::Vector3d(0.2672612, 0.5345225, 0.8017837),
-                                             Eigen::Vector3d(-0.7071068, 0.1414214, 0.6928203),
-                                             Eigen::Vector3d(0.3015113, -0.9045340, 0.3015113)};
-    for (const Eigen::Vector3d& d : kDirs) {
+    for (int r = 0; r < dcg_internal::kParityRays; ++r) {
+      const Eigen::Vector3d& d = dcg_internal::ParityRayDirections()[r];
       int count = 0;
       if (impl_->bvh->Crossings(p, d, &count)) return count % 2 == 1;
     }

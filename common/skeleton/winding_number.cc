@@ -388,10 +388,8 @@ OpenMeshInside::~OpenMeshInside() = default;
 
 bool OpenMeshInside::Inside(const Eigen::Vector3d& p) const {
   if (closed_ != nullptr) {
-    static const Eigen::Vector3d kDirs[3] = {Eigen::Vector3d(0.2672612, 0.5345225, 0.8017837),
-                                             Eigen::Vector3d(-0.7071068, 0.1414214, 0.6928203),
-                                             Eigen::Vector3d(0.3015113, -0.9045340, 0.3015113)};
-    for (const Eigen::Vector3d& d : kDirs) {
+    for (int r = 0; r < dcg_internal::kParityRays; ++r) {
+      const Eigen::Vector3d& d = dcg_internal::ParityRayDirections()[r];
       int count = 0, winding = 0;
       if (!closed_->Crossings(p, d, &count, &winding)) continue;
       const double fan = fan_winding_->Evaluate(p);
