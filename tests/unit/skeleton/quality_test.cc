@@ -197,6 +197,37 @@ TEST(WindingNumber, OpenMeshTurnedInsideOutHasTheSameInside) {
   EXPECT_GT(in, 10);
 }
 
+// Non-manifold and degenerate input: an open box (its missing face a square hole) glued
+// along one edge to a closed tetrahedron (that edge then has three faces), plus a
+// zero-area triangle inside the box. The fans close the square hole and the odd edge;
+// the answers are the brute force's.
+TEST(WindingNumber, OpenMeshInsideOnNonManifoldAndDegenerateInput) {
+  mesh::TriangleMesh m;
+  m.vertices = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0},
+                {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1},
+                {2, 0.5f, 0.5f}, {0.2f, 0.2f, 0.2f}, {0.4f, 0.4f, 0.4f}, {0.6f, 0.6f, 0.6f}};
+  m.faces = {{0, 2, 1}, {0, 3, 2},   // bottom
+             {0, 1, 5}, {0, 5, 4},   // front
+             {1, 2, 6}, {1, 6, 5},   // right
+             {2, 3, 7}, {2, 7, 6},   // back
+             {3, 0, 4}, {3, 4, 7},   // left; the top (4 5 6 7) is missing
+             {1, 8, 2}, {1, 5, 8}, {5, 6, 8}, {2, 8, 6},  // a closed spike on the right face's edges
+             {9, 10, 11}};           // collinear: no area
+  ASSERT_TRUE(mesh::Validate(m).ok());
+  const OpenMeshInside by_fans(m);
+  EXPECT_GT(by_fans.fan_triangles(), 0u);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-0.5, 2.5);
+  int in = 0;
+  for (int i = 0; i < 2000; ++i) {
+    const Eigen::Vector3d p(u(rng), u(rng), u(rng));
+    const bool want = std::abs(BruteForceWindingNumber(m, p)) >= 0.5;
+    EXPECT_EQ(by_fans.Inside(p), want) << p.transpose();
+    in += want;
+  }
+  EXPECT_GT(in, 20);
+}
+
 TEST(WindingNumber, ClosedMeshIsOneInsideAndZeroOutside) {
   const mesh::TriangleMesh m = testing::LoadCgal("elephant.off");
   const OpenMeshInside by_fans(m);  // no hole: the signed ray count alone
