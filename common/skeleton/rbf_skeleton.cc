@@ -1162,6 +1162,28 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
         }
         st.prongs = static_cast<int>(prongs->size());
       }
+      // An open end is a tip too: a boundary vertex (of a welded edge with one face) is
+      // where the surface was cut, and a spur reaching it is a limb cut open at its end
+      // (a sole, a wrist), as the DCG's open ends.
+      std::vector<uint64_t> keys;
+      keys.reserve(3 * w.faces.size());
+      for (const auto& f : w.faces)
+        for (int k = 0; k < 3; ++k) {
+          const auto [a, b] = Key(f[k], f[(k + 1) % 3]);
+          keys.push_back(static_cast<uint64_t>(a) << 32 | static_cast<uint32_t>(b));
+        }
+      std::sort(keys.begin(), keys.end());
+      for (size_t i = 0; i < keys.size();) {
+        size_t j = i;
+        while (j < keys.size() && keys[j] == keys[i]) ++j;
+        if (j - i == 1) {
+          for (const int v : {static_cast<int>(keys[i] >> 32), static_cast<int>(keys[i] & 0xffffffffu)}) {
+            if (label[v] >= 0) prong_cluster[label[v]] = 1;
+          }
+          ++st.open_edges;
+        }
+        i = j;
+      }
       return prong_cluster;
     };
     st.pruned_spurs = PruneInsignificantBranches(

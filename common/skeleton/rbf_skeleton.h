@@ -125,9 +125,10 @@ struct RbfSkeletonOptions {
   double limb_extrusion = 2.0;
   // A spur whose clusters hold the tip of a prong of the surface (the watershed of the
   // geodesic scale function, common/meshopt/prongs.h, with prong_smoothness_ratio: the
-  // DCG's end points) is kept when it protrudes by more than prong_limb_extrusion x its
-  // thickness instead: two independent signs of a limb. In [0, limb_extrusion]; 0 or
-  // limb_extrusion: off.
+  // DCG's end points) or an open end of it (a vertex of an edge with one face: a limb
+  // cut open at its end) is kept when it protrudes by more than prong_limb_extrusion x
+  // its thickness instead: two independent signs of a limb. In [0, limb_extrusion]; 0
+  // or limb_extrusion: off.
   double prong_limb_extrusion = 1.5;
   double prong_smoothness_ratio = 0.85;
   int prong_geodesic_sources = 16;
@@ -183,6 +184,7 @@ struct RbfSkeletonStats {
   int hull_spurs = 0;          // spurs removed inside the convex hull of the rest
   int prongs = 0;              // surface prongs found (when a spur's significance needed them)
   int prong_spurs = 0;         // kept spurs that are limbs by the prong rule only
+  int open_edges = 0;          // edges with one face, open ends for the prong rule
   int snake_points = 0;
   int pushed_inside = 0;       // polyline points moved back inside after the snakes
   int genus = 0;

@@ -122,6 +122,7 @@ absl::Status RunRbf(const mesh::TriangleMesh& m, MethodRun* run, RbfAscentStop s
                    {"hull_spurs", double(st.hull_spurs)},
                    {"prong_spurs", double(st.prong_spurs)},
                    {"prongs", double(st.prongs)},
+                   {"open_edges", double(st.open_edges)},
                    {"pushed_inside", double(st.pushed_inside)}};
   return absl::OkStatus();
 }

@@ -195,10 +195,11 @@ TEST(RbfSkeleton, SpursInsideTheHullOfTheRestAreNotLimbs) {
   }
 }
 
-// A spur carrying a prong tip of the surface (meshopt/prongs.h) is a limb at a smaller
-// extrusion. pig.off's legs are open tubes, short next to the body: its front legs reach
-// out of the body by 1.7-1.9 times their thickness, under limb_extrusion, but their soles
-// are prongs of the geodesic scale function; with the rule they get their end points.
+// A spur carrying a prong tip of the surface (meshopt/prongs.h) or an open end of it is a
+// limb at a smaller extrusion. pig.off's legs are open tubes, short next to the body: its
+// front legs reach out of the body by 1.7-1.9 times their thickness and a hind leg by
+// 1.96, under limb_extrusion, but their soles are prongs of the geodesic scale function
+// or holes; with the rule every sole gets its end point.
 TEST(RbfSkeleton, SpursCarryingAProngNeedLessExtrusion) {
   const mesh::TriangleMesh pig = testing::LoadCgal("pig.off");
   const std::vector<testing::Loop> soles = testing::BoundaryLoops(pig, 8);
@@ -227,7 +228,8 @@ TEST(RbfSkeleton, SpursCarryingAProngNeedLessExtrusion) {
   const SkeletonQuality q0 = Evaluate(pig, *s0), q = Evaluate(pig, *s);
   EXPECT_GE(q.end_points, q0.end_points + 2);
   EXPECT_GE(soles_with_an_end(*s), soles_with_an_end(*s0) + 2);
-  EXPECT_GE(soles_with_an_end(*s), 3);
+  EXPECT_EQ(soles_with_an_end(*s), 4);
+  EXPECT_GT(st.open_edges, 40);  // the four soles' 11 edges each and a few cracks
   EXPECT_DOUBLE_EQ(q.inside_fraction, 1.0);  // by the winding number: the pig is open
   EXPECT_EQ(q.cycles, 0);
   // A closed regular cylinder: its two caps are prongs, and its two ends were limbs anyway.
