@@ -102,6 +102,7 @@ struct Welded {
   std::vector<std::array<int, 3>> faces;
   std::vector<std::pair<int, int>> edges;                // unique, u < v
   std::vector<std::vector<std::pair<int, double>>> adj;  // (neighbour, length)
+  std::vector<std::pair<int, int>> open_edges;           // edges with one face
   double area = 0;
 };
 
@@ -143,6 +144,14 @@ Welded Weld(const mesh::TriangleMesh& m) {
     }
   }
   std::sort(keys.begin(), keys.end());
+  for (size_t i = 0; i < keys.size();) {
+    size_t j = i;
+    while (j < keys.size() && keys[j] == keys[i]) ++j;
+    if (j - i == 1) {
+      w.open_edges.push_back({static_cast<int>(keys[i] >> 32), static_cast<int>(keys[i] & 0xffffffffu)});
+    }
+    i = j;
+  }
   keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
   w.adj.resize(w.pos.size());
   for (uint64_t k : keys) {
@@ -229,6 +238,9 @@ struct ClusterGraph {
 };
 
 std::pair<int, int> Key(int a, int b) { return {std::min(a, b), std::max(a, b)}; }
+
+// The prong rule's geodesic sweeps run on at most about this many vertices.
+constexpr size_t kProngMaxVertices = 50000;
 
 // Collapses every triangle through its weakest free edge while one exists; returns the
 // links removed.
@@ -1146,44 +1158,71 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
       if (prongs_done) return prong_cluster;
       prongs_done = true;
       prong_cluster.assign(nc, 0);
+      // The prongs of the welded surface; above kProngMaxVertices, of its vertex
+      // clustering on a grid of about that many occupied cells (cell edge sqrt(area /
+      // kProngMaxVertices)), so that the geodesic sweeps cost O(kProngMaxVertices) on a
+      // mesh of any size (a tip's cell marks the clusters of all its vertices).
       mesh::TriangleMesh wm;
-      wm.vertices.reserve(w.pos.size());
-      for (const Eigen::Vector3d& p : w.pos)
-        wm.vertices.push_back({static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())});
-      for (const auto& f : w.faces)
-        wm.faces.push_back({static_cast<uint32_t>(f[0]), static_cast<uint32_t>(f[1]), static_cast<uint32_t>(f[2])});
+      std::vector<std::vector<int>> members;  // coarse vertex -> welded vertices (if coarse)
+      auto f32 = [](const Eigen::Vector3d& p) {
+        return mesh::Vec3{static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())};
+      };
+      if (w.pos.size() <= kProngMaxVertices || !(w.area > 0)) {
+        wm.vertices.reserve(w.pos.size());
+        for (const Eigen::Vector3d& p : w.pos) wm.vertices.push_back(f32(p));
+        for (const auto& f : w.faces)
+          wm.faces.push_back({static_cast<uint32_t>(f[0]), static_cast<uint32_t>(f[1]), static_cast<uint32_t>(f[2])});
+      } else {
+        const double cell = std::sqrt(w.area / static_cast<double>(kProngMaxVertices));
+        const Eigen::Vector3d lo = std::accumulate(
+            w.pos.begin(), w.pos.end(), w.pos.front(),
+            [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) { return Eigen::Vector3d(a.cwiseMin(b)); });
+        std::unordered_map<uint64_t, uint32_t> cell_id;
+        std::vector<uint32_t> coarse(w.pos.size());
+        std::vector<Eigen::Vector3d> sum;
+        for (size_t v = 0; v < w.pos.size(); ++v) {
+          const Eigen::Vector3d q = (w.pos[v] - lo) / cell;
+          const uint64_t key = (static_cast<uint64_t>(q.x()) & 0x1fffff) << 42 |
+                               (static_cast<uint64_t>(q.y()) & 0x1fffff) << 21 |
+                               (static_cast<uint64_t>(q.z()) & 0x1fffff);
+          const auto [it, fresh] = cell_id.try_emplace(key, static_cast<uint32_t>(sum.size()));
+          if (fresh) {
+            sum.push_back(Eigen::Vector3d::Zero());
+            members.emplace_back();
+          }
+          coarse[v] = it->second;
+          sum[it->second] += w.pos[v];
+          members[it->second].push_back(static_cast<int>(v));
+        }
+        for (size_t c = 0; c < sum.size(); ++c) wm.vertices.push_back(f32(sum[c] / members[c].size()));
+        for (const auto& f : w.faces) {
+          const uint32_t a = coarse[f[0]], b = coarse[f[1]], c = coarse[f[2]];
+          if (a != b && b != c && a != c) wm.faces.push_back({a, b, c});
+        }
+      }
       meshopt::ProngOptions po;
       po.smoothness_ratio = o.prong_smoothness_ratio;
       po.geodesic_sources = o.prong_geodesic_sources;
       absl::StatusOr<std::vector<meshopt::Prong>> prongs = meshopt::DetectProngs(wm, po);
       if (prongs.ok()) {
         for (const meshopt::Prong& pr : *prongs) {
-          if (label[pr.tip] >= 0) prong_cluster[label[pr.tip]] = 1;
+          if (members.empty()) {
+            if (label[pr.tip] >= 0) prong_cluster[label[pr.tip]] = 1;
+          } else {
+            for (int v : members[pr.tip])
+              if (label[v] >= 0) prong_cluster[label[v]] = 1;
+          }
         }
         st.prongs = static_cast<int>(prongs->size());
       }
       // An open end is a tip too: a boundary vertex (of a welded edge with one face) is
       // where the surface was cut, and a spur reaching it is a limb cut open at its end
       // (a sole, a wrist), as the DCG's open ends.
-      std::vector<uint64_t> keys;
-      keys.reserve(3 * w.faces.size());
-      for (const auto& f : w.faces)
-        for (int k = 0; k < 3; ++k) {
-          const auto [a, b] = Key(f[k], f[(k + 1) % 3]);
-          keys.push_back(static_cast<uint64_t>(a) << 32 | static_cast<uint32_t>(b));
-        }
-      std::sort(keys.begin(), keys.end());
-      for (size_t i = 0; i < keys.size();) {
-        size_t j = i;
-        while (j < keys.size() && keys[j] == keys[i]) ++j;
-        if (j - i == 1) {
-          for (const int v : {static_cast<int>(keys[i] >> 32), static_cast<int>(keys[i] & 0xffffffffu)}) {
-            if (label[v] >= 0) prong_cluster[label[v]] = 1;
-          }
-          ++st.open_edges;
-        }
-        i = j;
+      for (const auto& [a, b] : w.open_edges) {
+        if (label[a] >= 0) prong_cluster[label[a]] = 1;
+        if (label[b] >= 0) prong_cluster[label[b]] = 1;
       }
+      st.open_edges = static_cast<int>(w.open_edges.size());
       return prong_cluster;
     };
     st.pruned_spurs = PruneInsignificantBranches(
@@ -1434,11 +1473,11 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
           return true;
         };
         // Passes until the polyline, sampled as the quality measures sample it (every
-        // `step` along each segment), is inside. Bounded: 64 passes, and none once the
-        // polyline has grown to 4x its first resampling (a link through a region the
-        // inside test rejects almost everywhere, as in a sheet-like open CAD surface,
-        // cannot be brought in by local pushes; its points stay where they are).
-        size_t first_size = 0;
+        // `step` along each segment), is inside. Bounded: 64 passes, and none once this
+        // polyline's pushes exceed 4x its first resampling's points, or the polyline 16x
+        // them (a link through a region the inside test rejects almost everywhere, as in
+        // a sheet-like open CAD surface, cannot be brought in by local pushes).
+        size_t first_size = 0, pushes = 0;
         for (int pass = 0; pass < 64; ++pass) {
           std::vector<Eigen::Vector3d> dense{poly.front()};
           for (size_t i = 0; i + 1 < poly.size(); ++i) {
@@ -1447,9 +1486,13 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
             for (int j = 1; j <= n; ++j) dense.push_back(poly[i] + (poly[i + 1] - poly[i]) * (double(j) / n));
           }
           if (first_size == 0) first_size = dense.size();
-          if (dense.size() > 4 * first_size) break;
+          if (dense.size() > 16 * first_size || pushes > 4 * first_size) break;
           bool any = false;
-          for (size_t i = 1; i + 1 < dense.size(); ++i) any |= push_inside(&dense[i], dense[i - 1]);
+          for (size_t i = 1; i + 1 < dense.size(); ++i) {
+            const bool moved = push_inside(&dense[i], dense[i - 1]);
+            any |= moved;
+            pushes += moved;
+          }
           if (!any) break;
           poly = std::move(dense);
         }

@@ -10,6 +10,7 @@
 #include "common/skeleton/point_grid.h"
 #include "common/skeleton/quality.h"
 #include "gtest/gtest.h"
+#include "tests/bench/meshopt/subdivide.h"
 #include "tests/unit/skeleton/skeleton_test_util.h"
 
 namespace lightbone::skeleton {
@@ -238,6 +239,27 @@ TEST(RbfSkeleton, SpursCarryingAProngNeedLessExtrusion) {
   ASSERT_TRUE(c.ok()) << c.status();
   EXPECT_EQ(Evaluate(testing::Cylinder(0.2f, 2.0f), *c).end_points, 2);
   EXPECT_EQ(sc.prong_spurs, 0);
+}
+
+// Above 50,000 vertices the prongs are found on a vertex clustering of the surface (the
+// geodesic sweeps' cost stays bounded): armadillo.off Loop-subdivided once (104,002
+// vertices; the subdivision smooths the claws a little) keeps its end points within one
+// of the original's, prongs are found, and the skeleton stays inside.
+TEST(RbfSkeleton, LargeMeshesFindProngsOnACoarserSurface) {
+  const mesh::TriangleMesh armadillo = testing::LoadCgal("armadillo.off");
+  const mesh::TriangleMesh fine = meshopt::bench::LoopSubdivide(armadillo);
+  ASSERT_GT(fine.vertices.size(), 100000u);
+  RbfSkeletonStats st0, st;
+  auto s0 = ExtractRbfSkeleton(armadillo, RbfSkeletonOptions{}, {}, &st0);
+  auto s = ExtractRbfSkeleton(fine, RbfSkeletonOptions{}, {}, &st);
+  ASSERT_TRUE(s0.ok()) << s0.status();
+  ASSERT_TRUE(s.ok()) << s.status();
+  EXPECT_GT(st.prongs, 4);
+  const SkeletonQuality q0 = Evaluate(armadillo, *s0), q = Evaluate(fine, *s);
+  EXPECT_NEAR(q.end_points, q0.end_points, 1);
+  EXPECT_GE(q.end_points, 6);
+  EXPECT_EQ(q.cycles, 0);
+  EXPECT_DOUBLE_EQ(q.inside_fraction, 1.0);
 }
 
 TEST(RbfSkeleton, CentreAndSeedBudgetsBoundTheFitAndTheAscent) {
