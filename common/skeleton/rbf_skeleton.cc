@@ -651,6 +651,82 @@ int PruneInsignificantBranches(const std::vector<Eigen::Vector3d>& cpos,
   }
 }
 
+// The clusters (by `label`, the cluster of each welded vertex) holding a tip of the
+// surface: a prong tip of the geodesic scale function's watershed (meshopt/prongs.h, the
+// DCG's end points) or an open end. Sets st->prongs and st->open_edges.
+std::vector<char> ProngTipClusters(const Welded& w, const std::vector<int>& label, int nc,
+                                   const RbfSkeletonOptions& o, RbfSkeletonStats* st) {
+  std::vector<char> tips(nc, 0);
+  // The prongs of the welded surface; above kProngMaxVertices, of its vertex
+  // clustering on a grid of about that many occupied cells (cell edge sqrt(area /
+  // kProngMaxVertices)), so that the geodesic sweeps cost O(kProngMaxVertices) on a
+  // mesh of any size (a tip's cell marks the clusters of all its vertices).
+  mesh::TriangleMesh wm;
+  std::vector<std::vector<int>> members;  // coarse vertex -> welded vertices (if coarse)
+  auto f32 = [](const Eigen::Vector3d& p) {
+    return mesh::Vec3{static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())};
+  };
+  if (w.pos.size() <= kProngMaxVertices || !(w.area > 0)) {
+    wm.vertices.reserve(w.pos.size());
+    for (const Eigen::Vector3d& p : w.pos) wm.vertices.push_back(f32(p));
+    for (const auto& f : w.faces)
+      wm.faces.push_back({static_cast<uint32_t>(f[0]), static_cast<uint32_t>(f[1]), static_cast<uint32_t>(f[2])});
+  } else {
+    const double cell = std::sqrt(w.area / static_cast<double>(kProngMaxVertices));
+    const Eigen::Vector3d lo = std::accumulate(
+        w.pos.begin(), w.pos.end(), w.pos.front(),
+        [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) { return Eigen::Vector3d(a.cwiseMin(b)); });
+    std::unordered_map<uint64_t, uint32_t> cell_id;
+    std::vector<uint32_t> coarse(w.pos.size());
+    std::vector<Eigen::Vector3d> sum;
+    for (size_t v = 0; v < w.pos.size(); ++v) {
+      const Eigen::Vector3d q = (w.pos[v] - lo) / cell;
+      const uint64_t key = (static_cast<uint64_t>(q.x()) & 0x1fffff) << 42 |
+                           (static_cast<uint64_t>(q.y()) & 0x1fffff) << 21 |
+                           (static_cast<uint64_t>(q.z()) & 0x1fffff);
+      const auto [it, fresh] = cell_id.try_emplace(key, static_cast<uint32_t>(sum.size()));
+      if (fresh) {
+        sum.push_back(Eigen::Vector3d::Zero());
+        members.emplace_back();
+      }
+      coarse[v] = it->second;
+      sum[it->second] += w.pos[v];
+      members[it->second].push_back(static_cast<int>(v));
+    }
+    for (size_t c = 0; c < sum.size(); ++c) wm.vertices.push_back(f32(sum[c] / members[c].size()));
+    for (const auto& f : w.faces) {
+      const uint32_t a = coarse[f[0]], b = coarse[f[1]], c = coarse[f[2]];
+      if (a != b && b != c && a != c) wm.faces.push_back({a, b, c});
+    }
+  }
+  meshopt::ProngOptions po;
+  po.smoothness_ratio = o.prong_smoothness_ratio;
+  po.geodesic_sources = o.prong_geodesic_sources;
+  absl::StatusOr<std::vector<meshopt::Prong>> prongs = meshopt::DetectProngs(wm, po);
+  // The mesh was validated and its clustering is valid too: no error is expected here,
+  // and without prongs only the open ends would count.
+  if (prongs.ok()) {
+    for (const meshopt::Prong& pr : *prongs) {
+      if (members.empty()) {
+        if (label[pr.tip] >= 0) tips[label[pr.tip]] = 1;
+      } else {
+        for (int v : members[pr.tip])
+          if (label[v] >= 0) tips[label[v]] = 1;
+      }
+    }
+    st->prongs = static_cast<int>(prongs->size());
+  }
+  // An open end is a tip too: a boundary vertex (of a welded edge with one face) is
+  // where the surface was cut, and a spur reaching it is a limb cut open at its end
+  // (a sole, a wrist), as the DCG's open ends.
+  for (const auto& [a, b] : w.open_edges) {
+    if (label[a] >= 0) tips[label[a]] = 1;
+    if (label[b] >= 0) tips[label[b]] = 1;
+  }
+  st->open_edges = static_cast<int>(w.open_edges.size());
+  return tips;
+}
+
 // Inside tests for a closed mesh by the crossing parity of a ray on the BVH (as the
 // DCG's oracle does), falling back to MeshQuery (CGAL's Side_of_triangle_mesh: on the
 // surface counts as inside) when a ray grazes an edge or a plane, or when the point lies
@@ -1150,79 +1226,13 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
     // The clustering's scale: no cluster is smaller than this (see rho above).
     const double resolution =
         (ridge ? o.min_cluster_radius : std::max(o.min_cluster_radius, o.paper_cluster_radius)) * diag;
-    // Clusters holding a prong tip of the surface (meshopt/prongs.h, the DCG's end
-    // points), found only if a spur's significance falls where they decide.
+    // Clusters holding a prong tip or an open end of the surface (ProngTipClusters),
+    // found only if a spur's significance falls where they decide.
     std::vector<char> prong_cluster;
     bool prongs_done = false;
     auto prong_clusters = [&]() -> const std::vector<char>& {
-      if (prongs_done) return prong_cluster;
+      if (!prongs_done) prong_cluster = ProngTipClusters(w, label, nc, o, &st);
       prongs_done = true;
-      prong_cluster.assign(nc, 0);
-      // The prongs of the welded surface; above kProngMaxVertices, of its vertex
-      // clustering on a grid of about that many occupied cells (cell edge sqrt(area /
-      // kProngMaxVertices)), so that the geodesic sweeps cost O(kProngMaxVertices) on a
-      // mesh of any size (a tip's cell marks the clusters of all its vertices).
-      mesh::TriangleMesh wm;
-      std::vector<std::vector<int>> members;  // coarse vertex -> welded vertices (if coarse)
-      auto f32 = [](const Eigen::Vector3d& p) {
-        return mesh::Vec3{static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())};
-      };
-      if (w.pos.size() <= kProngMaxVertices || !(w.area > 0)) {
-        wm.vertices.reserve(w.pos.size());
-        for (const Eigen::Vector3d& p : w.pos) wm.vertices.push_back(f32(p));
-        for (const auto& f : w.faces)
-          wm.faces.push_back({static_cast<uint32_t>(f[0]), static_cast<uint32_t>(f[1]), static_cast<uint32_t>(f[2])});
-      } else {
-        const double cell = std::sqrt(w.area / static_cast<double>(kProngMaxVertices));
-        const Eigen::Vector3d lo = std::accumulate(
-            w.pos.begin(), w.pos.end(), w.pos.front(),
-            [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) { return Eigen::Vector3d(a.cwiseMin(b)); });
-        std::unordered_map<uint64_t, uint32_t> cell_id;
-        std::vector<uint32_t> coarse(w.pos.size());
-        std::vector<Eigen::Vector3d> sum;
-        for (size_t v = 0; v < w.pos.size(); ++v) {
-          const Eigen::Vector3d q = (w.pos[v] - lo) / cell;
-          const uint64_t key = (static_cast<uint64_t>(q.x()) & 0x1fffff) << 42 |
-                               (static_cast<uint64_t>(q.y()) & 0x1fffff) << 21 |
-                               (static_cast<uint64_t>(q.z()) & 0x1fffff);
-          const auto [it, fresh] = cell_id.try_emplace(key, static_cast<uint32_t>(sum.size()));
-          if (fresh) {
-            sum.push_back(Eigen::Vector3d::Zero());
-            members.emplace_back();
-          }
-          coarse[v] = it->second;
-          sum[it->second] += w.pos[v];
-          members[it->second].push_back(static_cast<int>(v));
-        }
-        for (size_t c = 0; c < sum.size(); ++c) wm.vertices.push_back(f32(sum[c] / members[c].size()));
-        for (const auto& f : w.faces) {
-          const uint32_t a = coarse[f[0]], b = coarse[f[1]], c = coarse[f[2]];
-          if (a != b && b != c && a != c) wm.faces.push_back({a, b, c});
-        }
-      }
-      meshopt::ProngOptions po;
-      po.smoothness_ratio = o.prong_smoothness_ratio;
-      po.geodesic_sources = o.prong_geodesic_sources;
-      absl::StatusOr<std::vector<meshopt::Prong>> prongs = meshopt::DetectProngs(wm, po);
-      if (prongs.ok()) {
-        for (const meshopt::Prong& pr : *prongs) {
-          if (members.empty()) {
-            if (label[pr.tip] >= 0) prong_cluster[label[pr.tip]] = 1;
-          } else {
-            for (int v : members[pr.tip])
-              if (label[v] >= 0) prong_cluster[label[v]] = 1;
-          }
-        }
-        st.prongs = static_cast<int>(prongs->size());
-      }
-      // An open end is a tip too: a boundary vertex (of a welded edge with one face) is
-      // where the surface was cut, and a spur reaching it is a limb cut open at its end
-      // (a sole, a wrist), as the DCG's open ends.
-      for (const auto& [a, b] : w.open_edges) {
-        if (label[a] >= 0) prong_cluster[label[a]] = 1;
-        if (label[b] >= 0) prong_cluster[label[b]] = 1;
-      }
-      st.open_edges = static_cast<int>(w.open_edges.size());
       return prong_cluster;
     };
     st.pruned_spurs = PruneInsignificantBranches(
