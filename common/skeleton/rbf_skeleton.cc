@@ -399,6 +399,7 @@ int PruneInsignificantBranches(const std::vector<Eigen::Vector3d>& cpos,
                                const std::function<const std::vector<char>&()>& prong_clusters,
                                double resolution,
                                const std::function<double(const Eigen::Vector3d&)>& distance,
+                               const std::function<bool(const Eigen::Vector3d&)>& inside,
                                std::vector<std::set<int>>* adj_io, std::vector<char>* alive,
                                bool inside_hull_rule, int* unresolved_forks, int* hull_spurs,
                                int* prong_spurs) {
@@ -600,6 +601,36 @@ int PruneInsignificantBranches(const std::vector<Eigen::Vector3d>& cpos,
           weakest = p.significance;
           weakest_chain = p.chain;
           weakest_joint = p.joint;
+        }
+      }
+      if (weakest_joint < 0) {
+        // Two spurs of one joint whose tips are thinner than the resolution and see each
+        // other through a part thinner than it (the straight segment between them inside,
+        // every point of it within the resolution of the surface) end in one plate the
+        // clustering does not resolve: a flat ear or a paddle whose ridge the clusters
+        // sample as a fork (the rule above, for a fork whose joint lies in the plate
+        // too). They are one limb; the weaker goes, the weakest such pair first. Two
+        // legs, two fingers or two ears see each other through a gap or through the body.
+        for (size_t a = 0; a < spurs.size(); ++a) {
+          for (size_t b = a + 1; b < spurs.size(); ++b) {
+            if (spurs[a].joint != spurs[b].joint) continue;
+            const Prong& weaker = spurs[a].significance <= spurs[b].significance ? spurs[a] : spurs[b];
+            if (!(weaker.significance < weakest)) continue;
+            const int ta = spurs[a].chain.front(), tb = spurs[b].chain.front();
+            if (!(crad[ta] < resolution && crad[tb] < resolution)) continue;
+            const double limit = resolution;
+            const double len = (cpos[tb] - cpos[ta]).norm();
+            const int n = std::clamp(static_cast<int>(std::ceil(len / (0.25 * resolution))), 1, 4096);
+            bool plate = true;
+            for (int j = 1; j < n && plate; ++j) {
+              const Eigen::Vector3d x = cpos[ta] + (cpos[tb] - cpos[ta]) * (double(j) / n);
+              plate = distance(x) <= limit && inside(x);
+            }
+            if (!plate) continue;
+            weakest = weaker.significance;
+            weakest_chain = weaker.chain;
+            weakest_joint = weaker.joint;
+          }
         }
       }
       if (weakest_joint >= 0) {
@@ -1236,8 +1267,9 @@ absl::StatusOr<Skeleton> ExtractRbfSkeletonWithImplicit(const mesh::TriangleMesh
       return prong_cluster;
     };
     st.pruned_spurs = PruneInsignificantBranches(
-        cpos, crad, o.limb_extrusion, o.prong_limb_extrusion, prong_clusters, resolution, surface_distance, &adj,
-        &alive, o.prune_inside_hull, &st.merged_prongs, &st.hull_spurs, &st.prong_spurs);
+        cpos, crad, o.limb_extrusion, o.prong_limb_extrusion, prong_clusters, resolution, surface_distance,
+        [&inside](const Eigen::Vector3d& x) { return inside(x); }, &adj, &alive, o.prune_inside_hull,
+        &st.merged_prongs, &st.hull_spurs, &st.prong_spurs);
   }
   graph_timer.Stop(&st.graph_seconds, &st.graph_cpu);
   {

@@ -39,7 +39,9 @@
 // prongs thinner than the clustering's resolution (min_cluster_radius x diagonal) whose
 // joints lie in one connected region of clusters thinner than it keep only the most
 // significant prong: clusters spaced at that resolution sample the flattened tip of one
-// limb (a hoof, a clawed foot, a flat ear) as a fork or a fan, so its prongs are one limb.
+// limb (a hoof, a clawed foot, a flat ear) as a fork or a fan, so its prongs are one limb;
+// so are two spurs of one joint whose tips, thinner than the resolution, see each other
+// through a part thinner than it (a flat ear forked at the head's joint).
 // Last, a spur whose balls lie inside the convex hull of the other clusters' balls widens
 // the shape in no direction (a bump between two legs, a twig under the jaw) and is not a
 // visible limb: removed, weakest first, unless its joint lies on a cycle (the hull around

@@ -231,6 +231,11 @@ TEST(RbfSkeleton, SpursCarryingAProngNeedLessExtrusion) {
   EXPECT_GE(soles_with_an_end(*s), soles_with_an_end(*s0) + 2);
   EXPECT_EQ(soles_with_an_end(*s), 4);
   EXPECT_GT(st.open_edges, 40);  // the four soles' 11 edges each and a few cracks
+  // Its flat ears are thinner than the clustering's resolution: an ear whose ridge the
+  // clusters sampled as a fork of the head's joint is one limb (the two tips see each
+  // other through the ear). Four legs, the snout and two ears at most.
+  EXPECT_GE(st.merged_prongs, 1);
+  EXPECT_LE(q.end_points, 7);
   EXPECT_DOUBLE_EQ(q.inside_fraction, 1.0);  // by the winding number: the pig is open
   EXPECT_EQ(q.cycles, 0);
   // A closed regular cylinder: its two caps are prongs, and its two ends were limbs anyway.
