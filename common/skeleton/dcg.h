@@ -57,7 +57,8 @@
 //     polyline_spacing / 4 and made provably inside: every point is moved inside if
 //     needed (inwards along the closest face normal, else towards an end node) and
 //     segments are bisected until each lies in the union of its end points' empty balls
-//     (|p_i p_i+1| <= d_i + d_i+1, d = distance to the surface). A segment that cannot be
+//     (|p_i p_i+1| <= d_i + d_i+1, d = distance to the surface, and on an open mesh to
+//     the holes' discs too: a planar hole's winding number is 1/2 on its disc). A segment that cannot be
 //     covered within 10 bisections makes the link fall back to the snake's polyline
 //     before centring, then to its unrefined start, then to the straight segment; what
 //     still fails is counted in
@@ -80,8 +81,9 @@
 // Speed: O(N log N) for the Delaunay triangulation of the samples, K Dijkstras (K =
 // geodesic_sources), and force_rays rays per descent step / link cost sample and
 // snake_rays per snake sample. Rays, distances and inside tests run on a 4-wide BVH of
-// the triangles (dcg_bvh.h; CGAL's Side_of_triangle_mesh only for open meshes and
-// points within rounding of an edge). The Delaunay cells live in huge pages, and the
+// the triangles (dcg_bvh.h; on an open mesh |winding number| >= 1/2 from a ray through
+// the mesh closed by fans over its holes, winding_number.h; CGAL's Side_of_triangle_mesh
+// only for points of a closed mesh within rounding of an edge). The Delaunay cells live in huge pages, and the
 // essential balls are chosen lazily (a pole inside a larger ball needs no distance).
 // Measured (one core, lightly loaded machine): 0.05 s CPU for eight.off (CGAL's Delaunay
 // of the 6,000 samples is ~0.03 s of it), 0.27 s for camel.off (9,770 vertices), 0.7 s
@@ -145,7 +147,7 @@ struct DcgOptions {
 struct DcgStats {
   std::vector<std::pair<std::string, double>> stage_ms;      // wall ms per stage
   std::vector<std::pair<std::string, double>> stage_cpu_ms;  // thread CPU ms per stage
-  int boundary_edges = 0;      // > 0: open mesh (inside = ray parity, see above)
+  int boundary_edges = 0;      // > 0: open mesh (inside = |winding number| >= 1/2, see above)
   int surface_samples = 0;
   int candidates = 0;          // inside poles tested (not swallowed by a larger ball)
   int essential_balls = 0;
