@@ -905,6 +905,18 @@ absl::StatusOr<Skeleton> ExtractOutward(const mesh::TriangleMesh& mesh, const Dc
                                      options.centring_iterations);
     }
   }
+  // A node left outside goes back to its ball's centre, inside when the ball was chosen.
+  // On an open mesh a joint's or an end's place (a domain-surface centroid, a tipward
+  // move) can lie where |winding number| < 1/2 with no surface in between: in the mouth
+  // of a hole.
+  for (int k = 0; k < nn; ++k) {
+    if (!alive[k] || oracle.Inside(node_pos[k])) continue;
+    const Vector3d& centre = balls[node_ball[k]].centre;
+    if (oracle.Inside(centre)) {
+      node_pos[k] = centre;
+      ++stats->nodes_moved_inside;
+    }
+  }
   timer.Stage("joints_and_cycles");
   if (absl::Status s = ReportProgress(progress, 0.75, "refinement"); !s.ok()) return s;
 

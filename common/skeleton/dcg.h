@@ -160,6 +160,7 @@ struct DcgStats {
   int genus = 0;
   int cycles = 0;
   int moved_inside = 0;        // polyline samples moved back inside in the final check
+  int nodes_moved_inside = 0;  // nodes left outside, moved back to their ball's centre
   int uncovered_segments = 0;  // output segments not proven inside (0 expected)
 };
 

@@ -359,7 +359,17 @@ TEST(DcgTest, OpenMeshesStayInsideTheirClosedSolid) {
   ASSERT_TRUE(s.ok()) << s.status();
   absl::StatusOr<SkeletonQuality> q = EvaluateSkeleton(holes, *s, FastQuality());
   ASSERT_TRUE(q.ok()) << q.status();
-  EXPECT_GE(q->inside_fraction, 0.98) << "max outside " << q->max_outside_distance;
+  EXPECT_GE(q->inside_fraction, 0.99) << "max outside " << q->max_outside_distance;
+  // mannequin-devil.off's neck is open and flares: a joint placed in its mouth, where
+  // |winding number| < 1/2 with no surface in between, goes back to its ball's centre.
+  const mesh::TriangleMesh devil = Load("mannequin-devil.off");
+  DcgStats devil_stats;
+  absl::StatusOr<Skeleton> d = ExtractDcgSkeleton(devil, {}, {}, &devil_stats);
+  ASSERT_TRUE(d.ok()) << d.status();
+  EXPECT_GT(devil_stats.nodes_moved_inside, 0);
+  absl::StatusOr<SkeletonQuality> qd = EvaluateSkeleton(devil, *d, FastQuality());
+  ASSERT_TRUE(qd.ok()) << qd.status();
+  EXPECT_GE(qd->inside_fraction, 0.999) << "max outside " << qd->max_outside_distance;
 }
 
 TEST(DcgTest, QualityOnOpenMeshesIsTheBruteForceWindingNumbers) {
