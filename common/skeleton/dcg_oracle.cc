@@ -125,9 +125,11 @@ bool MeshOracle::Inside(const Eigen::Vector3d& p) const {
   } else {
     // CGAL's Side_of_triangle_mesh needs a closed surface: on an open one its answer
     // depends on which ray it casts (through a hole or not).
-    std::call_once(impl_->winding_once,
-                   [this] { impl_->winding = std::make_unique<OpenMeshInside>(*impl_->mesh); });
-    return impl_->winding->Inside(p);
+    std::call_once(impl_->winding_once, [this] {
+      impl_->winding = std::make_unique<OpenMeshInside>(*impl_->mesh);
+      if (!impl_->winding->oriented()) impl_->winding.reset();  // a soup: CGAL below
+    });
+    if (impl_->winding != nullptr) return impl_->winding->Inside(p);
   }
   return impl_->CgalSide()(Point(p.x(), p.y(), p.z())) != CGAL::ON_UNBOUNDED_SIDE;
 }

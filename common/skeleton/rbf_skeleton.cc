@@ -787,7 +787,11 @@ class InsideTest {
 
   // Builds an open mesh's winding-number hierarchy (the mesh was validated before).
   absl::Status Prepare() {
-    if (!even_edges_) winding_ = std::make_unique<OpenMeshInside>(mesh_);
+    if (!even_edges_) {
+      winding_ = std::make_unique<OpenMeshInside>(mesh_);
+      // Faces not consistently oriented: CGAL's test on the soup it orients itself.
+      if (!winding_->oriented()) winding_.reset();
+    }
     return absl::OkStatus();
   }
 
@@ -801,7 +805,7 @@ class InsideTest {
         int count = 0;
         if (bvh_->Crossings(p, d, &count)) return count % 2 == 1;
       }
-    } else {
+    } else if (winding_ != nullptr) {
       return winding_->Inside(p);
     }
     const MeshQuery* q = Query();

@@ -290,6 +290,39 @@ bool WindingNumber::Inside(const Eigen::Vector3d& p, bool* exact, bool* refined)
   return std::abs(Exact(p)) >= 0.5;
 }
 
+void OpenMeshInside::FanRing(const mesh::TriangleMesh& mesh, const std::vector<uint32_t>& ring) {
+  constexpr size_t kFanChunk = 16;
+  // Fan triangles close the ring's halfedges ring[i] -> ring[i + 1]: (c, ring[i + 1], ring[i]).
+  auto fan = [&](const std::vector<uint32_t>& r) {
+    Eigen::Vector3d c = Eigen::Vector3d::Zero();
+    for (uint32_t v : r) c += V(mesh.vertices[v]);
+    c /= static_cast<double>(r.size());
+    const uint32_t ci = static_cast<uint32_t>(fans_.vertices.size());
+    fans_.vertices.push_back({static_cast<float>(c.x()), static_cast<float>(c.y()), static_cast<float>(c.z())});
+    for (size_t i = 0; i < r.size(); ++i) {
+      // Fan vertices copy the mesh's (float) positions exactly.
+      const uint32_t a = static_cast<uint32_t>(fans_.vertices.size());
+      fans_.vertices.push_back(mesh.vertices[r[(i + 1) % r.size()]]);
+      fans_.vertices.push_back(mesh.vertices[r[i]]);
+      fans_.faces.push_back({ci, a, a + 1});
+    }
+  };
+  if (ring.size() <= kFanChunk) {
+    fan(ring);
+    return;
+  }
+  std::vector<uint32_t> coarse;  // the runs' first vertices
+  for (size_t start = 0; start < ring.size(); start += kFanChunk) {
+    const size_t end = std::min(start + kFanChunk, ring.size());  // run: start .. end (mod n)
+    std::vector<uint32_t> run(ring.begin() + start, ring.begin() + end);
+    run.push_back(ring[end % ring.size()]);  // closed by the chord end -> start
+    fan(run);
+    coarse.push_back(ring[start]);
+  }
+  // The runs' chords run end -> start; the coarse ring's halfedges start -> end cancel them.
+  FanRing(mesh, coarse);
+}
+
 OpenMeshInside::OpenMeshInside(const mesh::TriangleMesh& mesh) : mesh_(&mesh) {
   const std::vector<uint32_t> id = mesh::PositionVertexIds(mesh);
   // Net multiplicity of every directed edge (u -> v counts +1 for (u, v), -1 for (v, u)).
@@ -303,6 +336,14 @@ OpenMeshInside::OpenMeshInside(const mesh::TriangleMesh& mesh) : mesh_(&mesh) {
     }
   }
   std::sort(net.begin(), net.end());
+  // An edge of two faces both running u -> v (or v -> u): inconsistent orientation.
+  for (size_t i = 0; i < net.size();) {
+    size_t j = i;
+    int sum = 0;
+    while (j < net.size() && net[j].first == net[i].first) sum += net[j++].second;
+    if (j - i == 2 && sum != 0) oriented_ = false;
+    i = j;
+  }
   // Boundary halfedges: |net| copies of the uncancelled direction, as out-lists by vertex.
   std::vector<std::pair<uint32_t, uint32_t>> boundary;  // (from, to)
   for (size_t i = 0; i < net.size();) {
@@ -346,18 +387,17 @@ OpenMeshInside::OpenMeshInside(const mesh::TriangleMesh& mesh) : mesh_(&mesh) {
       e = k;
     }
     if (!closed_walks) break;
-    Eigen::Vector3d c = Eigen::Vector3d::Zero();
-    for (const auto& h : loop) c += vec(h.first);
-    c /= static_cast<double>(loop.size());
-    const uint32_t ci = static_cast<uint32_t>(fans_.vertices.size());
-    fans_.vertices.push_back({static_cast<float>(c.x()), static_cast<float>(c.y()), static_cast<float>(c.z())});
-    for (const auto& h : loop) {
-      // Fan vertices copy the mesh's (float) positions exactly.
-      const uint32_t a = static_cast<uint32_t>(fans_.vertices.size());
-      fans_.vertices.push_back(mesh.vertices[h.second]);
-      fans_.vertices.push_back(mesh.vertices[h.first]);
-      fans_.faces.push_back({ci, a, a + 1});
-    }
+    // The loop as a ring of mesh vertices; fanned in chunks so that every fan triangle
+    // stays about as small as its chunk (one fan from the centroid of a long loop makes
+    // slivers that all meet at one point, and the winding number's hierarchy cannot
+    // bound them): a loop of at most kFanChunk edges is fanned from its centroid; a longer
+    // one is cut into runs of kFanChunk edges, each closed by its chord and fanned, and
+    // the ring of the runs' end points, whose chords cancel the runs', is fanned the
+    // same way.
+    std::vector<uint32_t> ring;
+    ring.reserve(loop.size());
+    for (const auto& h : loop) ring.push_back(h.first);
+    FanRing(mesh, ring);
   }
   mesh_winding_ = std::make_unique<WindingNumber>(mesh);
   if (!closed_walks) {

@@ -115,9 +115,18 @@ class OpenMeshInside {
   bool Inside(const Eigen::Vector3d& p) const;
 
   size_t fan_triangles() const { return fans_.faces.size(); }
+  // False when two faces run along an edge in the same direction (the faces are not
+  // consistently oriented, as in a shuffled soup): the winding number then says nothing
+  // about a solid, and callers use an orientation-free test instead.
+  bool oriented() const { return oriented_; }
 
  private:
+  // Closes the ring of mesh vertices (its halfedges ring[i] -> ring[i + 1]) with fans
+  // appended to fans_.
+  void FanRing(const mesh::TriangleMesh& mesh, const std::vector<uint32_t>& ring);
+
   const mesh::TriangleMesh* mesh_;
+  bool oriented_ = true;
   mesh::TriangleMesh fans_;
   std::unique_ptr<dcg_internal::TriangleBvh> closed_;  // mesh + fans
   std::unique_ptr<WindingNumber> fan_winding_;

@@ -187,6 +187,12 @@ TEST(WindingNumber, OpenMeshTurnedInsideOutHasTheSameInside) {
   for (mesh::Face& f : flipped.faces) std::swap(f[1], f[2]);
   const OpenMeshInside a(m), b(flipped);
   EXPECT_EQ(a.fan_triangles(), b.fan_triangles());
+  EXPECT_TRUE(a.oriented());
+  EXPECT_TRUE(b.oriented());
+  // Faces flipped at random are no orientation at all: the skeletons then use CGAL's
+  // test on the soup it orients itself (oblong-shuffled.off: 623 edges run twice the same
+  // way).
+  EXPECT_FALSE(OpenMeshInside(testing::LoadCgal("oblong-shuffled.off")).oriented());
   int in = 0;
   for (const Eigen::Vector3d& p : WindingQueries(m, 200, 11)) {
     const bool want = std::abs(BruteForceWindingNumber(m, p)) >= 0.5;
