@@ -366,7 +366,6 @@ OpenMeshInside::OpenMeshInside(const mesh::TriangleMesh& mesh) : mesh_(&mesh) {
                                                 std::pair<uint32_t, uint32_t>{v, 0}) -
                                boundary.begin());
   };
-  auto vec = [&](uint32_t v) { return V(mesh.vertices[v]); };
   bool closed_walks = true;
   for (size_t start = 0; start < boundary.size() && closed_walks; ++start) {
     if (used[start]) continue;
@@ -435,8 +434,9 @@ bool OpenMeshInside::Inside(const Eigen::Vector3d& p) const {
       const double fan = fan_winding_->Evaluate(p);
       double w = std::abs(winding - fan);
       if (std::abs(w - 0.5) < WindingNumber::kExactBand) {
-        w = std::abs(winding - fan_winding_->Evaluate(p, WindingNumber::kFineBeta));
-        if (std::abs(w - 0.5) < WindingNumber::kFineBand) w = std::abs(winding - fan_winding_->Exact(p));
+        // Every fan triangle's exact solid angle (no far field: the hierarchy's leaves,
+        // vectorized), equal to the brute force's sum within ~1e-10.
+        w = std::abs(winding - fan_winding_->Evaluate(p, std::numeric_limits<double>::infinity()));
       }
       return w >= 0.5;
     }
