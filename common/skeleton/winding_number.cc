@@ -102,6 +102,11 @@ WindingNumber::WindingNumber(const mesh::TriangleMesh& mesh, double beta)
       leaf_xyz_[(6 + k) * nf + i] = c_[f][k];
     }
   }
+  // The per-face copies served the build only; queries read leaf_xyz_.
+  for (std::vector<Eigen::Vector3d>* v : {&a_, &b_, &c_}) {
+    v->clear();
+    v->shrink_to_fit();
+  }
 }
 
 int WindingNumber::Build(int begin, int end) {

@@ -84,7 +84,7 @@ class WindingNumber {
   double beta_;
   std::vector<Node> nodes_;
   std::vector<uint32_t> order_;  // face indices in leaf order
-  // Per face: vertices (in double).
+  // Per face: vertices (in double), during the build only.
   std::vector<Eigen::Vector3d> a_, b_, c_;
   std::vector<Eigen::Vector3d> centroid_;  // during the build only
   // The faces' coordinates in leaf order, 9 arrays of faces() doubles: ax, ay, az, bx,

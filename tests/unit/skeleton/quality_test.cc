@@ -1,6 +1,7 @@
 #include "common/skeleton/quality.h"
 
 #include <cmath>
+#include <limits>
 #include <random>
 #include <string>
 #include <vector>
@@ -232,6 +233,21 @@ TEST(WindingNumber, OpenMeshInsideOnNonManifoldAndDegenerateInput) {
     in += want;
   }
   EXPECT_GT(in, 20);
+}
+
+// With no far field (an infinite acceptance ratio) the evaluation sums every triangle's
+// solid angle in the vectorized leaves (FastAtan2, a fitted polynomial): it must equal the
+// brute force (std::atan2) to ~1e-10, near the surface and far from it.
+TEST(WindingNumber, LeafSumsEqualTheBruteForce) {
+  for (const char* name : {"pig.off", "elephant.off"}) {
+    const mesh::TriangleMesh m = testing::LoadCgal(name);
+    const WindingNumber winding(m);
+    for (const Eigen::Vector3d& p : WindingQueries(m, 200, 13)) {
+      EXPECT_NEAR(winding.Evaluate(p, std::numeric_limits<double>::infinity()),
+                  BruteForceWindingNumber(m, p), 1e-9)
+          << name << " " << p.transpose();
+    }
+  }
 }
 
 TEST(WindingNumber, ClosedMeshIsOneInsideAndZeroOutside) {
