@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <utility>
 #include <unordered_map>
 #include <vector>
 
@@ -48,11 +49,25 @@ class PointGrid {
     for (int k = 0; k < 3; ++k) {
       max_ring = std::max({max_ring, std::abs(c[k] - lo_[k]), std::abs(c[k] - hi_[k])});
     }
+    // The cells of rings 0..r number (2r + 1)^3: past twice the points (a query far
+    // from every point in cells), every point is measured instead.
+    const double budget = 2.0 * static_cast<double>(points_->size()) + 64;
     for (int64_t ring = 0; ring <= max_ring; ++ring) {
       // Every point in ring r is at least (r - 1) * cell away.
       if (best >= 0) {
         const double min_d = (ring - 1) * cell_;
         if (min_d > 0 && min_d * min_d > best_d2) break;
+      }
+      const double side = 2.0 * static_cast<double>(ring) + 1;
+      if (side * side * side > budget) {
+        for (size_t i = 0; i < points_->size(); ++i) {
+          const double d2 = ((*points_)[i] - q).squaredNorm();
+          if (d2 < best_d2) {
+            best_d2 = d2;
+            best = static_cast<int>(i);
+          }
+        }
+        break;
       }
       VisitShell(c, ring, [&](int i) {
         const double d2 = ((*points_)[i] - q).squaredNorm();
@@ -66,12 +81,34 @@ class PointGrid {
     return best;
   }
 
-  // Calls fn(index) for every point within `radius` of q.
+  // Calls fn(index) for every point within `radius` of q, cells by x, then y, then z,
+  // within a cell by index. A query box of more cells than twice the points (a radius
+  // far above the cell, or a huge one) visits every point instead, in the same order, so
+  // a query costs O(min(box cells, points)) lookups and never more.
   template <typename Fn>
   void ForEachWithin(const Eigen::Vector3d& q, double radius, Fn fn) const {
+    if (points_->empty()) return;
     const double r2 = radius * radius;
-    const std::array<int64_t, 3> a = Cell(q - Eigen::Vector3d::Constant(radius));
-    const std::array<int64_t, 3> b = Cell(q + Eigen::Vector3d::Constant(radius));
+    std::array<int64_t, 3> a = Cell(q - Eigen::Vector3d::Constant(radius));
+    std::array<int64_t, 3> b = Cell(q + Eigen::Vector3d::Constant(radius));
+    double box = 1;
+    for (int k = 0; k < 3; ++k) {
+      a[k] = std::max(a[k], lo_[k]);  // no point lies outside [lo_, hi_]
+      b[k] = std::min(b[k], hi_[k]);
+      if (a[k] > b[k]) return;
+      box *= static_cast<double>(b[k] - a[k] + 1);
+    }
+    if (box > 2.0 * static_cast<double>(points_->size()) + 64) {
+      std::vector<std::pair<std::array<int64_t, 4>, int>> hits;
+      for (size_t i = 0; i < points_->size(); ++i) {
+        if (((*points_)[i] - q).squaredNorm() > r2) continue;
+        const std::array<int64_t, 3> c = Cell((*points_)[i]);
+        hits.push_back({{c[0], c[1], c[2], static_cast<int64_t>(i)}, static_cast<int>(i)});
+      }
+      std::sort(hits.begin(), hits.end());
+      for (const auto& h : hits) fn(h.second);
+      return;
+    }
     for (int64_t x = a[0]; x <= b[0]; ++x)
       for (int64_t y = a[1]; y <= b[1]; ++y)
         for (int64_t z = a[2]; z <= b[2]; ++z) {

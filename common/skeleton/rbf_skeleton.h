@@ -62,6 +62,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -228,18 +229,30 @@ class DenseCellGrid {
   // False when the points' box would need more than `max_cells` cells (use PointGrid).
   bool Build(const std::vector<Eigen::Vector3d>& pts, double cell, size_t max_cells);
 
-  // Calls fn(index) for every point within `radius` of q (PointGrid::ForEachWithin's order).
+  // Calls fn(index) for every point within `radius` of q (PointGrid::ForEachWithin's order;
+  // as there, a box of more cells than twice the points visits every point instead).
   template <typename Fn>
   void ForEachWithin(const Eigen::Vector3d& q, double radius, Fn fn) const {
     const double r2 = radius * radius;
     std::array<int64_t, 3> a = Cell(q - Eigen::Vector3d::Constant(radius));
     std::array<int64_t, 3> b = Cell(q + Eigen::Vector3d::Constant(radius));
+    double box = 1;
     for (int k = 0; k < 3; ++k) {
       a[k] = std::max(a[k], lo_[k]);
       b[k] = std::min(b[k], hi_[k]);
       if (a[k] > b[k]) return;
+      box *= static_cast<double>(b[k] - a[k] + 1);
     }
     const std::vector<Eigen::Vector3d>& pts = *points_;
+    if (box > 2.0 * static_cast<double>(pts.size()) + 64) {
+      // More cells than points: every point is measured, visited in the same order.
+      std::vector<std::pair<int64_t, int>> hits;
+      for (size_t i = 0; i < pts.size(); ++i)
+        if ((pts[i] - q).squaredNorm() <= r2) hits.push_back({Index(Cell(pts[i])), static_cast<int>(i)});
+      std::sort(hits.begin(), hits.end());
+      for (const auto& h : hits) fn(h.second);
+      return;
+    }
     for (int64_t x = a[0]; x <= b[0]; ++x)
       for (int64_t y = a[1]; y <= b[1]; ++y) {
         const int64_t row = Index({x, y, a[2]});

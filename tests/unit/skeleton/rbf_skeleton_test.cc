@@ -1,10 +1,13 @@
 #include "common/skeleton/rbf_skeleton.h"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <utility>
 #include <vector>
 
+#include "common/mesh/mesh_io.h"
 #include "common/mesh/perturb.h"
 #include "common/skeleton/export.h"
 #include "common/skeleton/point_grid.h"
@@ -379,6 +382,78 @@ TEST(RbfSkeleton, DenseCellGridVisitsPointGridsPointsInItsOrder) {
   }
   internal::DenseCellGrid tiny;
   EXPECT_FALSE(tiny.Build(pts, 1e-5 * diag, size_t{1} << 22));  // ~1e14 cells: refused
+}
+
+// A query radius far above the cell (the clustering's radius on a part much thinner than
+// it: its grid's cell is the median distance to the surface) once made a query visit
+// millions of empty cells, and the skeleton of a thin railing took minutes. Past twice
+// the points, both grids measure every point instead, visiting them in the same order
+// (cells by x, y, z; by index within a cell).
+TEST(RbfSkeleton, GridQueriesFarWiderThanTheirCellsVisitEveryPointInOrder) {
+  const mesh::TriangleMesh arm = testing::LoadCgal("armadillo.off");
+  std::vector<Eigen::Vector3d> pts;
+  for (size_t i = 0; i < arm.vertices.size(); i += 7) {
+    const mesh::Vec3& v = arm.vertices[i];
+    pts.emplace_back(v[0], v[1], v[2]);
+  }
+  const mesh::Bounds b = mesh::ComputeBounds(arm);
+  const double diag = std::hypot(b.max[0] - b.min[0], b.max[1] - b.min[1], b.max[2] - b.min[2]);
+  const double cell = 0.004 * diag;
+  internal::DenseCellGrid dense;
+  ASSERT_TRUE(dense.Build(pts, cell, size_t{1} << 24));
+  PointGrid sparse(&pts, cell);
+  const auto cell_of = [&](const Eigen::Vector3d& p) {
+    return std::array<int64_t, 3>{static_cast<int64_t>(std::floor(p.x() / cell)),
+                                  static_cast<int64_t>(std::floor(p.y() / cell)),
+                                  static_cast<int64_t>(std::floor(p.z() / cell))};
+  };
+  for (double radius : {0.02 * diag, 0.1 * diag, 0.3 * diag, 2.0 * diag}) {
+    const Eigen::Vector3d q = pts[pts.size() / 3];
+    // The points within the radius, in the grids' visiting order.
+    std::vector<std::pair<std::array<int64_t, 3>, int>> ref;
+    for (size_t i = 0; i < pts.size(); ++i)
+      if ((pts[i] - q).squaredNorm() <= radius * radius) ref.push_back({cell_of(pts[i]), static_cast<int>(i)});
+    std::sort(ref.begin(), ref.end());
+    std::vector<int> want, a, c;
+    for (const auto& r : ref) want.push_back(r.second);
+    dense.ForEachWithin(q, radius, [&](int i) { a.push_back(i); });
+    sparse.ForEachWithin(q, radius, [&](int i) { c.push_back(i); });
+    EXPECT_EQ(a, want) << "dense, radius " << radius / diag;
+    EXPECT_EQ(c, want) << "sparse, radius " << radius / diag;
+    EXPECT_FALSE(want.empty());
+  }
+  // Nearest from far outside the points' box (rings of millions of cells): the true
+  // nearest point.
+  const Eigen::Vector3d far = Eigen::Vector3d(b.max[0], b.max[1], b.max[2]).cast<double>() +
+                              Eigen::Vector3d::Constant(3 * diag);
+  double best = std::numeric_limits<double>::infinity();
+  for (const Eigen::Vector3d& p : pts) best = std::min(best, (p - far).norm());
+  double got = 0;
+  const int nearest = sparse.Nearest(far, &got);
+  ASSERT_GE(nearest, 0);
+  EXPECT_DOUBLE_EQ(got, best);
+}
+
+// A railing of the furniture catalogue (thin bars: most ascended points lie within 1 %
+// of the diagonal of the surface) took over 100 s in the clustering's grid queries; now
+// a fraction of a second, and its bars' cycles are all kept.
+TEST(RbfSkeleton, ThinBarsOfARailingAreFastAndKeepTheirCycles) {
+  const std::string path = lightbone::testing::FurnitureRoot() +
+                           "/Scopia/scopia/iron-railing-3/iron-railing-3.obj";
+  absl::StatusOr<mesh::TriangleMesh> m = mesh::LoadMeshFile(path);
+  if (!m.ok()) GTEST_SKIP() << "no furniture catalogue: " << m.status();
+  RbfSkeletonOptions o;
+  o.threads = 1;
+  o.rbf.threads = 1;
+  RbfSkeletonStats st;
+  absl::StatusOr<Skeleton> s = ExtractRbfSkeleton(*m, o, {}, &st);
+  ASSERT_TRUE(s.ok()) << s.status();
+  const SkeletonQuality q = Evaluate(*m, *s);
+  EXPECT_GE(q.genus, 10);  // a grille of bars
+  EXPECT_EQ(q.cycles, q.genus);
+  EXPECT_GE(q.inside_fraction, 0.999);
+  // The graph stage (clustering and links) took > 100 s before; generous for slow CI.
+  EXPECT_LT(st.graph_cpu, 5.0);
 }
 
 // The clustering measures the contracted points' distances lazily, in the order of upper
