@@ -439,8 +439,14 @@ bool OpenMeshInside::Inside(const Eigen::Vector3d& p) const {
       const double fan = fan_winding_->Evaluate(p);
       double w = std::abs(winding - fan);
       if (std::abs(w - 0.5) < WindingNumber::kExactBand) {
-        // Every fan triangle's exact solid angle (no far field: the hierarchy's leaves,
-        // vectorized), equal to the brute force's sum within ~1e-10.
+        // First the finer hierarchy, as WindingNumber::Inside does (its error bound
+        // holds for the fans as for any triangles); still within kFineBand of 1/2, every
+        // fan triangle's exact solid angle (no far field: the hierarchy's leaves,
+        // vectorized), equal to the brute force's sum within ~1e-10. (The sum alone, for
+        // every point within kExactBand, cost O(fan triangles) per point: 43 s for the
+        // DCG of a palm of open leaves, 13 s with this step.)
+        w = std::abs(winding - fan_winding_->Evaluate(p, WindingNumber::kFineBeta));
+        if (!(std::abs(w - 0.5) < WindingNumber::kFineBand)) return w >= 0.5;
         w = std::abs(winding - fan_winding_->Evaluate(p, std::numeric_limits<double>::infinity()));
       }
       return w >= 0.5;
