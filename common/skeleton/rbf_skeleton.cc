@@ -211,6 +211,7 @@ absl::Status ValidateOptions(const RbfSkeletonOptions& o) {
   if (!(o.min_cluster_radius > 0 && o.min_cluster_radius <= 1)) return bad("min_cluster_radius");
   if (!(o.paper_cluster_radius >= 0 && o.paper_cluster_radius <= 1)) return bad("paper_cluster_radius");
   if (!(o.limb_extrusion >= 0 && o.limb_extrusion < 100)) return bad("limb_extrusion");
+  if (o.pu_fallback_vertices > 10'000'000) return bad("pu_fallback_vertices [0, 10000000]");
   if (!(o.prong_limb_extrusion >= 0 && o.prong_limb_extrusion <= o.limb_extrusion))
     return bad("prong_limb_extrusion [0, limb_extrusion]");
   if (!(o.prong_smoothness_ratio > 0 && o.prong_smoothness_ratio <= 1)) return bad("prong_smoothness_ratio (0, 1]");
@@ -1619,6 +1620,26 @@ absl::StatusOr<Skeleton> ExtractRbfSkeleton(const mesh::TriangleMesh& mesh,
     rbf.max_vertices = rbf.max_vertices > 0 ? std::min(rbf.max_vertices, budget) : budget;
   }
   absl::StatusOr<implicit::RbfImplicit> f = implicit::FitRbf(m, rbf);
+  // A dense fit that does not reproduce its own constraints (FitRbf's FailedPrecondition)
+  // meets walls thinner than the normal offset between its centres: plates, blades, soups
+  // of open parts, common in CAD catalogues (139 of the 395 furniture models). The
+  // partition of unity's local fits on more centres resolve them (BENCHMARKS.md).
+  bool pu_fallback = false;
+  if (!f.ok() && absl::IsFailedPrecondition(f.status()) &&
+      rbf.solver == implicit::RbfSolver::kDense && options.pu_fallback_vertices > 0) {
+    implicit::RbfOptions pu = rbf;
+    pu.solver = implicit::RbfSolver::kPartitionOfUnity;
+    pu.max_vertices = options.pu_fallback_vertices;
+    absl::StatusOr<implicit::RbfImplicit> g = implicit::FitRbf(m, pu);
+    if (g.ok()) {
+      f = std::move(g);
+      pu_fallback = true;
+    } else {
+      return absl::Status(g.status().code(),
+                          absl::StrCat("rbf skeleton: ", f.status().message(),
+                                       "; the partition-of-unity fit failed too: ", g.status().message()));
+    }
+  }
   if (!f.ok()) return f.status();
   RbfSkeletonStats local;
   RbfSkeletonStats& st = stats_out != nullptr ? *stats_out : local;
@@ -1635,6 +1656,7 @@ absl::StatusOr<Skeleton> ExtractRbfSkeleton(const mesh::TriangleMesh& mesh,
   }
   st.fit_seconds = fit_wall;
   st.fit_cpu = fit_cpu;
+  st.pu_fallback = pu_fallback;
   st.total_seconds += fit_wall;
   st.total_cpu += fit_cpu;
   return sk;

@@ -3,7 +3,9 @@
 // The RBF skeleton of Ma, Wu & Ouhyoung, "Skeleton Extraction of 3D Objects with Radial
 // Basis Functions" (sec. 5; the report's sec. 4.2):
 //   1. Fit an RBF implicit f to the mesh (common/implicit/rbf.h; f = 0 on the surface,
-//      growing inwards).
+//      growing inwards): dense on at most 1,000 centres, or, where that fit cannot
+//      reproduce its constraints (walls thinner than its normal offset), the partition
+//      of unity on more (`pu_fallback_vertices`).
 //   2. Gradient ascent of surface points (the welded mesh vertices, or a voxel-grid
 //      resampling of at most `max_seeds` of them: the paper's "dense sampling" remark),
 //      v <- v + step * grad f / |grad f|, halving the step whenever f would decrease.
@@ -168,10 +170,16 @@ struct RbfSkeletonOptions {
   // equally accurate factorization would give (relative residuals ~1e-15 .. 1e-12 move f
   // by about that much). A stable skeleton does not change under e = 1e-9. In [0, 1e-2].
   double field_perturbation = 0;
+  // When the dense fit (rbf) does not reproduce its constraints (walls thinner than its
+  // normal offset between centres: plates, blades, soups of open parts), the implicit is
+  // fitted again by the partition of unity on at most this many centres (0 = fail
+  // instead, with the dense fit's error). The nine CGAL animals never need it.
+  size_t pu_fallback_vertices = 8000;
 };
 
 struct RbfSkeletonStats {
   implicit::RbfFitStats rbf;
+  bool pu_fallback = false;    // the implicit is the partition-of-unity fit (see above)
   int welded_vertices = 0;
   int seeds = 0;               // points ascended
   int rejected_seeds = 0;      // kRidge: ascents rejected (inherit from neighbours)

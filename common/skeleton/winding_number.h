@@ -103,8 +103,9 @@ class TriangleBvh;
 // closed 2-cycle whose winding number W(p) is an integer: the signed count of the
 // triangles a ray from p crosses (+1 leaving along the normal). Winding numbers add over
 // triangles, so w(p) = W(p) - w_fans(p), with w_fans the fans' winding number (a few
-// triangles per hole; hierarchical, and within WindingNumber::kExactBand of 1/2 the sum
-// of every fan triangle's solid angle, which equals the brute force's within ~1e-10).
+// triangles per hole; hierarchical, within WindingNumber::kExactBand of 1/2 again at
+// kFineBeta, and within kFineBand of 1/2 after that the sum of every fan triangle's solid
+// angle, which equals the brute force's within ~1e-10).
 // A ray that passes within rounding of an edge, grazes a plane, or starts on a triangle
 // is replaced by another; when three fail, WindingNumber::Inside answers. Thread-safe.
 class OpenMeshInside {

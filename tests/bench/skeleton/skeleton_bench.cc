@@ -87,6 +87,7 @@ void ApplyOverrides(RbfSkeletonOptions* o) {
     else if (k == "pu_coarse_vertices") o->rbf.pu_coarse_vertices = static_cast<size_t>(v);
     else if (k == "pu_max_points") o->rbf.pu_max_points = static_cast<int>(v);
     else if (k == "pu_min_points") o->rbf.pu_min_points = static_cast<int>(v);
+    else if (k == "pu_fallback_vertices") o->pu_fallback_vertices = static_cast<size_t>(v);
     else std::cerr << "unknown --set key " << k << "\n";
   }
 }
@@ -107,6 +108,7 @@ absl::Status RunRbf(const mesh::TriangleMesh& m, MethodRun* run, RbfAscentStop s
                  {"snakes", st.snake_seconds, st.snake_cpu},
                  {"total", st.total_seconds, st.total_cpu}};
   run->counters = {{"constraints", double(st.rbf.constraints)},
+                   {"pu_fallback", st.pu_fallback ? 1.0 : 0.0},
                    {"refinement_steps", st.rbf.mixed_precision_solve ? double(st.rbf.refinement_steps) : -1.0},
                    {"seeds", double(st.seeds)},
                    {"rejected_seeds", double(st.rejected_seeds)},

@@ -456,6 +456,38 @@ TEST(RbfSkeleton, ThinBarsOfARailingAreFastAndKeepTheirCycles) {
   EXPECT_LT(st.graph_cpu, 5.0);
 }
 
+// CGAL's blade.off is a turbine blade 0.5 % as thick as it is long: thinner than the
+// fit's normal offset, so the offset constraints of one face land next to the other
+// face's and the dense fit cannot reproduce them. The partition-of-unity fit on more
+// centres resolves the walls and the skeleton lies inside the blade; with the fallback
+// off the extraction fails with the dense fit's error.
+TEST(RbfSkeleton, ThinWallsFallBackToThePartitionOfUnityFit) {
+  const mesh::TriangleMesh m = testing::LoadCgal("blade.off");
+  RbfSkeletonOptions o;
+  RbfSkeletonStats st;
+  absl::StatusOr<Skeleton> s = ExtractRbfSkeleton(m, o, {}, &st);
+  ASSERT_TRUE(s.ok()) << s.status();
+  EXPECT_TRUE(st.pu_fallback);
+  EXPECT_EQ(st.rbf.solver, implicit::RbfSolver::kPartitionOfUnity);
+  EXPECT_GT(st.rbf.vertices_used, o.rbf.max_vertices);
+  const SkeletonQuality q = Evaluate(m, *s);
+  EXPECT_GE(q.inside_fraction, 0.999);
+  EXPECT_GE(q.end_points, 2);  // root and tip
+  EXPECT_EQ(q.cycles, q.genus);
+
+  o.pu_fallback_vertices = 0;
+  absl::StatusOr<Skeleton> off = ExtractRbfSkeleton(m, o);
+  ASSERT_FALSE(off.ok());
+  EXPECT_EQ(off.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_NE(off.status().message().find("numerically singular"), std::string::npos) << off.status();
+
+  // A closed animal's dense fit needs no fallback.
+  RbfSkeletonStats hand;
+  ASSERT_TRUE(ExtractRbfSkeleton(testing::LoadCgal("hand.off"), RbfSkeletonOptions{}, {}, &hand).ok());
+  EXPECT_FALSE(hand.pu_fallback);
+  EXPECT_EQ(hand.rbf.solver, implicit::RbfSolver::kDense);
+}
+
 // The clustering measures the contracted points' distances lazily, in the order of upper
 // bounds; measuring all of them first must give the same skeleton to the last bit, with
 // fewer distance queries (about half on the hand and the cow).
@@ -576,6 +608,9 @@ TEST(RbfSkeleton, BadInputAndCancellation) {
   EXPECT_EQ(ExtractRbfSkeleton(m, small).status().code(), absl::StatusCode::kInvalidArgument);
   small = o;
   small.max_ascent_steps = 1'000'000'000;
+  EXPECT_EQ(ExtractRbfSkeleton(m, small).status().code(), absl::StatusCode::kInvalidArgument);
+  small = o;
+  small.pu_fallback_vertices = 20'000'000;
   EXPECT_EQ(ExtractRbfSkeleton(m, small).status().code(), absl::StatusCode::kInvalidArgument);
   // All vertices in one point: no extent.
   mesh::TriangleMesh flat;
