@@ -256,6 +256,10 @@ int RunSkeleton(const Globals& globals, const SkeletonArgs& args) {
     j["nodes"] = response.node_count();
     j["edges"] = response.edge_count();
     j["seconds"] = response.seconds();
+    if (!response.implicit_solver().empty()) {
+      j["implicit_solver"] = response.implicit_solver();
+      j["pu_fallback"] = response.pu_fallback();
+    }
     if (response.has_quality()) {
       j["quality"] = {{"appendix_b_rms", q.appendix_b_rms()},
                       {"appendix_b_median", q.appendix_b_median()},
@@ -274,6 +278,10 @@ int RunSkeleton(const Globals& globals, const SkeletonArgs& args) {
     std::cout << absl::StrFormat("%s: %s skeleton, %d nodes, %d edges, %.2f s\n", args.mesh,
                                  response.method(), response.node_count(), response.edge_count(),
                                  response.seconds());
+    if (response.pu_fallback()) {
+      std::cout << "  fit: partition of unity (the dense fit could not reproduce the surface: "
+                   "walls thinner than its normal offset)\n";
+    }
     if (response.has_quality()) {
       std::cout << absl::StrFormat(
           "  Appendix B error: RMS %.2f%%, median %.2f%%, p95 %.2f%%\n"

@@ -230,7 +230,12 @@ absl::Status HandleExtractSkeleton(const v1::ExtractSkeletonRequest& request,
     LB_ASSIGN_OR_RETURN(o.rbf, ToRbfOptions(request.rbf(), o.rbf));
     if (request.w1() > 0) o.w1 = request.w1();
     if (request.w2() > 0) o.w2 = request.w2();
-    LB_ASSIGN_OR_RETURN(sk, skeleton::ExtractRbfSkeleton(m, o, sub));
+    // A solver asked for explicitly is kept: its failure is the answer.
+    if (request.rbf().solver() != v1::RBF_SOLVER_AUTO) o.pu_fallback_vertices = 0;
+    skeleton::RbfSkeletonStats st;
+    LB_ASSIGN_OR_RETURN(sk, skeleton::ExtractRbfSkeleton(m, o, sub, &st));
+    response->set_implicit_solver(implicit::RbfSolverName(st.rbf.solver));
+    response->set_pu_fallback(st.pu_fallback);
   } else if (method == v1::SKELETON_METHOD_DCG) {
 #ifdef LIGHTBONE_SHAPE_HAS_DCG
     skeleton::DcgOptions o;

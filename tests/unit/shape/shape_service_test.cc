@@ -195,6 +195,43 @@ TEST_F(ShapeServiceTest, DeadlineStopsALongFit) {
   EXPECT_EQ(s.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << s.error_message();
 }
 
+// blade.off's walls are thinner than the dense fit's normal offset: the RBF skeleton
+// falls back to the partition-of-unity fit and says so; asked for the dense solver
+// explicitly, the service answers with the dense fit's error instead.
+TEST_F(ShapeServiceTest, SkeletonOfThinWallsReportsThePartitionOfUnityFallback) {
+  v1::ExtractSkeletonRequest sk;
+  *sk.mutable_mesh() = CgalFile("blade.off");
+  sk.set_method(v1::SKELETON_METHOD_RBF);
+  sk.set_png_size(64);
+  sk.set_quality_samples(2000);
+  v1::ExtractSkeletonResponse skr;
+  grpc::ClientContext c1;
+  grpc::Status s = stub_->ExtractSkeleton(&c1, sk, &skr);
+  ASSERT_TRUE(s.ok()) << s.error_message();
+  EXPECT_TRUE(skr.pu_fallback());
+  EXPECT_EQ(skr.implicit_solver(), "pu");
+  EXPECT_GE(skr.quality().inside_fraction(), 0.999);
+  EXPECT_GE(skr.quality().end_points(), 2);
+
+  sk.mutable_rbf()->set_solver(v1::RBF_SOLVER_DENSE);
+  v1::ExtractSkeletonResponse dense;
+  grpc::ClientContext c2;
+  s = stub_->ExtractSkeleton(&c2, sk, &dense);
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::FAILED_PRECONDITION) << s.error_message();
+  EXPECT_NE(s.error_message().find("numerically singular"), std::string::npos) << s.error_message();
+
+  // A closed animal keeps the dense fit.
+  *sk.mutable_mesh() = CgalFile("pig.off");
+  sk.clear_rbf();
+  sk.set_skip_quality(true);
+  v1::ExtractSkeletonResponse pig;
+  grpc::ClientContext c3;
+  s = stub_->ExtractSkeleton(&c3, sk, &pig);
+  ASSERT_TRUE(s.ok()) << s.error_message();
+  EXPECT_FALSE(pig.pu_fallback());
+  EXPECT_EQ(pig.implicit_solver(), "dense");
+}
+
 TEST_F(ShapeServiceTest, SkeletonAndSurfaceFeatures) {
   v1::ExtractSkeletonRequest sk;
   *sk.mutable_mesh() = CgalFile("pig.off");
