@@ -27,28 +27,13 @@
 #include "common/lfd/match.h"
 #include "common/mesh/mesh_io.h"
 #include "common/render/renderer.h"
+#include "tests/bench/catalogue_tsv.h"
 
 using namespace lightbone;
 
 namespace {
 
-struct Row {
-  std::string cls, model;
-};
-
-std::vector<std::string> Split(const std::string& line) {
-  std::vector<std::string> out;
-  std::stringstream ss(line);
-  std::string f;
-  while (std::getline(ss, f, '\t')) out.push_back(f);
-  return out;
-}
-
-double ThreadCpuSeconds() {
-  timespec ts;
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return ts.tv_sec + ts.tv_nsec * 1e-9;
-}
+using Row = bench::CatalogueRow;
 
 }  // namespace
 
@@ -76,28 +61,10 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-  std::ifstream in(tsv);
-  if (!in) {
-    std::fprintf(stderr, "cannot read %s\n", tsv.c_str());
-    return 1;
-  }
-  std::string line;
-  std::getline(in, line);
-  const std::vector<std::string> header = Split(line);
-  const auto col = [&](const std::string& name) {
-    return static_cast<int>(std::find(header.begin(), header.end(), name) - header.begin());
-  };
-  const int c_class = col("class"), c_model = col("model");
-  if (c_class >= static_cast<int>(header.size()) || c_model >= static_cast<int>(header.size())) {
-    std::fprintf(stderr, "%s: header needs columns class and model\n", tsv.c_str());
-    return 1;
-  }
   std::vector<Row> rows;
-  while (std::getline(in, line)) {
-    if (line.empty()) continue;
-    const std::vector<std::string> f = Split(line);
-    if (static_cast<int>(f.size()) <= std::max(c_class, c_model)) continue;
-    rows.push_back({f[c_class], f[c_model]});
+  if (std::string error; !bench::ReadCatalogueTsv(tsv, &rows, &error)) {
+    std::fprintf(stderr, "%s\n", error.c_str());
+    return 1;
   }
   const size_t n = rows.size();
   std::vector<lfd::DescriptorBytes> desc(n);
@@ -120,9 +87,9 @@ int main(int argc, char** argv) {
                        std::string(m.status().message()).c_str());
           continue;
         }
-        const double c0 = ThreadCpuSeconds();
+        const double c0 = bench::ThreadCpuSeconds();
         auto d = lfd::ExtractDescriptor(*m, *r, extract);
-        cpu[i] = ThreadCpuSeconds() - c0;
+        cpu[i] = bench::ThreadCpuSeconds() - c0;
         if (!d.ok()) {
           std::fprintf(stderr, "skip %s: %s\n", rows[i].model.c_str(),
                        std::string(d.status().message()).c_str());

@@ -57,6 +57,7 @@
 #include "common/mesh/mesh_io.h"
 #include "common/render/renderer.h"
 #include "tests/bench/lfd/depth_views.h"
+#include "tests/bench/catalogue_tsv.h"
 
 using namespace lightbone;
 
@@ -69,17 +70,7 @@ constexpr double kPi = 3.14159265358979323846;
 constexpr int kSym = 4 + kArt;
 constexpr int kExtra = kSym + 2;
 
-struct Row {
-  std::string cls, model;
-};
-
-std::vector<std::string> Split(const std::string& line, char sep) {
-  std::vector<std::string> out;
-  std::stringstream ss(line);
-  std::string f;
-  while (std::getline(ss, f, sep)) out.push_back(f);
-  return out;
-}
+using Row = bench::CatalogueRow;
 
 template <typename Fn>
 void ParallelFor(size_t n, int threads, Fn fn) {
@@ -175,24 +166,10 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-  std::ifstream in(tsv);
-  if (!in) {
-    std::fprintf(stderr, "cannot read %s\n", tsv.c_str());
-    return 1;
-  }
-  std::string line;
-  std::getline(in, line);
-  const std::vector<std::string> header = Split(line, '\t');
-  const auto col = [&](const std::string& name) {
-    return static_cast<size_t>(std::find(header.begin(), header.end(), name) - header.begin());
-  };
-  const size_t c_class = col("class"), c_model = col("model");
   std::vector<Row> rows;
-  while (std::getline(in, line)) {
-    if (line.empty()) continue;
-    const std::vector<std::string> f = Split(line, '\t');
-    if (f.size() <= std::max(c_class, c_model)) continue;
-    rows.push_back({f[c_class], f[c_model]});
+  if (std::string error; !bench::ReadCatalogueTsv(tsv, &rows, &error)) {
+    std::fprintf(stderr, "%s\n", error.c_str());
+    return 1;
   }
   const size_t n = rows.size();
   std::vector<Model> models(n);

@@ -80,28 +80,13 @@
 #include "common/mesh/roughness.h"
 #include "common/render/renderer.h"
 #include "tests/bench/lfd/depth_views.h"
+#include "tests/bench/catalogue_tsv.h"
 
 using namespace lightbone;
 
 namespace {
 
-struct Row {
-  std::string cls, model;
-};
-
-std::vector<std::string> Split(const std::string& line, char sep) {
-  std::vector<std::string> out;
-  std::stringstream ss(line);
-  std::string f;
-  while (std::getline(ss, f, sep)) out.push_back(f);
-  return out;
-}
-
-double ThreadCpuSeconds() {
-  timespec ts;
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return ts.tv_sec + ts.tv_nsec * 1e-9;
-}
+using Row = bench::CatalogueRow;
 
 template <typename Fn>
 void ParallelFor(size_t n, int threads, Fn fn) {
@@ -192,7 +177,7 @@ FeatureVariant ParseFeatureVariant(const std::string& s) {
   v.name = s;
   if (s == "base") return v;
   // "base+zonly" etc.: "base" as a token adds nothing.
-  for (const std::string& t : Split(s, '+')) {
+  for (const std::string& t : bench::SplitFields(s, '+')) {
     if (t == "base") continue;
     if (t.rfind("rms", 0) == 0) v.options.zernike_rms_radius = std::atof(t.c_str() + 3);
     else if (t.rfind("sigma", 0) == 0) v.options.contour_sigma = std::atof(t.c_str() + 5);
@@ -240,7 +225,7 @@ int main(int argc, char** argv) {
     else if (a == "--query-scale") query_scale = std::atof(next().c_str());
     else if (a == "--rough-only") rough_only = std::atof(next().c_str());
     else if (a == "--features") {
-      for (const std::string& f : Split(next(), ',')) {
+      for (const std::string& f : bench::SplitFields(next(), ',')) {
         features.push_back(ParseFeatureVariant(f));
         if (!features.back().ok) {
           std::fprintf(stderr, "unknown feature variant %s\n", f.c_str());
@@ -257,7 +242,7 @@ int main(int argc, char** argv) {
       options.frame = *f;
     }
     else if (a == "--variants") {
-      for (const std::string& s : Split(next(), ',')) {
+      for (const std::string& s : bench::SplitFields(next(), ',')) {
         Variant v = ParseVariant(s);
         if (v.radius < 0) {
           std::fprintf(stderr, "unknown variant %s\n", s.c_str());
@@ -290,24 +275,10 @@ int main(int argc, char** argv) {
     }
     perturbation = *p;
   }
-  std::ifstream in(tsv);
-  if (!in) {
-    std::fprintf(stderr, "cannot read %s\n", tsv.c_str());
-    return 1;
-  }
-  std::string line;
-  std::getline(in, line);
-  const std::vector<std::string> header = Split(line, '\t');
-  const auto col = [&](const std::string& name) {
-    return static_cast<size_t>(std::find(header.begin(), header.end(), name) - header.begin());
-  };
-  const size_t c_class = col("class"), c_model = col("model");
   std::vector<Row> rows;
-  while (std::getline(in, line)) {
-    if (line.empty()) continue;
-    const std::vector<std::string> f = Split(line, '\t');
-    if (f.size() <= std::max(c_class, c_model)) continue;
-    rows.push_back({f[c_class], f[c_model]});
+  if (std::string error; !bench::ReadCatalogueTsv(tsv, &rows, &error)) {
+    std::fprintf(stderr, "%s\n", error.c_str());
+    return 1;
   }
   const size_t n = rows.size();
 
@@ -614,7 +585,7 @@ int main(int argc, char** argv) {
       if (frame.ok()) gap[qi] = mesh::SmallestRelativeGap(*frame);
     }
     std::vector<lfd::DescriptorBytes> qd;
-    const double c0 = ThreadCpuSeconds();
+    const double c0 = bench::ThreadCpuSeconds();
     std::vector<uint8_t> images0;
     std::vector<float> depth0;  // orientation 0's depth statistics, for the variants
     for (int o = 0; o < max_n; ++o) {
@@ -645,7 +616,7 @@ int main(int argc, char** argv) {
             f.write(reinterpret_cast<const char*>(im.data() + (size_t(lfd::kViews + v) * s + y) * s), s);
       }
     }
-    cpu_per_orientation[qi] = (ThreadCpuSeconds() - c0) / max_n;
+    cpu_per_orientation[qi] = (bench::ThreadCpuSeconds() - c0) / max_n;
     const bool rough = rough_only < 0 || mesh::MeasureRoughness(query).p25_degrees > rough_only;
     if (rough) ++rough_queries;
     for (const Variant& v : variants) {

@@ -53,6 +53,7 @@
 #include "common/skeleton/dcg.h"
 #include "common/skeleton/rbf_skeleton.h"
 #include "common/skeleton/skeleton.h"
+#include "tests/bench/catalogue_tsv.h"
 
 using namespace lightbone;
 
@@ -62,9 +63,7 @@ constexpr int kBins = 16;
 constexpr int kScalars = 5;
 constexpr int kSkeletonSamples = 256;
 
-struct Row {
-  std::string cls, model;
-};
+using Row = bench::CatalogueRow;
 
 struct Signature {
   bool ok = false;
@@ -74,20 +73,6 @@ struct Signature {
   int ends = 0, joints = 0, cycles = 0;
   double cpu = 0;
 };
-
-std::vector<std::string> Split(const std::string& line, char sep) {
-  std::vector<std::string> out;
-  std::stringstream ss(line);
-  std::string f;
-  while (std::getline(ss, f, sep)) out.push_back(f);
-  return out;
-}
-
-double ThreadCpuSeconds() {
-  timespec ts;
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return ts.tv_sec + ts.tv_nsec * 1e-9;
-}
 
 double Diagonal(const mesh::TriangleMesh& m) {
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
@@ -173,7 +158,7 @@ bool Describe(const skeleton::Skeleton& s, double diagonal, Signature* out) {
 
 Signature Extract(const mesh::TriangleMesh& m) {
   Signature sig;
-  const double c0 = ThreadCpuSeconds();
+  const double c0 = bench::ThreadCpuSeconds();
   skeleton::RbfSkeletonOptions o;
   o.threads = 1;
   o.rbf.threads = 1;
@@ -186,7 +171,7 @@ Signature Extract(const mesh::TriangleMesh& m) {
     s = skeleton::ExtractDcgSkeleton(m);
     sig.method = "dcg";
   }
-  sig.cpu = ThreadCpuSeconds() - c0;
+  sig.cpu = bench::ThreadCpuSeconds() - c0;
   if (!s.ok()) {
     sig.method = "rbf: " + why + "; dcg: " + std::string(s.status().message());
     return sig;
@@ -250,35 +235,19 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-  std::ifstream in(tsv);
-  if (!in) {
-    std::fprintf(stderr, "cannot read %s\n", tsv.c_str());
-    return 1;
-  }
-  std::string line;
-  std::getline(in, line);
-  const std::vector<std::string> header = Split(line, '\t');
-  const auto col = [&](const std::string& name) {
-    return static_cast<size_t>(std::find(header.begin(), header.end(), name) - header.begin());
-  };
-  const size_t c_class = col("class"), c_model = col("model");
-  if (c_class >= header.size() || c_model >= header.size()) {
-    std::fprintf(stderr, "%s: header needs columns class and model\n", tsv.c_str());
-    return 1;
-  }
   std::vector<Row> rows;
-  while (std::getline(in, line)) {
-    const std::vector<std::string> f = Split(line, '\t');
-    if (f.size() <= std::max(c_class, c_model)) continue;
-    rows.push_back({f[c_class], f[c_model]});
+  if (std::string error; !bench::ReadCatalogueTsv(tsv, &rows, &error)) {
+    std::fprintf(stderr, "%s\n", error.c_str());
+    return 1;
   }
   const size_t n = rows.size();
 
   std::map<std::string, Signature> cached;
   if (!cache.empty()) {
     std::ifstream cin(cache);
+    std::string line;
     while (std::getline(cin, line)) {
-      const std::vector<std::string> f = Split(line, '\t');
+      const std::vector<std::string> f = bench::SplitFields(line, '\t');
       Signature s;
       if (!f.empty() && Deserialize(f, 1, &s)) cached[f[0]] = s;
     }
