@@ -529,8 +529,9 @@ absl::StatusOr<Skeleton> ExtractOutward(const mesh::TriangleMesh& mesh, const Dc
     if (free) balls.push_back(c);
   }
   if (balls.empty()) {
-    return absl::InvalidArgumentError("no Voronoi pole lies inside the mesh: is it closed and "
-                                      "consistently oriented (outward normals)?");
+    return absl::InvalidArgumentError(
+        "no Voronoi pole lies inside the mesh: is it closed and consistently oriented "
+        "(outward normals)? The RBF method (method rbf) also takes open soups of parts");
   }
   stats->essential_balls = static_cast<int>(balls.size());
   timer.Stage("essential_balls");
