@@ -27,6 +27,7 @@
 #include "common/lfd/match.h"
 #include "common/mesh/mesh_io.h"
 #include "common/render/renderer.h"
+#include "tests/bench/catalogue_models.h"
 #include "tests/bench/catalogue_tsv.h"
 
 using namespace lightbone;
@@ -70,37 +71,20 @@ int main(int argc, char** argv) {
   std::vector<lfd::DescriptorBytes> desc(n);
   std::vector<double> cpu(n, 0);
   std::vector<bool> ok(n, false);
-  std::atomic<size_t> next{0};
   const auto t0 = std::chrono::steady_clock::now();
-  std::vector<std::thread> pool;
-  for (int t = 0; t < threads; ++t) {
-    pool.emplace_back([&] {
-      auto r = render::ThreadRenderer();
-      if (!r.ok()) {
-        std::fprintf(stderr, "renderer: %s\n", std::string(r.status().message()).c_str());
-        return;
-      }
-      for (size_t i = next++; i < n; i = next++) {
-        auto m = mesh::LoadMeshFile(root + "/" + rows[i].model);
-        if (!m.ok()) {
-          std::fprintf(stderr, "skip %s: %s\n", rows[i].model.c_str(),
-                       std::string(m.status().message()).c_str());
-          continue;
-        }
-        const double c0 = bench::ThreadCpuSeconds();
-        auto d = lfd::ExtractDescriptor(*m, *r, extract);
-        cpu[i] = bench::ThreadCpuSeconds() - c0;
-        if (!d.ok()) {
-          std::fprintf(stderr, "skip %s: %s\n", rows[i].model.c_str(),
-                       std::string(d.status().message()).c_str());
-          continue;
-        }
-        desc[i] = std::move(*d);
-        ok[i] = true;
-      }
-    });
-  }
-  for (auto& th : pool) th.join();
+  bench::ForEachCatalogueModel(rows, root, threads, [&](size_t i, const mesh::TriangleMesh& m,
+                                                        render::Renderer& r) {
+    const double c0 = bench::ThreadCpuSeconds();
+    auto d = lfd::ExtractDescriptor(m, &r, extract);
+    cpu[i] = bench::ThreadCpuSeconds() - c0;
+    if (!d.ok()) {
+      std::fprintf(stderr, "skip %s: %s\n", rows[i].model.c_str(),
+                   std::string(d.status().message()).c_str());
+      return;
+    }
+    desc[i] = std::move(*d);
+    ok[i] = true;
+  });
   const double extract_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
@@ -111,7 +95,7 @@ int main(int argc, char** argv) {
   std::vector<uint32_t> dist(m * m, 0);
   const auto t1 = std::chrono::steady_clock::now();
   std::atomic<size_t> next_row{0};
-  pool.clear();
+  std::vector<std::thread> pool;
   for (int t = 0; t < threads; ++t) {
     pool.emplace_back([&] {
       for (size_t a = next_row++; a < m; a = next_row++) {

@@ -53,6 +53,7 @@
 #include "common/skeleton/dcg.h"
 #include "common/skeleton/rbf_skeleton.h"
 #include "common/skeleton/skeleton.h"
+#include "tests/bench/catalogue_models.h"
 #include "tests/bench/catalogue_tsv.h"
 
 using namespace lightbone;
@@ -255,51 +256,36 @@ int main(int argc, char** argv) {
   std::vector<lfd::DescriptorBytes> desc(n);
   std::vector<Signature> sig(n);
   std::vector<bool> ok(n, false);
-  std::atomic<size_t> next{0}, done{0};
+  std::atomic<size_t> done{0};
   std::mutex mu;
   std::ofstream cache_out;
   if (!cache.empty()) cache_out.open(cache, std::ios::app);
   const auto t0 = std::chrono::steady_clock::now();
+  bench::ForEachCatalogueModel(rows, root, threads, [&](size_t i, const mesh::TriangleMesh& m,
+                                                        render::Renderer& r) {
+    auto d = lfd::ExtractDescriptor(m, &r);
+    if (!d.ok()) {
+      std::fprintf(stderr, "skip %s: %s\n", rows[i].model.c_str(),
+                   std::string(d.status().message()).c_str());
+      return;
+    }
+    desc[i] = std::move(*d);
+    ok[i] = true;
+    auto it = cached.find(rows[i].model);
+    if (it != cached.end()) {
+      sig[i] = it->second;
+    } else {
+      sig[i] = Extract(m);
+      std::lock_guard<std::mutex> lock(mu);
+      if (cache_out) cache_out << rows[i].model << '\t' << Serialize(sig[i]) << '\n' << std::flush;
+    }
+    const size_t k = ++done;
+    if (k % 50 == 0) {
+      std::lock_guard<std::mutex> lock(mu);
+      std::fprintf(stderr, "%zu / %zu models\n", k, n);
+    }
+  });
   std::vector<std::thread> pool;
-  for (int t = 0; t < threads; ++t) {
-    pool.emplace_back([&] {
-      auto r = render::ThreadRenderer();
-      if (!r.ok()) {
-        std::fprintf(stderr, "renderer: %s\n", std::string(r.status().message()).c_str());
-        return;
-      }
-      for (size_t i = next++; i < n; i = next++) {
-        auto m = mesh::LoadMeshFile(root + "/" + rows[i].model);
-        if (!m.ok()) {
-          std::fprintf(stderr, "skip %s: %s\n", rows[i].model.c_str(),
-                       std::string(m.status().message()).c_str());
-          continue;
-        }
-        auto d = lfd::ExtractDescriptor(*m, *r);
-        if (!d.ok()) {
-          std::fprintf(stderr, "skip %s: %s\n", rows[i].model.c_str(),
-                       std::string(d.status().message()).c_str());
-          continue;
-        }
-        desc[i] = std::move(*d);
-        ok[i] = true;
-        auto it = cached.find(rows[i].model);
-        if (it != cached.end()) {
-          sig[i] = it->second;
-        } else {
-          sig[i] = Extract(*m);
-          std::lock_guard<std::mutex> lock(mu);
-          if (cache_out) cache_out << rows[i].model << '\t' << Serialize(sig[i]) << '\n' << std::flush;
-        }
-        const size_t k = ++done;
-        if (k % 50 == 0) {
-          std::lock_guard<std::mutex> lock(mu);
-          std::fprintf(stderr, "%zu / %zu models\n", k, n);
-        }
-      }
-    });
-  }
-  for (auto& th : pool) th.join();
   const double extract_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   std::vector<size_t> idx;

@@ -436,8 +436,9 @@ TEST(RbfSkeleton, GridQueriesFarWiderThanTheirCellsVisitEveryPointInOrder) {
 
 // A railing of the furniture catalogue (thin bars: most ascended points lie within 1 %
 // of the diagonal of the surface) took over 100 s in the clustering's grid queries; now
-// a fraction of a second, and its bars' cycles are all kept.
-TEST(RbfSkeleton, ThinBarsOfARailingAreFastAndKeepTheirCycles) {
+// 0.23 s (BENCHMARKS.md; a relapse runs into the test's timeout, no clock is read here),
+// and its bars' cycles are all kept.
+TEST(RbfSkeleton, ThinBarsOfARailingKeepTheirCycles) {
   const std::string path = lightbone::testing::FurnitureRoot() +
                            "/Scopia/scopia/iron-railing-3/iron-railing-3.obj";
   absl::StatusOr<mesh::TriangleMesh> m = mesh::LoadMeshFile(path);
@@ -452,8 +453,6 @@ TEST(RbfSkeleton, ThinBarsOfARailingAreFastAndKeepTheirCycles) {
   EXPECT_GE(q.genus, 10);  // a grille of bars
   EXPECT_EQ(q.cycles, q.genus);
   EXPECT_GE(q.inside_fraction, 0.999);
-  // The graph stage (clustering and links) took > 100 s before; generous for slow CI.
-  EXPECT_LT(st.graph_cpu, 5.0);
 }
 
 // CGAL's blade.off is a turbine blade 0.5 % as thick as it is long: thinner than the
