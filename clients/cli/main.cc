@@ -84,6 +84,7 @@ struct IngestArgs {
   std::string name;
   std::vector<std::string> tags;
   bool overwrite = false;
+  bool skip_skeleton = false;
   int jobs = 2;
 };
 
@@ -108,6 +109,9 @@ nlohmann::ordered_json FileLineJson(const IngestOutcome& o) {
     line["face_count"] = o.response.face_count();
     line["extract_ms"] = o.response.extract_ms();
     line["store_ms"] = o.response.store_ms();
+    line["skeleton_stored"] = o.response.skeleton_stored();
+    if (o.response.skeleton_ms() > 0) line["skeleton_ms"] = o.response.skeleton_ms();
+    if (!o.response.skeleton_error().empty()) line["skeleton_error"] = o.response.skeleton_error();
   } else {
     line["error"] = o.status.error_message();
   }
@@ -117,7 +121,7 @@ nlohmann::ordered_json FileLineJson(const IngestOutcome& o) {
 
 IngestOutcome IngestOne(const Gateway& gateway, const std::string& path, const std::string& id,
                         const std::string& name, const std::vector<std::string>& tags,
-                        bool overwrite) {
+                        bool overwrite, bool skip_skeleton = false) {
   IngestOutcome outcome;
   outcome.path = path;
   outcome.id = id;
@@ -134,6 +138,7 @@ IngestOutcome IngestOne(const Gateway& gateway, const std::string& path, const s
   request.set_name(name);
   for (const std::string& tag : tags) request.add_tags(tag);
   request.set_overwrite(overwrite);
+  request.set_skip_skeleton(skip_skeleton);
   auto ctx = gateway.Context(kIngestSeconds);
   outcome.status = gateway.stub()->Ingest(ctx.get(), request, &outcome.response);
   if (outcome.status.ok()) outcome.id = outcome.response.id();
@@ -177,7 +182,7 @@ int RunIngest(const Globals& globals, const IngestArgs& args) {
     const MeshFileEntry& entry = (*files)[i];
     if (!duplicate[i]) {
       outcomes[i] = IngestOne(gateway, entry.path, args.id.empty() ? entry.id : args.id, args.name,
-                              args.tags, args.overwrite);
+                              args.tags, args.overwrite, args.skip_skeleton);
     }
     if (globals.json) {
       // One line per file as it completes, so scripts can follow a long ingest.
@@ -191,12 +196,14 @@ int RunIngest(const Globals& globals, const IngestArgs& args) {
   progress.Finish();
   const double seconds = MsSince(start) / 1000;
 
-  size_t ok = 0, replaced = 0;
+  size_t ok = 0, replaced = 0, with_skeleton = 0, skeleton_tried = 0;
   double extract_ms = 0, store_ms = 0;
   for (const IngestOutcome& o : outcomes) {
     if (!o.status.ok()) continue;
     ++ok;
     replaced += o.response.replaced() ? 1 : 0;
+    with_skeleton += o.response.skeleton_stored() ? 1 : 0;
+    skeleton_tried += o.response.skeleton_stored() || !o.response.skeleton_error().empty() ? 1 : 0;
     extract_ms += o.response.extract_ms();
     store_ms += o.response.store_ms();
   }
@@ -213,6 +220,7 @@ int RunIngest(const Globals& globals, const IngestArgs& args) {
     out["rate_per_s"] = seconds > 0 ? ok / seconds : 0.0;
     out["mean_extract_ms"] = ok ? extract_ms / ok : 0.0;
     out["mean_store_ms"] = ok ? store_ms / ok : 0.0;
+    out["skeleton_stored"] = with_skeleton;
     nlohmann::ordered_json failures = nlohmann::ordered_json::array();
     for (const IngestOutcome& o : outcomes) {
       if (!o.status.ok()) failures.push_back(FileLineJson(o));
@@ -225,6 +233,12 @@ int RunIngest(const Globals& globals, const IngestArgs& args) {
                 replaced ? absl::StrCat(" (", replaced, " replaced)").c_str() : "",
                 FormatDuration(seconds).c_str(), seconds > 0 ? ok / seconds : 0.0,
                 ok ? extract_ms / ok : 0.0, ok ? store_ms / ok : 0.0);
+    if (skeleton_tried > 0) {
+      std::printf("skeleton signature stored with %zu of %zu model(s)\n", with_skeleton, ok);
+      if (outcomes.size() == 1 && !outcomes[0].response.skeleton_error().empty()) {
+        std::printf("no skeleton: %s\n", outcomes[0].response.skeleton_error().c_str());
+      }
+    }
     if (outcomes.size() == 1 && ok == 1) {
       std::printf("id %s on shard %u (%llu vertices, %llu faces)\n", outcomes[0].id.c_str(),
                   outcomes[0].response.shard(),
@@ -252,12 +266,15 @@ struct SearchArgs {
   int shard_timeout_ms = 0;
   std::string thumbnails_dir;
   bool exhaustive = false;
+  double skeleton_weight = 0;
+  int rerank_depth = 0;
 };
 
 SearchSummary Summarize(const v1::SearchResponse& response) {
   SearchSummary summary;
   for (const v1::Hit& hit : response.hits()) {
-    summary.results.push_back({hit.id(), hit.name(), hit.distance()});
+    summary.results.push_back({hit.id(), hit.name(), hit.distance(), hit.lightfield_distance(),
+                               hit.skeleton_distance()});
   }
   summary.partial = response.partial();
   summary.shards_answered = response.shards_answered();
@@ -271,6 +288,8 @@ SearchSummary Summarize(const v1::SearchResponse& response) {
   summary.search_ms = response.search_ms();
   summary.query_eroded = response.query_eroded();
   summary.query_fold_degrees = response.query_fold_degrees();
+  summary.skeleton_reranked = response.skeleton_reranked();
+  summary.skeleton_note = response.skeleton_note();
   return summary;
 }
 
@@ -298,6 +317,8 @@ int RunSearch(const Globals& globals, const SearchArgs& args) {
   request.set_shard_timeout_ms(static_cast<uint32_t>(std::max(0, args.shard_timeout_ms)));
   request.set_want_thumbnails(!args.thumbnails_dir.empty());
   request.set_exhaustive(args.exhaustive);
+  request.set_skeleton_weight(args.skeleton_weight);
+  request.set_rerank_depth(static_cast<uint32_t>(std::max(0, args.rerank_depth)));
   Gateway gateway(globals);
   v1::SearchResponse response;
   auto ctx = gateway.Context(kSearchSeconds);
@@ -321,6 +342,7 @@ int RunSearch(const Globals& globals, const SearchArgs& args) {
   }
   SearchSummary summary = Summarize(response);
   summary.mesh_query = !args.file.empty();
+  summary.skeleton_requested = args.skeleton_weight > 0;
   if (globals.json) {
     std::cout << SearchJson(summary).dump(2) << "\n";
   } else {
@@ -540,6 +562,8 @@ struct EvalArgs {
   std::string perturb;  // empty: plain eval by id
   uint64_t seed = 1;
   bool exhaustive = false;
+  double skeleton_weight = 0;
+  int rerank_depth = 50;
 };
 
 // eval --perturb: loads row i's model from disk, perturbs it (seed + i) and searches the
@@ -637,7 +661,7 @@ int RunEval(const Globals& globals, const EvalArgs& args) {
   }
   std::vector<Ranking> rankings(rows.size());
   std::vector<double> query_ms(rows.size(), 0);
-  size_t partial = 0;
+  size_t partial = 0, reranked = 0;
   std::vector<std::string> query_errors;
   if (perturbation.has_value()) {
     // Each query is a perturbed copy of its row's model, searched by mesh; the copies are
@@ -673,6 +697,8 @@ int RunEval(const Globals& globals, const EvalArgs& args) {
       request.set_k(k);
       request.set_allow_partial(true);
       request.set_exhaustive(args.exhaustive);
+      request.set_skeleton_weight(args.skeleton_weight);
+      request.set_rerank_depth(static_cast<uint32_t>(std::max(0, args.rerank_depth)));
       v1::SearchResponse response;
       auto ctx = gateway.Context(kSearchSeconds);
       const auto start = Clock::now();
@@ -684,6 +710,7 @@ int RunEval(const Globals& globals, const EvalArgs& args) {
         continue;
       }
       partial += response.partial() ? 1 : 0;
+      reranked += response.skeleton_reranked() ? 1 : 0;
       for (const v1::Hit& hit : response.hits()) rankings[i].emplace_back(hit.id(), hit.distance());
       progress.Step(false);
     }
@@ -713,6 +740,10 @@ int RunEval(const Globals& globals, const EvalArgs& args) {
     out["reused"] = reused;
     out["partial_answers"] = partial;
     out["exhaustive"] = args.exhaustive;
+    if (args.skeleton_weight > 0) {
+      out["skeleton_weight"] = args.skeleton_weight;
+      out["skeleton_reranked"] = reranked;
+    }
     out["ingest_failures"] = failures;
     if (perturbation.has_value()) {
       AddSelfRankJson(self, args.perturb, &out);
@@ -777,6 +808,8 @@ int Main(int argc, char** argv) {
   ingest_cmd->add_option("--name", ingest.name, "Display name (default: the id)");
   ingest_cmd->add_option("--tag", ingest.tags, "A label to store with the model (repeatable)");
   ingest_cmd->add_flag("--overwrite", ingest.overwrite, "Replace models that already exist");
+  ingest_cmd->add_flag("--no-skeleton", ingest.skip_skeleton,
+                       "Store no skeleton signature even if the gateway has a shape service");
   ingest_cmd->add_option("-j,--jobs", ingest.jobs, "Parallel ingests (default 2)")
       ->check(CLI::Range(1, 64));
 
@@ -798,6 +831,14 @@ int Main(int argc, char** argv) {
   search_cmd->add_flag("--exhaustive", search.exhaustive,
                        "Score every model with the full match instead of the shards' "
                        "early-jump-out cascade (slower; the cascade's reference)");
+  search_cmd->add_option("--skeleton-weight", search.skeleton_weight,
+                         "Re-rank the LightField top hits by LightField + this x skeleton "
+                         "distance (0 = off; 0.3 measured best, BENCHMARKS.md). Needs models "
+                         "ingested through a gateway with --shape; mesh queries need it too")
+      ->check(CLI::Range(0.0, 10.0));
+  search_cmd->add_option("--rerank-depth", search.rerank_depth,
+                         "How many LightField hits are re-ranked (default max(k, 50))")
+      ->check(CLI::Range(0, 1000));
 
   GetArgs get;
   auto* get_cmd = app.add_subcommand("get", "Show a stored model's metadata; save its file or thumbnail.");
@@ -866,6 +907,15 @@ int Main(int argc, char** argv) {
                        "Seed of the perturbations (row i uses seed + i; default 1)")
       ->needs(perturb_opt);
   perturb_opt->excludes(eval_cmd->get_option("--matrix"));
+  eval_cmd->add_option("--skeleton-weight", eval_args.skeleton_weight,
+                       "Queries by id re-ranked by LightField + this x skeleton distance "
+                       "(search --skeleton-weight); the catalogue must be ingested through a "
+                       "gateway with --shape")
+      ->check(CLI::Range(0.0, 10.0))
+      ->excludes(perturb_opt);
+  eval_cmd->add_option("--rerank-depth", eval_args.rerank_depth,
+                       "How many LightField hits each query re-ranks (default 50)")
+      ->check(CLI::Range(0, 1000));
   eval_cmd->add_flag("--exhaustive", eval_args.exhaustive,
                      "Every search scores every model with the full match (no early-jump-out "
                      "cascade): the reference the cascade's measures compare with");

@@ -20,6 +20,10 @@ nlohmann::ordered_json SearchJson(const SearchSummary& summary) {
     hit["id"] = row.id;
     hit["name"] = row.name;
     hit["distance"] = row.distance;
+    if (summary.skeleton_reranked) {
+      hit["lightfield_distance"] = row.lightfield_distance;
+      hit["skeleton_distance"] = row.skeleton_distance;
+    }
     results.push_back(std::move(hit));
   }
   out["results"] = std::move(results);
@@ -37,20 +41,39 @@ nlohmann::ordered_json SearchJson(const SearchSummary& summary) {
     out["query_eroded"] = summary.query_eroded;
     out["query_fold_degrees"] = summary.query_fold_degrees;
   }
+  if (summary.skeleton_requested) {
+    out["skeleton_reranked"] = summary.skeleton_reranked;
+    out["skeleton_note"] = summary.skeleton_note;
+  }
   return out;
 }
 
 std::string SearchTable(const SearchSummary& summary) {
   size_t id_width = 2;
   for (const SearchRow& row : summary.results) id_width = std::max(id_width, row.id.size());
-  std::string out = absl::StrFormat("%4s  %10s  %-*s  %s\n", "rank", "distance", id_width, "id",
-                                    "name");
-  for (size_t i = 0; i < summary.results.size(); ++i) {
-    const SearchRow& row = summary.results[i];
-    absl::StrAppendFormat(&out, "%4d  %10.0f  %-*s  %s\n", i + 1, row.distance, id_width, row.id,
-                          row.name);
+  std::string out;
+  if (summary.skeleton_reranked) {
+    // Combined distances are of order 1: more digits, and the LightField part beside them.
+    out = absl::StrFormat("%4s  %10s  %10s  %8s  %-*s  %s\n", "rank", "combined", "lightfield",
+                          "skeleton", id_width, "id", "name");
+    for (size_t i = 0; i < summary.results.size(); ++i) {
+      const SearchRow& row = summary.results[i];
+      absl::StrAppendFormat(&out, "%4d  %10.4f  %10.0f  %8.3f  %-*s  %s\n", i + 1, row.distance,
+                            row.lightfield_distance, row.skeleton_distance, id_width, row.id,
+                            row.name);
+    }
+  } else {
+    out = absl::StrFormat("%4s  %10s  %-*s  %s\n", "rank", "distance", id_width, "id", "name");
+    for (size_t i = 0; i < summary.results.size(); ++i) {
+      const SearchRow& row = summary.results[i];
+      absl::StrAppendFormat(&out, "%4d  %10.0f  %-*s  %s\n", i + 1, row.distance, id_width,
+                            row.id, row.name);
+    }
   }
   if (summary.results.empty()) out += "(no matches)\n";
+  if (summary.skeleton_requested && !summary.skeleton_note.empty()) {
+    absl::StrAppendFormat(&out, "(skeleton: %s)\n", summary.skeleton_note);
+  }
   if (summary.mesh_query && summary.query_eroded) {
     absl::StrAppendFormat(&out,
                           "(rough query surface, folds %.0f degrees: also matched with eroded "

@@ -19,6 +19,9 @@ struct SearchRow {
   std::string id;
   std::string name;
   double distance = 0;
+  // Re-ranked searches: the combined distance's parts.
+  double lightfield_distance = 0;
+  double skeleton_distance = 0;
 };
 
 struct SearchFailure {
@@ -39,11 +42,18 @@ struct SearchSummary {
   bool query_eroded = false;
   double query_fold_degrees = 0;
   bool mesh_query = false;
+  // The search asked for the skeleton re-ranking; whether it happened and the gateway's
+  // note.
+  bool skeleton_requested = false;
+  bool skeleton_reranked = false;
+  std::string skeleton_note;
 };
 
 // Exactly {"results":[{"id","name","distance"}...],"partial","shards_answered",
 // "shards_total"} in that order, then "failures", "describe_ms", "search_ms", and for mesh
-// queries "query_eroded", "query_fold_degrees".
+// queries "query_eroded", "query_fold_degrees"; when the skeleton re-ranking was asked for,
+// "skeleton_reranked", "skeleton_note" and each result's "lightfield_distance" and
+// "skeleton_distance".
 nlohmann::ordered_json SearchJson(const SearchSummary& summary);
 
 // A ranked table (rank, distance, id, name), then "partial: answered n/m shards" and the

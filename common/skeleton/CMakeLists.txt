@@ -21,3 +21,11 @@ endif()
 # arithmetic; this file uses no CGAL).
 set_source_files_properties(winding_number.cc PROPERTIES COMPILE_OPTIONS
                             "-fno-trapping-math;-fno-rounding-math")
+
+# lightbone_skeleton_signature: the skeleton signature stored with each model and the
+# combined LightField + skeleton re-ranking (signature.h). No CGAL: the gateway links it.
+add_library(lightbone_skeleton_signature signature.cc)
+target_include_directories(lightbone_skeleton_signature PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(lightbone_skeleton_signature
+  PUBLIC lightbone_mesh Eigen3::Eigen absl::status absl::statusor absl::span
+  PRIVATE absl::strings)

@@ -34,6 +34,13 @@ ABSL_FLAG(double, query_erosion_min_fold, 15,
           "A mesh query is rough, and gets the eroded descriptor, when a quarter of its edge "
           "length folds by more than this many degrees between neighbouring triangles "
           "(0..180; 0 = every query is).");
+ABSL_FLAG(std::string, shape, "",
+          "Shape service host:port (optional). With it each ingested model's skeleton "
+          "signature is stored, and searches may re-rank by LightField + skeleton "
+          "(SearchRequest.skeleton_weight).");
+ABSL_FLAG(int, skeleton_timeout_ms, 30000,
+          "Deadline of each skeleton extraction through --shape, milliseconds (an ingest whose "
+          "skeleton runs out of time is stored without a signature).");
 ABSL_FLAG(int, describe_timeout_ms, 120000,
           "Deadline of each descriptor-service call (extraction), milliseconds.");
 
@@ -53,7 +60,8 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "lightbone-gateway: --shards is required (comma-separated host:port)\n");
     return 2;
   }
-  if (absl::GetFlag(FLAGS_shard_timeout_ms) <= 0 || absl::GetFlag(FLAGS_describe_timeout_ms) <= 0) {
+  if (absl::GetFlag(FLAGS_shard_timeout_ms) <= 0 || absl::GetFlag(FLAGS_describe_timeout_ms) <= 0 ||
+      absl::GetFlag(FLAGS_skeleton_timeout_ms) <= 0) {
     std::fprintf(stderr, "lightbone-gateway: timeouts must be positive\n");
     return 2;
   }
@@ -83,6 +91,8 @@ int main(int argc, char** argv) {
       static_cast<uint32_t>(absl::GetFlag(FLAGS_query_orientations));
   gateway_options.query_erosion = static_cast<uint32_t>(absl::GetFlag(FLAGS_query_erosion));
   gateway_options.query_erosion_min_fold_degrees = static_cast<float>(min_fold);
+  gateway_options.shape_address = absl::GetFlag(FLAGS_shape);
+  gateway_options.skeleton_timeout = absl::Milliseconds(absl::GetFlag(FLAGS_skeleton_timeout_ms));
 
   std::vector<std::unique_ptr<lightbone::gateway::ShardClient>> shards;
   for (const std::string& address : shard_addresses) {
@@ -93,11 +103,16 @@ int main(int argc, char** argv) {
       gateway_options,
       lightbone::gateway::MakeChannel(gateway_options.descriptor_address,
                                       options.max_message_bytes),
-      std::move(shards));
+      std::move(shards),
+      gateway_options.shape_address.empty()
+          ? nullptr
+          : lightbone::gateway::MakeChannel(gateway_options.shape_address,
+                                            options.max_message_bytes));
   lightbone::service::LogEvent(
       "lightbone-gateway", "config",
       absl::StrCat("descriptor=", gateway_options.descriptor_address,
-                   " shards=", absl::GetFlag(FLAGS_shards),
+                   " shards=", absl::GetFlag(FLAGS_shards), " shape=",
+                   gateway_options.shape_address.empty() ? "(none)" : gateway_options.shape_address,
                    " query_orientations=", gateway_options.query_orientations,
                    " query_erosion=", gateway_options.query_erosion, " query_erosion_min_fold=",
                    gateway_options.query_erosion_min_fold_degrees));

@@ -4,11 +4,17 @@
 
 #include <algorithm>
 #include <chrono>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "absl/time/clock.h"
+#include "absl/synchronization/notification.h"
 #include "common/lfd/layout.h"
+#include "common/skeleton/signature.h"
 #include "common/service/grpc_status.h"
 #include "common/service/server.h"
 #include "common/service/status_macros.h"
@@ -21,6 +27,9 @@ constexpr char kService[] = "lightbone-gateway";
 constexpr uint32_t kDefaultK = 10;
 constexpr uint32_t kDefaultListLimit = 1000;
 constexpr uint32_t kMaxListLimit = 10000;
+constexpr uint32_t kDefaultRerankDepth = 50;
+constexpr uint32_t kMaxRerankDepth = 1000;
+constexpr double kMaxSkeletonWeight = 10;
 
 // The caller's deadline (InfiniteFuture when it set none).
 absl::Time CallerDeadline(const grpc::ServerContext* ctx) {
@@ -45,14 +54,61 @@ absl::Status CallDescriptor(Method method, absl::Time deadline, const Req& reque
   return Prefixed("descriptor service: ", service::ToAbslStatus(method(&ctx, request, response)));
 }
 
+// One asynchronous ExtractSkeleton call (RBF, no exports, no quality measures), started at
+// construction so that it runs while the descriptor is extracted. The destructor cancels
+// a call still running and waits for it: the call never outlives its buffers.
+class SkeletonCall {
+ public:
+  SkeletonCall(v1::ShapeService::Stub* shape, const v1::MeshFile& mesh, absl::Time deadline)
+      : start_(absl::Now()) {
+    request_.set_method(v1::SKELETON_METHOD_RBF);
+    *request_.mutable_mesh() = mesh;
+    request_.set_skip_quality(true);
+    request_.set_skip_exports(true);
+    ctx_.set_deadline(absl::ToChronoTime(deadline));
+    shape->async()->ExtractSkeleton(&ctx_, &request_, &response_, [this](grpc::Status s) {
+      status_ = std::move(s);
+      done_.Notify();
+    });
+  }
+  SkeletonCall(const SkeletonCall&) = delete;
+  SkeletonCall& operator=(const SkeletonCall&) = delete;
+  ~SkeletonCall() {
+    if (!done_.HasBeenNotified()) ctx_.TryCancel();
+    done_.WaitForNotification();
+  }
+  // Waits; the signature, or why there is none (the shape service's error).
+  absl::StatusOr<v1::SkeletonSignature> Wait() {
+    done_.WaitForNotification();
+    elapsed_ms_ = MsSince(start_);
+    if (!status_.ok()) return Prefixed("shape service: ", service::ToAbslStatus(status_));
+    if (!response_.has_signature()) {
+      return absl::FailedPreconditionError("shape service: the skeleton has no length");
+    }
+    return response_.signature();
+  }
+  double elapsed_ms() const { return elapsed_ms_; }
+
+ private:
+  grpc::ClientContext ctx_;
+  v1::ExtractSkeletonRequest request_;
+  v1::ExtractSkeletonResponse response_;
+  grpc::Status status_;
+  absl::Notification done_;
+  absl::Time start_;
+  double elapsed_ms_ = 0;
+};
+
 }  // namespace
 
 GatewayServiceImpl::GatewayServiceImpl(GatewayOptions options,
                                        std::shared_ptr<grpc::Channel> descriptor,
-                                       std::vector<std::unique_ptr<ShardClient>> shards)
+                                       std::vector<std::unique_ptr<ShardClient>> shards,
+                                       std::shared_ptr<grpc::Channel> shape)
     : options_(std::move(options)),
       descriptor_(v1::DescriptorService::NewStub(descriptor)),
       descriptor_health_(grpc::health::v1::Health::NewStub(descriptor)),
+      shape_(shape != nullptr ? v1::ShapeService::NewStub(shape) : nullptr),
       shards_(std::move(shards)) {
   for (const auto& shard : shards_) addresses_.push_back(shard->address());
 }
@@ -112,6 +168,12 @@ absl::Status GatewayServiceImpl::DoIngest(absl::Time deadline, const v1::IngestR
     }
   }
 
+  // The skeleton runs beside the descriptor; its failure does not fail the ingest.
+  std::unique_ptr<SkeletonCall> skeleton_call;
+  if (shape_ != nullptr && !request.skip_skeleton()) {
+    skeleton_call = std::make_unique<SkeletonCall>(
+        shape_.get(), request.mesh(), std::min(deadline, absl::Now() + options_.skeleton_timeout));
+  }
   v1::ExtractRequest extract;
   *extract.mutable_mesh() = request.mesh();
   extract.set_want_thumbnail(true);
@@ -137,6 +199,16 @@ absl::Status GatewayServiceImpl::DoIngest(absl::Time deadline, const v1::IngestR
   *put.mutable_lfd() = std::move(*described.mutable_lfd());
   put.set_thumbnail_png(std::move(*described.mutable_thumbnail_png()));
   put.set_overwrite(request.overwrite() || replace_stale);
+  if (skeleton_call != nullptr) {
+    absl::StatusOr<v1::SkeletonSignature> sig = skeleton_call->Wait();
+    response->set_skeleton_ms(skeleton_call->elapsed_ms());
+    if (sig.ok()) {
+      *meta->mutable_skeleton() = *std::move(sig);
+      response->set_skeleton_stored(true);
+    } else {
+      response->set_skeleton_error(std::string(sig.status().message()));
+    }
+  }
 
   const absl::Time store_start = absl::Now();
   auto stored = CallOne<v1::PutResponse>([&](Done<v1::PutResponse> done) {
@@ -157,10 +229,23 @@ absl::Status GatewayServiceImpl::DoIngest(absl::Time deadline, const v1::IngestR
 
 absl::Status GatewayServiceImpl::Describe(absl::Time deadline, const v1::SearchRequest& request,
                                           v1::ShardSearchRequest* shard_request,
-                                          v1::SearchResponse* response) {
+                                          v1::SearchResponse* response,
+                                          v1::SkeletonSignature* query_skeleton,
+                                          std::string* skeleton_note) {
   const absl::Time describe_deadline = std::min(deadline, absl::Now() + options_.describe_timeout);
   switch (request.query_case()) {
     case v1::SearchRequest::kMesh: {
+      std::unique_ptr<SkeletonCall> skeleton_call;
+      if (query_skeleton != nullptr) {
+        if (shape_ == nullptr) {
+          return absl::FailedPreconditionError(
+              "skeleton_weight > 0 with a mesh query needs a shape service: start "
+              "lightbone-gateway with --shape=HOST:PORT");
+        }
+        skeleton_call = std::make_unique<SkeletonCall>(
+            shape_.get(), request.mesh(),
+            std::min(deadline, absl::Now() + options_.skeleton_timeout));
+      }
       v1::ExtractRequest extract;
       *extract.mutable_mesh() = request.mesh();
       if (options_.query_orientations > 1) {
@@ -180,9 +265,22 @@ absl::Status GatewayServiceImpl::Describe(absl::Time deadline, const v1::SearchR
       }
       response->set_query_eroded(described.eroded());
       response->set_query_fold_degrees(described.fold_degrees());
+      if (skeleton_call != nullptr) {
+        absl::StatusOr<v1::SkeletonSignature> sig = skeleton_call->Wait();
+        if (sig.ok()) {
+          *query_skeleton = *std::move(sig);
+        } else {
+          *skeleton_note = absl::StrCat("not re-ranked: the query has no skeleton (",
+                                        sig.status().message(), ")");
+        }
+      }
       return absl::OkStatus();
     }
     case v1::SearchRequest::kSketch: {
+      if (query_skeleton != nullptr) {
+        return absl::InvalidArgumentError(
+            "skeleton_weight must be 0 for a sketch query: a drawing has no skeleton");
+      }
       v1::ExtractSketchRequest extract;
       for (const std::string& image : request.sketch().images()) extract.add_images(image);
       v1::ExtractSketchResponse described;
@@ -212,6 +310,14 @@ absl::Status GatewayServiceImpl::Describe(absl::Time deadline, const v1::SearchR
       }
       *shard_request->mutable_lfd() = std::move(*got->mutable_lfd());
       shard_request->add_exclude_ids(id);
+      if (query_skeleton != nullptr) {
+        if (got->meta().has_skeleton()) {
+          *query_skeleton = got->meta().skeleton();
+        } else {
+          *skeleton_note = absl::StrCat("not re-ranked: model '", id,
+                                        "' was stored without a skeleton signature");
+        }
+      }
       return absl::OkStatus();
     }
     case v1::SearchRequest::QUERY_NOT_SET:
@@ -228,10 +334,28 @@ absl::Status GatewayServiceImpl::DoSearch(grpc::ServerContext* ctx, absl::Time d
     return absl::InvalidArgumentError(
         absl::StrCat("k = ", k, " is too large; at most ", options_.max_k));
   }
+  const double weight = request.skeleton_weight();
+  if (!(weight >= 0 && weight <= kMaxSkeletonWeight)) {
+    return absl::InvalidArgumentError(absl::StrCat("skeleton_weight = ", weight,
+                                                   " is outside [0, ", kMaxSkeletonWeight, "]"));
+  }
+  if (request.rerank_depth() > kMaxRerankDepth) {
+    return absl::InvalidArgumentError(absl::StrCat("rerank_depth = ", request.rerank_depth(),
+                                                   " is too large; at most ", kMaxRerankDepth));
+  }
   const absl::Time describe_start = absl::Now();
   v1::ShardSearchRequest shard_request;
-  LB_RETURN_IF_ERROR(Describe(deadline, request, &shard_request, response));
-  shard_request.set_k(k);
+  v1::SkeletonSignature query_skeleton;
+  std::string skeleton_note;
+  LB_RETURN_IF_ERROR(Describe(deadline, request, &shard_request, response,
+                              weight > 0 ? &query_skeleton : nullptr, &skeleton_note));
+  const bool rerank = weight > 0 && query_skeleton.values_size() > 0;
+  // A re-ranked search asks the shards for at least its depth of hits, with signatures.
+  const uint32_t depth = request.rerank_depth() == 0 ? std::max(k, kDefaultRerankDepth)
+                                                     : request.rerank_depth();
+  const uint32_t fetch = rerank ? std::max(k, depth) : k;
+  shard_request.set_k(fetch);
+  shard_request.set_want_skeleton(rerank);
   shard_request.set_exhaustive(request.exhaustive());
   response->set_describe_ms(MsSince(describe_start));
   if (ctx != nullptr && ctx->IsCancelled()) {
@@ -247,7 +371,10 @@ absl::Status GatewayServiceImpl::DoSearch(grpc::ServerContext* ctx, absl::Time d
       shards_.size(), [&](size_t i, Done<v1::ShardSearchResponse> done) {
         shards_[i]->Search(shard_request, shard_deadline, std::move(done));
       });
-  MergedSearch merged = MergeShardSearches(answers, addresses_, k);
+  MergedSearch merged = MergeShardSearches(answers, addresses_, fetch);
+  if (rerank) Rerank(query_skeleton, weight, depth, k, &merged.hits, &skeleton_note);
+  response->set_skeleton_reranked(rerank);
+  response->set_skeleton_note(std::move(skeleton_note));
   response->set_search_ms(MsSince(search_start));
 
   if (!merged.failures.empty()) {
@@ -282,6 +409,73 @@ absl::Status GatewayServiceImpl::DoSearch(grpc::ServerContext* ctx, absl::Time d
   response->set_shards_answered(merged.answered);
   response->set_shards_total(static_cast<uint32_t>(shards_.size()));
   return absl::OkStatus();
+}
+
+void GatewayServiceImpl::Rerank(const v1::SkeletonSignature& query, double weight,
+                                uint32_t depth, uint32_t k, std::vector<v1::Hit>* hits,
+                                std::string* note) const {
+  const auto decode = [](const v1::SkeletonSignature& s) {
+    return skeleton::DecodeSignature(absl::MakeConstSpan(s.values().data(), s.values_size()),
+                                     s.version());
+  };
+  const size_t head = std::min<size_t>(depth, hits->size());
+  std::vector<std::optional<skeleton::SkeletonSignature>> sigs(head);
+  std::vector<skeleton::RankCandidate> candidates(head);
+  size_t with_signature = 0;
+  for (size_t i = 0; i < hits->size(); ++i) {
+    v1::Hit& hit = (*hits)[i];
+    if (i < head) {
+      candidates[i].lfd = hit.distance();
+      if (hit.has_skeleton()) {
+        if (absl::StatusOr<skeleton::SkeletonSignature> s = decode(hit.skeleton()); s.ok()) {
+          sigs[i] = *s;
+          candidates[i].signature = &*sigs[i];
+          ++with_signature;
+        }
+      }
+    }
+    hit.clear_skeleton();
+  }
+  absl::StatusOr<skeleton::SkeletonSignature> q = decode(query);
+  if (!q.ok()) {
+    *note = absl::StrCat("not re-ranked: the query's signature is unusable (",
+                         q.status().message(), ")");
+    if (hits->size() > k) hits->resize(k);
+    return;
+  }
+  skeleton::CombinedRankOptions options;
+  options.weight = weight;
+  options.scalar_share = options_.skeleton_scalar_share;
+  const std::vector<skeleton::CombinedDistance> combined =
+      skeleton::CombinedDistances(*q, candidates, options);
+  std::vector<double> head_lfd;
+  for (size_t i = 0; i < head; ++i) {
+    v1::Hit& hit = (*hits)[i];
+    head_lfd.push_back(hit.distance());
+    hit.set_lightfield_distance(hit.distance());
+    hit.set_skeleton_distance(combined[i].skeleton);
+    hit.set_distance(combined[i].combined);
+  }
+  std::stable_sort(hits->begin(), hits->begin() + head, [](const v1::Hit& a, const v1::Hit& b) {
+    return a.distance() != b.distance() ? a.distance() < b.distance() : a.id() < b.id();
+  });
+  // Hits below the head keep their LightField order after it: distance = the head's last
+  // combined distance + d_lfd / median(the head's d_lfd), so distances still ascend.
+  if (head < hits->size()) {
+    std::nth_element(head_lfd.begin(), head_lfd.begin() + head_lfd.size() / 2, head_lfd.end());
+    const double median = !head_lfd.empty() && head_lfd[head_lfd.size() / 2] > 0
+                              ? head_lfd[head_lfd.size() / 2]
+                              : 1.0;
+    const double base = head > 0 ? (*hits)[head - 1].distance() : 0.0;
+    for (size_t i = head; i < hits->size(); ++i) {
+      v1::Hit& hit = (*hits)[i];
+      hit.set_lightfield_distance(hit.distance());
+      hit.set_distance(base + hit.distance() / median);
+    }
+  }
+  *note = absl::StrCat("re-ranked the LightField top ", head, " (", with_signature,
+                       " with a skeleton signature)");
+  if (hits->size() > k) hits->resize(k);
 }
 
 // ----------------------------------------------------------- GetModel, Delete, List
@@ -427,6 +621,7 @@ grpc::Status GatewayServiceImpl::Ingest(grpc::ServerContext* ctx,
     log.Add("shard", response->shard());
     log.Add("extract_ms", response->extract_ms());
     log.Add("store_ms", response->store_ms());
+    if (response->skeleton_ms() > 0) log.Add("skeleton_ms", response->skeleton_ms());
   }
   return log.Done(service::ToGrpcStatus(status));
 }
@@ -442,6 +637,7 @@ grpc::Status GatewayServiceImpl::Search(grpc::ServerContext* ctx,
     log.Add("describe_ms", response->describe_ms());
     if (request->query_case() == v1::SearchRequest::kMesh) log.Add("eroded", response->query_eroded());
     log.Add("search_ms", response->search_ms());
+    if (request->skeleton_weight() > 0) log.Add("skeleton_reranked", response->skeleton_reranked());
   }
   return log.Done(service::ToGrpcStatus(status));
 }

@@ -15,6 +15,7 @@
 #include "absl/time/time.h"
 #include "lightbone/v1/descriptor.grpc.pb.h"
 #include "lightbone/v1/gateway.grpc.pb.h"
+#include "lightbone/v1/shape.grpc.pb.h"
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "services/gateway/fanout.h"
 
@@ -40,13 +41,25 @@ struct GatewayOptions {
   // lfd::kMaxQueryErosion (16). Defaults: BENCHMARKS.md "Vertex noise: rough queries only".
   uint32_t query_erosion = 3;
   float query_erosion_min_fold_degrees = 15;
+  // With a shape service (lightbone-gateway --shape): each ingested model's RBF skeleton
+  // is extracted (in parallel with its descriptor, bounded by this deadline) and its
+  // signature stored with the model; searches may then re-rank by the combined
+  // LightField + skeleton distance (SearchRequest.skeleton_weight).
+  std::string shape_address;
+  absl::Duration skeleton_timeout = absl::Seconds(30);
+  // Re-ranked searches: the skeleton term's split histogram : scalars = 1 : this
+  // (CombinedRankOptions::scalar_share).
+  double skeleton_scalar_share = 2.0;
 };
 
 class GatewayServiceImpl final : public v1::GatewayService::Service {
  public:
   // `shards[i]` is shard i. Precondition: at least one shard.
+  // `shape` may be null: no skeleton signatures at ingest, and re-ranked searches fail
+  // with FAILED_PRECONDITION for mesh queries.
   GatewayServiceImpl(GatewayOptions options, std::shared_ptr<grpc::Channel> descriptor,
-                     std::vector<std::unique_ptr<ShardClient>> shards);
+                     std::vector<std::unique_ptr<ShardClient>> shards,
+                     std::shared_ptr<grpc::Channel> shape = nullptr);
 
   grpc::Status Ingest(grpc::ServerContext* ctx, const v1::IngestRequest* request,
                       v1::IngestResponse* response) override;
@@ -75,8 +88,16 @@ class GatewayServiceImpl final : public v1::GatewayService::Service {
 
   // The query descriptor of a search, and the ids its hits must not include.
   // Also fills `response`'s query_eroded and query_fold_degrees for mesh queries.
+  // With `query_skeleton` non-null, also the query's skeleton signature (left unset, with
+  // *skeleton_note saying why, when it has none).
   absl::Status Describe(absl::Time deadline, const v1::SearchRequest& request,
-                        v1::ShardSearchRequest* shard_request, v1::SearchResponse* response);
+                        v1::ShardSearchRequest* shard_request, v1::SearchResponse* response,
+                        v1::SkeletonSignature* query_skeleton, std::string* skeleton_note);
+  // Re-ranks the first `depth` of `hits` (the LightField top hits, signatures attached)
+  // by the combined distance to `query` (the rest follow in LightField order), keeps the
+  // first k and strips the signatures.
+  void Rerank(const v1::SkeletonSignature& query, double weight, uint32_t depth, uint32_t k,
+              std::vector<v1::Hit>* hits, std::string* note) const;
   // Owner shard of `id` and a message prefix naming it.
   uint32_t Owner(const std::string& id) const;
   std::string ShardName(uint32_t shard) const;
@@ -86,6 +107,7 @@ class GatewayServiceImpl final : public v1::GatewayService::Service {
   GatewayOptions options_;
   std::unique_ptr<v1::DescriptorService::Stub> descriptor_;
   std::unique_ptr<grpc::health::v1::Health::Stub> descriptor_health_;
+  std::unique_ptr<v1::ShapeService::Stub> shape_;  // null without a shape service
   std::vector<std::unique_ptr<ShardClient>> shards_;
   std::vector<std::string> addresses_;
 };

@@ -7,7 +7,7 @@ target_link_libraries(lightbone_shape_service
   PRIVATE lightbone_implicit lightbone_mesh absl::strings)
 # The skeleton and surface-feature libraries are wired when their targets exist.
 if(TARGET lightbone_skeleton)
-  target_link_libraries(lightbone_shape_service PRIVATE lightbone_skeleton)
+  target_link_libraries(lightbone_shape_service PRIVATE lightbone_skeleton lightbone_skeleton_signature)
   target_compile_definitions(lightbone_shape_service PRIVATE LIGHTBONE_SHAPE_HAS_SKELETON)
 endif()
 if(TARGET lightbone_skeleton_dcg)

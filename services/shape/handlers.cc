@@ -16,6 +16,7 @@
 #include "common/skeleton/export.h"
 #include "common/skeleton/quality.h"
 #include "common/skeleton/rbf_skeleton.h"
+#include "common/skeleton/signature.h"
 #endif
 #ifdef LIGHTBONE_SHAPE_HAS_DCG
 #include "common/skeleton/dcg.h"
@@ -252,13 +253,21 @@ absl::Status HandleExtractSkeleton(const v1::ExtractSkeletonRequest& request,
   response->set_method(sk.method);
   response->set_node_count(static_cast<uint32_t>(sk.nodes.size()));
   response->set_edge_count(static_cast<uint32_t>(sk.edges.size()));
-  response->set_json(skeleton::SkeletonToJson(sk));
-  response->set_maya_ascii(skeleton::SkeletonToMayaAscii(sk));
-  response->set_obj(skeleton::SkeletonToObj(sk));
-  LB_RETURN_IF_ERROR(ReportProgress(progress, 0.88, "render"));
-  LB_ASSIGN_OR_RETURN(std::string png,
-                      skeleton::RenderSkeletonPng(m, sk, static_cast<int>(png_size)));
-  response->set_png(std::move(png));
+  if (absl::StatusOr<skeleton::SkeletonSignature> sig = skeleton::ComputeSignature(sk, m); sig.ok()) {
+    v1::SkeletonSignature* out = response->mutable_signature();
+    for (float v : skeleton::EncodeSignature(*sig)) out->add_values(v);
+    out->set_version(skeleton::kSignatureVersion);
+    out->set_method(sk.method);
+  }
+  if (!request.skip_exports()) {
+    response->set_json(skeleton::SkeletonToJson(sk));
+    response->set_maya_ascii(skeleton::SkeletonToMayaAscii(sk));
+    response->set_obj(skeleton::SkeletonToObj(sk));
+    LB_RETURN_IF_ERROR(ReportProgress(progress, 0.88, "render"));
+    LB_ASSIGN_OR_RETURN(std::string png,
+                        skeleton::RenderSkeletonPng(m, sk, static_cast<int>(png_size)));
+    response->set_png(std::move(png));
+  }
   if (!request.skip_quality() && !sk.nodes.empty()) {
     LB_RETURN_IF_ERROR(ReportProgress(progress, 0.92, "quality"));
     skeleton::QualityOptions qo;

@@ -13,6 +13,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "common/lfd/layout.h"
+#include "common/skeleton/signature.h"
 #include "common/service/status_macros.h"
 
 namespace lightbone::shard {
@@ -114,6 +115,14 @@ absl::Status HandlePut(ShardState* state, const v1::PutRequest& request,
   LB_RETURN_IF_ERROR(ValidateId(id));
   if (!request.has_lfd()) return absl::InvalidArgumentError("put of '" + id + "' has no lfd");
   LB_RETURN_IF_ERROR(ValidateDescriptor(request.lfd()));
+  if (request.meta().has_skeleton()) {
+    const v1::SkeletonSignature& sig = request.meta().skeleton();
+    absl::StatusOr<skeleton::SkeletonSignature> decoded = skeleton::DecodeSignature(
+        absl::MakeConstSpan(sig.values().data(), sig.values_size()), sig.version());
+    if (!decoded.ok()) {
+      return absl::InvalidArgumentError(absl::StrCat("put of '", id, "': ", decoded.status().message()));
+    }
+  }
   if (request.thumbnail_png().size() > kMaxThumbnailBytes) {
     return absl::InvalidArgumentError(absl::StrCat("thumbnail has ", request.thumbnail_png().size(),
                                                    " bytes, at most ", kMaxThumbnailBytes));
@@ -228,7 +237,10 @@ absl::Status HandleSearch(ShardState* state, const v1::ShardSearchRequest& reque
   for (size_t i = 0; i < hits.size(); ++i) {
     v1::Hit* out = response->add_hits();
     v1::ModelMeta meta;
-    if (metas[i].has_value() && meta.ParseFromString(*metas[i])) out->set_name(meta.name());
+    if (metas[i].has_value() && meta.ParseFromString(*metas[i])) {
+      out->set_name(meta.name());
+      if (request.want_skeleton() && meta.has_skeleton()) *out->mutable_skeleton() = std::move(*meta.mutable_skeleton());
+    }
     out->set_id(std::move(hits[i].id));
     out->set_distance(hits[i].distance);
   }

@@ -10,5 +10,5 @@ target_link_libraries(lightbone-bench-skeleton PRIVATE lightbone_skeleton_dcg)
 # lightbone-skeleton-retrieval: does a skeleton signature help the LightField retrieval
 # of a labelled catalogue (skeleton_retrieval.cc)? Not run by ctest.
 lightbone_add_bench(NAME lightbone-skeleton-retrieval SRCS skeleton_retrieval.cc
-  DEPS lightbone_skeleton_dcg lightbone_skeleton lightbone_lfd lightbone_eval lightbone_render
+  DEPS lightbone_skeleton_signature lightbone_skeleton_dcg lightbone_skeleton lightbone_lfd lightbone_eval lightbone_render
        lightbone_mesh)

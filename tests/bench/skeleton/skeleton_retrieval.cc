@@ -52,6 +52,7 @@
 #include "common/render/renderer.h"
 #include "common/skeleton/dcg.h"
 #include "common/skeleton/rbf_skeleton.h"
+#include "common/skeleton/signature.h"
 #include "common/skeleton/skeleton.h"
 #include "tests/bench/catalogue_models.h"
 #include "tests/bench/catalogue_tsv.h"
@@ -60,9 +61,8 @@ using namespace lightbone;
 
 namespace {
 
-constexpr int kBins = 16;
-constexpr int kScalars = 5;
-constexpr int kSkeletonSamples = 256;
+constexpr int kBins = skeleton::kSignatureBins;
+constexpr int kScalars = skeleton::kSignatureScalars;
 
 using Row = bench::CatalogueRow;
 
@@ -75,85 +75,16 @@ struct Signature {
   double cpu = 0;
 };
 
-double Diagonal(const mesh::TriangleMesh& m) {
-  Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
-  Eigen::Vector3d hi = -lo;
-  for (const mesh::Face& f : m.faces) {
-    for (int k = 0; k < 3; ++k) {
-      const mesh::Vec3& v = m.vertices[f[k]];
-      const Eigen::Vector3d p(v[0], v[1], v[2]);
-      lo = lo.cwiseMin(p);
-      hi = hi.cwiseMax(p);
-    }
-  }
-  return (hi - lo).norm();
-}
-
-// The signature of a skeleton (see the file comment); false if it has no length.
-bool Describe(const skeleton::Skeleton& s, double diagonal, Signature* out) {
-  // Polylines as segments (an edge without points is the straight segment of its nodes).
-  std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> segs;
-  for (const skeleton::SkeletonEdge& e : s.edges) {
-    std::vector<Eigen::Vector3d> p = e.polyline;
-    if (p.size() < 2) p = {s.nodes[e.a].position, s.nodes[e.b].position};
-    for (size_t i = 0; i + 1 < p.size(); ++i) segs.push_back({p[i], p[i + 1]});
-  }
-  double length = 0;
-  for (const auto& [a, b] : segs) length += (b - a).norm();
-  if (!(length > 0) || !(diagonal > 0)) return false;
-  // kSkeletonSamples points at equal arc-length steps (mid-step positions).
-  std::vector<Eigen::Vector3d> pts;
-  const double step = length / kSkeletonSamples;
-  double at = 0.5 * step, run = 0;
-  for (const auto& [a, b] : segs) {
-    const double len = (b - a).norm();
-    while (at <= run + len && static_cast<int>(pts.size()) < kSkeletonSamples) {
-      pts.push_back(a + (b - a) * (len > 0 ? (at - run) / len : 0.0));
-      at += step;
-    }
-    run += len;
-  }
-  std::vector<double> dist;
-  dist.reserve(pts.size() * (pts.size() - 1) / 2);
-  for (size_t i = 0; i < pts.size(); ++i)
-    for (size_t j = i + 1; j < pts.size(); ++j) dist.push_back((pts[i] - pts[j]).norm());
-  const double mean = dist.empty() ? 0 : std::accumulate(dist.begin(), dist.end(), 0.0) / dist.size();
-  out->d2.fill(0);
-  if (mean > 0) {
-    for (double d : dist) {
-      const int b = std::min(kBins - 1, static_cast<int>(d / mean / 3.0 * kBins));
-      out->d2[b] += 1.0 / dist.size();
-    }
-  }
-  int ends = 0, joints = 0;
-  double radius = 0;
-  for (const skeleton::SkeletonNode& n : s.nodes) {
-    ends += n.type == skeleton::NodeType::kEnd;
-    joints += n.type == skeleton::NodeType::kJoint;
-    radius += n.radius;
-  }
-  radius /= std::max<size_t>(1, s.nodes.size());
-  // Independent cycles: E - V + components (union-find over the node graph).
-  std::vector<int> parent(s.nodes.size());
-  std::iota(parent.begin(), parent.end(), 0);
-  const auto find = [&](int x) {
-    while (parent[x] != x) x = parent[x] = parent[parent[x]];
-    return x;
-  };
-  int components = static_cast<int>(s.nodes.size());
-  for (const skeleton::SkeletonEdge& e : s.edges) {
-    const int a = find(e.a), b = find(e.b);
-    if (a != b) {
-      parent[a] = b;
-      --components;
-    }
-  }
-  const int cycles = static_cast<int>(s.edges.size()) - static_cast<int>(s.nodes.size()) + components;
-  out->ends = ends;
-  out->joints = joints;
-  out->cycles = cycles;
-  out->scalars = {std::log1p(ends), std::log1p(joints), std::log1p(std::max(0, cycles)),
-                  std::log(length / diagonal), std::log(std::max(radius, 1e-9 * diagonal) / diagonal)};
+// The signature of a skeleton (common/skeleton/signature.h, as the gateway stores it);
+// false if it has no length.
+bool Describe(const skeleton::Skeleton& s, const mesh::TriangleMesh& m, Signature* out) {
+  absl::StatusOr<skeleton::SkeletonSignature> sig = skeleton::ComputeSignature(s, m);
+  if (!sig.ok()) return false;
+  out->d2 = sig->d2;
+  out->scalars = sig->scalars;
+  out->ends = static_cast<int>(std::lround(std::expm1(sig->scalars[0])));
+  out->joints = static_cast<int>(std::lround(std::expm1(sig->scalars[1])));
+  out->cycles = static_cast<int>(std::lround(std::expm1(sig->scalars[2])));
   return true;
 }
 
@@ -177,7 +108,7 @@ Signature Extract(const mesh::TriangleMesh& m) {
     sig.method = "rbf: " + why + "; dcg: " + std::string(s.status().message());
     return sig;
   }
-  sig.ok = Describe(*s, Diagonal(m), &sig);
+  sig.ok = Describe(*s, m, &sig);
   if (!sig.ok) sig.method = "empty skeleton";
   return sig;
 }
@@ -484,6 +415,105 @@ int main(int argc, char** argv) {
     std::printf("DCG difference, cross-validated - LightField alone, paired by query: %+.4f "
                 "(standard error %.4f, %zu queries)\n",
                 mean, se, cv.size());
+  }
+  // The served form (lightbone-gateway, SearchRequest.skeleton_weight): the LightField
+  // ranking's top `depth` hits re-ranked by skeleton::CombinedDistances, whose medians
+  // and scales come from those hits alone; the rest keep their LightField order. Scored
+  // over the same grid and cross-validated the same way.
+  {
+    std::vector<skeleton::SkeletonSignature> lib(m);
+    for (size_t a = 0; a < m; ++a) {
+      lib[a].d2 = sig[idx[a]].d2;
+      lib[a].scalars = sig[idx[a]].scalars;
+    }
+    const auto rerank_score = [&](size_t depth, double w, double beta) {
+      std::vector<eval::Measures> out(queries.size());
+      std::atomic<size_t> next_q{0};
+      std::vector<std::thread> workers;
+      for (int t = 0; t < threads; ++t) {
+        workers.emplace_back([&] {
+          std::vector<size_t> order;
+          std::vector<bool> rel;
+          std::vector<skeleton::RankCandidate> cand;
+          for (size_t qi = next_q++; qi < queries.size(); qi = next_q++) {
+            const size_t q = queries[qi];
+            order.clear();
+            for (size_t b = 0; b < m; ++b)
+              if (b != q) order.push_back(b);
+            std::stable_sort(order.begin(), order.end(), [&](size_t x, size_t y) {
+              return lfd_d[q * m + x] < lfd_d[q * m + y];
+            });
+            if (sig[idx[q]].ok && w > 0) {
+              const size_t top = std::min(depth, order.size());
+              cand.clear();
+              for (size_t i = 0; i < top; ++i)
+                cand.push_back({lfd_d[q * m + order[i]], sig[idx[order[i]]].ok ? &lib[order[i]] : nullptr});
+              const std::vector<skeleton::CombinedDistance> cd =
+                  skeleton::CombinedDistances(lib[q], cand, {w, beta});
+              std::vector<size_t> pos(top);
+              std::iota(pos.begin(), pos.end(), 0);
+              std::stable_sort(pos.begin(), pos.end(),
+                               [&](size_t x, size_t y) { return cd[x].combined < cd[y].combined; });
+              std::vector<size_t> head(top);
+              for (size_t i = 0; i < top; ++i) head[i] = order[pos[i]];
+              std::copy(head.begin(), head.end(), order.begin());
+            }
+            rel.clear();
+            for (size_t b : order) rel.push_back(rows[idx[b]].cls == rows[idx[q]].cls);
+            out[qi] = eval::ScoreRanking(rel, class_size[rows[idx[q]].cls] - 1);
+          }
+        });
+      }
+      for (auto& th : workers) th.join();
+      return out;
+    };
+    for (size_t depth : {20, 50, 100, 200}) {
+      std::vector<Config> rc;
+      for (double w : w_grid)
+        for (double beta : beta_grid)
+          if (w > 0 || beta == 0) rc.push_back({w, beta, rerank_score(depth, w, beta)});
+      std::vector<eval::Measures> rcv(queries.size());
+      std::vector<std::string> rchosen;
+      for (int f = 0; f < folds; ++f) {
+        std::vector<size_t> train, test;
+        for (size_t i = 0; i < perm.size(); ++i)
+          (static_cast<int>(i % folds) == f ? test : train).push_back(perm[i]);
+        size_t best = 0;
+        double best_dcg = -1;
+        for (size_t c = 0; c < rc.size(); ++c) {
+          const double dcg = mean_of(rc[c].per_query, train).dcg;
+          if (dcg > best_dcg + 1e-12) {
+            best_dcg = dcg;
+            best = c;
+          }
+        }
+        char buf[64];
+        std::snprintf(buf, sizeof buf, "w %.2f beta %.1f", rc[best].w, rc[best].beta);
+        rchosen.push_back(buf);
+        for (size_t i : test) rcv[i] = rc[best].per_query[i];
+      }
+      std::printf("\nre-ranking the LightField top %zu (served form); chosen per fold:", depth);
+      for (const std::string& c : rchosen) std::printf(" [%s]", c.c_str());
+      std::printf("\n");
+      print("cross-validated re-ranking", eval::Mean(rcv));
+      for (const Config& c : rc) {
+        if (!(c.w == 0.2 && c.beta == 2) && !(c.w == 0.3 && c.beta == 2) && !(c.w == 0.15 && c.beta == 2)) continue;
+        char label[96];
+        std::snprintf(label, sizeof label, "re-ranked, w %.2f beta %.1f (all queries)", c.w, c.beta);
+        print(label, mean_of(c.per_query, all_q));
+      }
+      double sum = 0, sum2 = 0;
+      for (size_t i = 0; i < rcv.size(); ++i) {
+        const double d = rcv[i].dcg - configs[0].per_query[i].dcg;
+        sum += d;
+        sum2 += d * d;
+      }
+      const double k = static_cast<double>(rcv.size());
+      const double mean = sum / k;
+      const double se = k > 1 ? std::sqrt(std::max(0.0, (sum2 / k - mean * mean) / (k - 1))) : 0;
+      std::printf("DCG difference, cross-validated re-ranking - LightField alone: %+.4f "
+                  "(standard error %.4f)\n", mean, se);
+    }
   }
   if (per_class) {
     std::map<std::string, std::vector<size_t>> by_class;

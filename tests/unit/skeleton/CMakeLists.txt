@@ -11,3 +11,7 @@ lightbone_add_test(NAME rbf_skeleton_test SRCS rbf_skeleton_test.cc
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/dcg_tests.cmake)
   include(${CMAKE_CURRENT_SOURCE_DIR}/dcg_tests.cmake)
 endif()
+
+# The skeleton signature and the combined re-ranking distance (signature.h).
+lightbone_add_test(NAME skeleton_signature_test SRCS signature_test.cc
+  DEPS lightbone_skeleton_signature lightbone_skeleton lightbone_mesh lightbone_test_util)
