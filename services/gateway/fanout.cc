@@ -111,6 +111,8 @@ MergedSearch MergeShardSearches(
   MergedSearch merged;
   std::vector<std::vector<index::SearchHit>> lists;
   absl::flat_hash_map<std::string, std::string> names;
+  // Stored skeleton signatures of the hits (shard searches with want_skeleton).
+  absl::flat_hash_map<std::string, v1::SkeletonSignature> skeletons;
   for (size_t shard = 0; shard < answers.size(); ++shard) {
     const auto& answer = answers[shard];
     if (!answer.ok()) {
@@ -129,12 +131,16 @@ MergedSearch MergeShardSearches(
       const double d = std::max(0.0, std::round(hit.distance()));
       list.push_back({hit.id(), d >= 4294967295.0 ? 4294967295u : static_cast<uint32_t>(d)});
       names.try_emplace(hit.id(), hit.name());
+      if (hit.has_skeleton()) skeletons.try_emplace(hit.id(), hit.skeleton());
     }
   }
   for (index::SearchHit& hit : index::MergeTopK(std::move(lists), k)) {
     v1::Hit* out = &merged.hits.emplace_back();
     out->set_distance(static_cast<double>(hit.distance));
     out->set_name(names[hit.id]);
+    if (auto it = skeletons.find(hit.id); it != skeletons.end()) {
+      *out->mutable_skeleton() = std::move(it->second);
+    }
     out->set_id(std::move(hit.id));
   }
   return merged;
