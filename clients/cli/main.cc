@@ -927,7 +927,9 @@ int Main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // --help and --version exit 0; every usage error exits 2 as documented (CLI11's own
+    // codes, e.g. 105 for a value out of range, would mean nothing to a script).
+    return app.exit(e) == 0 ? 0 : 2;
   }
   try {
     if (ingest_cmd->parsed()) return RunIngest(globals, ingest);

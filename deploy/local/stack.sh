@@ -22,6 +22,10 @@ Options:
                    reconstruct on P+101 (default 50051)
   --timeout S      how long 'up' waits for the health checks (default 90)
   --grace S        how long 'down' waits after SIGTERM before SIGKILL (default 15)
+  --skeletons      the gateway stores each ingested model's skeleton signature through the
+                   stack's shape service (lightbone-gateway --shape), for searches re-ranked
+                   by LightField + skeleton (lightbone search --skeleton-weight W); every
+                   ingest then also extracts an RBF skeleton
   -h, --help       this text
 
 Layout of DIR:
@@ -47,6 +51,7 @@ SHARDS=""
 BASE_PORT=""
 TIMEOUT=90
 GRACE=15
+SKELETONS=0
 while [ $# -gt 0 ]; do
   case "$1" in
     up|down|status) [ -z "$CMD" ] || die "one command at a time (got '$CMD' and '$1')"; CMD="$1" ;;
@@ -60,6 +65,7 @@ while [ $# -gt 0 ]; do
     --timeout=*) TIMEOUT="${1#*=}" ;;
     --grace) [ $# -ge 2 ] || die "--grace needs seconds"; GRACE="$2"; shift ;;
     --grace=*) GRACE="${1#*=}" ;;
+    --skeletons) SKELETONS=1 ;;
     -h|--help|help) usage; exit 0 ;;
     *) usage >&2; die "unknown argument '$1'" ;;
   esac
@@ -181,7 +187,10 @@ start_service() {
     gateway)
       # shellcheck disable=SC2206
       args=(--addr "$(addr_of gateway)" --descriptor "$(addr_of descriptor)"
-            --shards "$(shard_addrs)" ${LIGHTBONE_GATEWAY_ARGS:-}) ;;
+            --shards "$(shard_addrs)")
+      [ "$SKELETONS" = 1 ] && args+=(--shape "$(addr_of shape)")
+      # shellcheck disable=SC2206
+      args+=(${LIGHTBONE_GATEWAY_ARGS:-}) ;;
     shape)
       # shellcheck disable=SC2206
       args=(--addr "$(addr_of shape)" ${LIGHTBONE_SHAPE_ARGS:-}) ;;

@@ -39,3 +39,5 @@ lightbone_add_integration(integration.eval eval_test.sh TIMEOUT 1200 LABELS eval
 lightbone_add_integration(integration.robustness robustness_test.sh TIMEOUT 600 LABELS eval)
 lightbone_add_integration(integration.reconstruct reconstruct_test.sh TIMEOUT 900)
 lightbone_add_integration(integration.shape shape_test.sh TIMEOUT 900)
+# Skeleton signatures at ingest and re-ranked searches (stack.sh up --skeletons).
+lightbone_add_integration(integration.skeleton_search skeleton_search_test.sh TIMEOUT 600)

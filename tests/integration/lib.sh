@@ -65,6 +65,7 @@ port_free() {  # port_free PORT: nothing accepts connections on it
 }
 
 # start_stack N: a stack of N shards on a random free block of ports; retries on a clash.
+# $STACK_UP_ARGS: further `stack.sh up` options (e.g. --skeletons).
 start_stack() {
   SHARD_COUNT="$1"
   local attempt p i free out
@@ -73,7 +74,8 @@ start_stack() {
     free=1
     for ((i = 0; i < SHARD_COUNT + 2; i++)); do port_free $((p + i)) || { free=0; break; }; done
     [ $free -eq 1 ] || continue
-    if out="$(stack up --shards "$SHARD_COUNT" --base-port "$p" --timeout 120 2>&1)"; then
+    # shellcheck disable=SC2086
+    if out="$(stack up --shards "$SHARD_COUNT" --base-port "$p" --timeout 120 ${STACK_UP_ARGS:-} 2>&1)"; then
       BASE_PORT="$p"
       log "stack up: $SHARD_COUNT shards, gateway $(gateway_addr), data $STACK_DIR"
       return 0

@@ -268,6 +268,31 @@ TEST(SearchJsonTest, ExactShape) {
   EXPECT_NE(SearchTable(summary).find("rough query surface, folds 42 degrees"), std::string::npos);
 }
 
+TEST(SearchJsonTest, SkeletonReRankingAddsItsPartsOnlyWhenAskedFor) {
+  SearchSummary summary;
+  summary.results = {{"pig", "Pig", 0.31, 0, 1.0}, {"cow", "cow", 1.2, 1500, 0.55}};
+  EXPECT_FALSE(nlohmann::json::parse(SearchJson(summary).dump()).contains("skeleton_reranked"));
+  summary.skeleton_requested = true;
+  summary.skeleton_reranked = true;
+  summary.skeleton_note = "re-ranked the LightField top 2 (1 with a skeleton signature)";
+  const nlohmann::json j = nlohmann::json::parse(SearchJson(summary).dump());
+  EXPECT_EQ(j["skeleton_reranked"], true);
+  EXPECT_EQ(j["skeleton_note"], summary.skeleton_note);
+  EXPECT_NEAR(j["results"][1]["lightfield_distance"].get<double>(), 1500, 1e-9);
+  EXPECT_NEAR(j["results"][1]["skeleton_distance"].get<double>(), 0.55, 1e-9);
+  const std::string table = SearchTable(summary);
+  EXPECT_NE(table.find("combined  lightfield  skeleton"), std::string::npos) << table;
+  EXPECT_NE(table.find("   2      1.2000        1500     0.550  cow"), std::string::npos) << table;
+  EXPECT_NE(table.find("(skeleton: re-ranked the LightField top 2"), std::string::npos) << table;
+  // Asked for but not done (the query has no skeleton): the plain table and the reason.
+  summary.skeleton_reranked = false;
+  summary.skeleton_note = "not re-ranked: the query has no skeleton (no interior)";
+  const std::string plain = SearchTable(summary);
+  EXPECT_EQ(plain.find("combined"), std::string::npos) << plain;
+  EXPECT_NE(plain.find("(skeleton: not re-ranked"), std::string::npos) << plain;
+  EXPECT_FALSE(nlohmann::json::parse(SearchJson(summary).dump())["results"][0].contains("skeleton_distance"));
+}
+
 TEST(CollectMeshFilesTest, RecursiveIdsAndExtensions) {
   const fs::path root = fs::path(::testing::TempDir()) / "lightbone_cli_collect";
   fs::remove_all(root);
