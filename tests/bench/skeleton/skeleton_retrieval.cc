@@ -373,36 +373,36 @@ int main(int argc, char** argv) {
       print(label, mean_of(alone, all_q));
     }
   }
-  // k-fold cross-validation over the queries (a fixed shuffle).
+  // k-fold cross-validation over the queries (a fixed shuffle): each fold's queries get
+  // the measures of the configuration with the best DCG on the other folds' queries.
   std::vector<size_t> perm = all_q;
   std::mt19937_64 rng(7);
   std::shuffle(perm.begin(), perm.end(), rng);
-  std::vector<eval::Measures> cv(queries.size());
-  std::vector<std::string> chosen;
-  for (int f = 0; f < folds; ++f) {
-    std::vector<size_t> train, test;
-    for (size_t i = 0; i < perm.size(); ++i) (static_cast<int>(i % folds) == f ? test : train).push_back(perm[i]);
-    size_t best = 0;
-    double best_dcg = -1;
-    for (size_t c = 0; c < configs.size(); ++c) {
-      const double dcg = mean_of(configs[c].per_query, train).dcg;
-      if (dcg > best_dcg + 1e-12) {
-        best_dcg = dcg;
-        best = c;
+  const auto cross_validate = [&](const std::vector<Config>& grid, std::vector<std::string>* chosen) {
+    std::vector<eval::Measures> cv(queries.size());
+    for (int f = 0; f < folds; ++f) {
+      std::vector<size_t> train, test;
+      for (size_t i = 0; i < perm.size(); ++i)
+        (static_cast<int>(i % folds) == f ? test : train).push_back(perm[i]);
+      size_t best = 0;
+      double best_dcg = -1;
+      for (size_t c = 0; c < grid.size(); ++c) {
+        const double dcg = mean_of(grid[c].per_query, train).dcg;
+        if (dcg > best_dcg + 1e-12) {
+          best_dcg = dcg;
+          best = c;
+        }
       }
+      char buf[64];
+      std::snprintf(buf, sizeof buf, "w %.2f beta %.1f", grid[best].w, grid[best].beta);
+      chosen->push_back(buf);
+      for (size_t i : test) cv[i] = grid[best].per_query[i];
     }
-    char buf[64];
-    std::snprintf(buf, sizeof buf, "w %.2f beta %.1f", configs[best].w, configs[best].beta);
-    chosen.push_back(buf);
-    for (size_t i : test) cv[i] = configs[best].per_query[i];
-  }
-  std::printf("\n%d-fold cross-validation, chosen per fold:", folds);
-  for (const std::string& c : chosen) std::printf(" [%s]", c.c_str());
-  std::printf("\n");
-  print("cross-validated combination", eval::Mean(cv));
-  print("LightField alone", mean_of(configs[0].per_query, all_q));
-  {
-    // Paired by query: the mean DCG difference and its standard error.
+    return cv;
+  };
+  // Paired by query against the LightField alone: the mean DCG difference and its
+  // standard error.
+  const auto paired_difference = [&](const std::vector<eval::Measures>& cv, double* se) {
     double sum = 0, sum2 = 0;
     for (size_t i = 0; i < cv.size(); ++i) {
       const double d = cv[i].dcg - configs[0].per_query[i].dcg;
@@ -411,7 +411,19 @@ int main(int argc, char** argv) {
     }
     const double k = static_cast<double>(cv.size());
     const double mean = sum / k;
-    const double se = k > 1 ? std::sqrt(std::max(0.0, (sum2 / k - mean * mean) / (k - 1))) : 0;
+    *se = k > 1 ? std::sqrt(std::max(0.0, (sum2 / k - mean * mean) / (k - 1))) : 0;
+    return mean;
+  };
+  std::vector<std::string> chosen;
+  const std::vector<eval::Measures> cv = cross_validate(configs, &chosen);
+  std::printf("\n%d-fold cross-validation, chosen per fold:", folds);
+  for (const std::string& c : chosen) std::printf(" [%s]", c.c_str());
+  std::printf("\n");
+  print("cross-validated combination", eval::Mean(cv));
+  print("LightField alone", mean_of(configs[0].per_query, all_q));
+  {
+    double se = 0;
+    const double mean = paired_difference(cv, &se);
     std::printf("DCG difference, cross-validated - LightField alone, paired by query: %+.4f "
                 "(standard error %.4f, %zu queries)\n",
                 mean, se, cv.size());
@@ -472,26 +484,8 @@ int main(int argc, char** argv) {
       for (double w : w_grid)
         for (double beta : beta_grid)
           if (w > 0 || beta == 0) rc.push_back({w, beta, rerank_score(depth, w, beta)});
-      std::vector<eval::Measures> rcv(queries.size());
       std::vector<std::string> rchosen;
-      for (int f = 0; f < folds; ++f) {
-        std::vector<size_t> train, test;
-        for (size_t i = 0; i < perm.size(); ++i)
-          (static_cast<int>(i % folds) == f ? test : train).push_back(perm[i]);
-        size_t best = 0;
-        double best_dcg = -1;
-        for (size_t c = 0; c < rc.size(); ++c) {
-          const double dcg = mean_of(rc[c].per_query, train).dcg;
-          if (dcg > best_dcg + 1e-12) {
-            best_dcg = dcg;
-            best = c;
-          }
-        }
-        char buf[64];
-        std::snprintf(buf, sizeof buf, "w %.2f beta %.1f", rc[best].w, rc[best].beta);
-        rchosen.push_back(buf);
-        for (size_t i : test) rcv[i] = rc[best].per_query[i];
-      }
+      const std::vector<eval::Measures> rcv = cross_validate(rc, &rchosen);
       std::printf("\nre-ranking the LightField top %zu (served form); chosen per fold:", depth);
       for (const std::string& c : rchosen) std::printf(" [%s]", c.c_str());
       std::printf("\n");
@@ -502,15 +496,8 @@ int main(int argc, char** argv) {
         std::snprintf(label, sizeof label, "re-ranked, w %.2f beta %.1f (all queries)", c.w, c.beta);
         print(label, mean_of(c.per_query, all_q));
       }
-      double sum = 0, sum2 = 0;
-      for (size_t i = 0; i < rcv.size(); ++i) {
-        const double d = rcv[i].dcg - configs[0].per_query[i].dcg;
-        sum += d;
-        sum2 += d * d;
-      }
-      const double k = static_cast<double>(rcv.size());
-      const double mean = sum / k;
-      const double se = k > 1 ? std::sqrt(std::max(0.0, (sum2 / k - mean * mean) / (k - 1))) : 0;
+      double se = 0;
+      const double mean = paired_difference(rcv, &se);
       std::printf("DCG difference, cross-validated re-ranking - LightField alone: %+.4f "
                   "(standard error %.4f)\n", mean, se);
     }
