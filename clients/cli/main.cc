@@ -5,6 +5,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -393,6 +394,12 @@ int RunGet(const Globals& globals, const GetArgs& args) {
     out["tags"] = std::vector<std::string>(m.tags().begin(), m.tags().end());
     out["ingested_unix_ms"] = m.ingested_unix_ms();
     out["shard"] = m.shard();
+    if (m.has_skeleton()) {
+      out["skeleton_signature"] = {
+          {"method", m.skeleton().method()},
+          {"version", m.skeleton().version()},
+          {"values", std::vector<float>(m.skeleton().values().begin(), m.skeleton().values().end())}};
+    }
     std::cout << out.dump(2) << "\n";
   } else {
     std::printf("id        %s\nname      %s\nfile      %s (%llu bytes)\nmesh      %llu vertices, "
@@ -402,6 +409,16 @@ int RunGet(const Globals& globals, const GetArgs& args) {
                 static_cast<unsigned long long>(m.vertex_count()),
                 static_cast<unsigned long long>(m.face_count()),
                 absl::StrJoin(m.tags(), ", ").c_str(), when.c_str(), m.shard());
+    if (m.has_skeleton()) {
+      // values 16-18: log(1 + ends), log(1 + joints), log(1 + cycles).
+      const auto count = [&](int k) {
+        return k < m.skeleton().values_size() ? std::lround(std::expm1(m.skeleton().values(k))) : 0L;
+      };
+      std::printf("skeleton  signature (%s): %ld ends, %ld joints, %ld cycles\n",
+                  m.skeleton().method().c_str(), count(16), count(17), count(18));
+    } else {
+      std::printf("skeleton  no signature\n");
+    }
     if (!args.out.empty()) std::printf("wrote %s\n", args.out.c_str());
     if (!args.thumbnail.empty()) std::printf("wrote %s\n", args.thumbnail.c_str());
   }

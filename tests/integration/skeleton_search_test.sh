@@ -25,6 +25,11 @@ cli --json ingest "$M/pig.off" --id bare-pig --no-skeleton >"$WORK/bare.json" 2>
 check "--no-skeleton: stored without a signature, no error" \
   jqe -s '.[0] | .status == "OK" and .skeleton_stored == false and (has("skeleton_error") | not)' "$WORK/bare.json"
 
+got="$(cli get eight)"
+check "get: the eight's signature counts its two cycles" grep -q "skeleton  signature (rbf): .* 2 cycles" <<<"$got"
+check "get --json: 21 signature values" jqe '.skeleton_signature.values | length == 21' <<<"$(cli --json get eight)"
+check "get: a model without one says so" grep -q "skeleton  no signature" <<<"$(cli get bare-pig)"
+
 log "search by a stored model, re-ranked"
 plain="$(cli --json search --id cow -k 6)"
 mixed="$(cli --json search --id cow -k 6 --skeleton-weight 0.3)"
