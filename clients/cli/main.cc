@@ -485,6 +485,7 @@ int RunStats(const Globals& globals) {
       gateway.stub()->ClusterStatus(ctx.get(), v1::ClusterStatusRequest(), &response);
   if (!status.ok()) return Fail(status, "stats");
   bool all_up = response.descriptor_up();
+  if (!response.shape_address().empty()) all_up = all_up && response.shape_up();
   for (const v1::ShardStatus& s : response.shards()) all_up = all_up && s.up();
   if (globals.json) {
     nlohmann::ordered_json out;
@@ -498,6 +499,10 @@ int RunStats(const Globals& globals) {
     out["model_count"] = response.model_count();
     out["descriptor_address"] = response.descriptor_address();
     out["descriptor_up"] = response.descriptor_up();
+    if (!response.shape_address().empty()) {
+      out["shape_address"] = response.shape_address();
+      out["shape_up"] = response.shape_up();
+    }
     std::cout << out.dump(2) << "\n";
   } else {
     std::printf("%5s  %-22s  %-4s  %8s  %10s  %10s  %s\n", "shard", "address", "up", "models",
@@ -510,6 +515,10 @@ int RunStats(const Globals& globals) {
     std::printf("total models %llu; descriptor service %s %s\n",
                 static_cast<unsigned long long>(response.model_count()),
                 response.descriptor_address().c_str(), response.descriptor_up() ? "up" : "DOWN");
+    if (!response.shape_address().empty()) {
+      std::printf("shape service (skeleton signatures) %s %s\n", response.shape_address().c_str(),
+                  response.shape_up() ? "up" : "DOWN");
+    }
   }
   return all_up ? 0 : 1;
 }
@@ -874,8 +883,9 @@ int Main(int argc, char** argv) {
       ->check(CLI::Range(1, 10000));
 
   auto* stats_cmd = app.add_subcommand(
-      "stats", "Every shard's state and size, and the descriptor service's health (exit 1 if "
-               "anything is down).");
+      "stats", "Every shard's state and size, and the descriptor service's health (and the "
+               "shape service's, when the gateway stores skeleton signatures); exit 1 if "
+               "anything is down.");
 
   std::vector<std::string> health_addresses;
   double health_wait = 0;

@@ -109,6 +109,7 @@ GatewayServiceImpl::GatewayServiceImpl(GatewayOptions options,
       descriptor_(v1::DescriptorService::NewStub(descriptor)),
       descriptor_health_(grpc::health::v1::Health::NewStub(descriptor)),
       shape_(shape != nullptr ? v1::ShapeService::NewStub(shape) : nullptr),
+      shape_health_(shape != nullptr ? grpc::health::v1::Health::NewStub(shape) : nullptr),
       shards_(std::move(shards)) {
   for (const auto& shard : shards_) addresses_.push_back(shard->address());
 }
@@ -579,6 +580,22 @@ void GatewayServiceImpl::DoClusterStatus(absl::Time deadline,
                                        health_status = std::move(s);
                                        health_done.Notify();
                                      });
+  // And the shape service's, when there is one.
+  grpc::ClientContext shape_ctx;
+  shape_ctx.set_deadline(absl::ToChronoTime(status_deadline));
+  grpc::health::v1::HealthCheckRequest shape_request;
+  grpc::health::v1::HealthCheckResponse shape_response;
+  absl::Notification shape_done;
+  grpc::Status shape_status;
+  if (shape_health_ != nullptr) {
+    shape_health_->async()->Check(&shape_ctx, &shape_request, &shape_response,
+                                  [&](grpc::Status s) {
+                                    shape_status = std::move(s);
+                                    shape_done.Notify();
+                                  });
+  } else {
+    shape_done.Notify();
+  }
   auto stats = CallAll<v1::ShardStatsResponse>(
       shards_.size(), [&](size_t i, Done<v1::ShardStatsResponse> done) {
         shards_[i]->Stats(v1::ShardStatsRequest(), status_deadline, std::move(done));
@@ -601,6 +618,11 @@ void GatewayServiceImpl::DoClusterStatus(absl::Time deadline,
     }
   }
   health_done.WaitForNotification();
+  shape_done.WaitForNotification();
+  response->set_shape_address(options_.shape_address);
+  response->set_shape_up(shape_health_ != nullptr && shape_status.ok() &&
+                         shape_response.status() ==
+                             grpc::health::v1::HealthCheckResponse::SERVING);
   response->set_model_count(total);
   response->set_descriptor_address(options_.descriptor_address);
   response->set_descriptor_up(health_status.ok() &&

@@ -108,6 +108,7 @@ class GatewayServiceImpl final : public v1::GatewayService::Service {
   std::unique_ptr<v1::DescriptorService::Stub> descriptor_;
   std::unique_ptr<grpc::health::v1::Health::Stub> descriptor_health_;
   std::unique_ptr<v1::ShapeService::Stub> shape_;  // null without a shape service
+  std::unique_ptr<grpc::health::v1::Health::Stub> shape_health_;
   std::vector<std::unique_ptr<ShardClient>> shards_;
   std::vector<std::string> addresses_;
 };

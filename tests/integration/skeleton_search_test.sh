@@ -57,6 +57,10 @@ check "the stored elephant first, both parts zero" \
   jqe '.skeleton_reranked and .results[0].id == "elephant" and .results[0].lightfield_distance == 0
        and (.results[0].skeleton_distance | fabs) < 1e-9' <<<"$out"
 
+log "stats names the shape service"
+out="$(cli --json stats)"
+check "stats: the shape service is up" jqe '.shape_up == true and (.shape_address | length > 0)' <<<"$out"
+
 log "refusals"
 "$TOOLS/draw_sketch" "$WORK/disc.png" disc 256
 err="$(cli search --sketch "$WORK/disc.png" --skeleton-weight 0.3 2>&1)"

@@ -317,6 +317,18 @@ TEST_F(SkeletonRerankTest, QueriesWithoutASkeletonAreAnsweredByLightFieldAndSayS
   }
 }
 
+TEST_F(SkeletonRerankTest, ClusterStatusReportsTheShapeService) {
+  v1::ClusterStatusResponse with, without;
+  grpc::ClientContext c0, c1;
+  ASSERT_TRUE(cluster->stub[0]->ClusterStatus(&c0, v1::ClusterStatusRequest(), &with).ok());
+  ASSERT_TRUE(cluster->stub[1]->ClusterStatus(&c1, v1::ClusterStatusRequest(), &without).ok());
+  EXPECT_FALSE(with.shape_address().empty());
+  EXPECT_TRUE(with.shape_up());
+  EXPECT_TRUE(without.shape_address().empty());
+  EXPECT_FALSE(without.shape_up());
+  EXPECT_EQ(with.model_count(), Models().size());
+}
+
 TEST_F(SkeletonRerankTest, BadReRankRequestsAreRefusedWithAReason) {
   struct Case {
     v1::SearchRequest request;
