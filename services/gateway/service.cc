@@ -373,8 +373,9 @@ absl::Status GatewayServiceImpl::DoSearch(grpc::ServerContext* ctx, absl::Time d
         shards_[i]->Search(shard_request, shard_deadline, std::move(done));
       });
   MergedSearch merged = MergeShardSearches(answers, addresses_, fetch);
-  if (rerank) Rerank(query_skeleton, weight, depth, k, &merged.hits, &skeleton_note);
-  response->set_skeleton_reranked(rerank);
+  const bool reranked =
+      rerank && Rerank(query_skeleton, weight, depth, k, &merged.hits, &skeleton_note);
+  response->set_skeleton_reranked(reranked);
   response->set_skeleton_note(std::move(skeleton_note));
   response->set_search_ms(MsSince(search_start));
 
@@ -412,7 +413,7 @@ absl::Status GatewayServiceImpl::DoSearch(grpc::ServerContext* ctx, absl::Time d
   return absl::OkStatus();
 }
 
-void GatewayServiceImpl::Rerank(const v1::SkeletonSignature& query, double weight,
+bool GatewayServiceImpl::Rerank(const v1::SkeletonSignature& query, double weight,
                                 uint32_t depth, uint32_t k, std::vector<v1::Hit>* hits,
                                 std::string* note) const {
   const auto decode = [](const v1::SkeletonSignature& s) {
@@ -442,7 +443,7 @@ void GatewayServiceImpl::Rerank(const v1::SkeletonSignature& query, double weigh
     *note = absl::StrCat("not re-ranked: the query's signature is unusable (",
                          q.status().message(), ")");
     if (hits->size() > k) hits->resize(k);
-    return;
+    return false;
   }
   skeleton::CombinedRankOptions options;
   options.weight = weight;
@@ -477,6 +478,7 @@ void GatewayServiceImpl::Rerank(const v1::SkeletonSignature& query, double weigh
   *note = absl::StrCat("re-ranked the LightField top ", head, " (", with_signature,
                        " with a skeleton signature)");
   if (hits->size() > k) hits->resize(k);
+  return true;
 }
 
 // ----------------------------------------------------------- GetModel, Delete, List

@@ -95,8 +95,9 @@ class GatewayServiceImpl final : public v1::GatewayService::Service {
                         v1::SkeletonSignature* query_skeleton, std::string* skeleton_note);
   // Re-ranks the first `depth` of `hits` (the LightField top hits, signatures attached)
   // by the combined distance to `query` (the rest follow in LightField order), keeps the
-  // first k and strips the signatures.
-  void Rerank(const v1::SkeletonSignature& query, double weight, uint32_t depth, uint32_t k,
+  // first k and strips the signatures. False (hits in LightField order, *note saying why)
+  // when the query's signature cannot be decoded.
+  bool Rerank(const v1::SkeletonSignature& query, double weight, uint32_t depth, uint32_t k,
               std::vector<v1::Hit>* hits, std::string* note) const;
   // Owner shard of `id` and a message prefix naming it.
   uint32_t Owner(const std::string& id) const;
