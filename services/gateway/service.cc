@@ -99,6 +99,40 @@ class SkeletonCall {
   double elapsed_ms_ = 0;
 };
 
+// One asynchronous standard health check, started at construction; Serving() waits for
+// it. A null stub (no such service) is never serving.
+class HealthProbe {
+ public:
+  HealthProbe(grpc::health::v1::Health::Stub* stub, absl::Time deadline) {
+    if (stub == nullptr) {
+      done_.Notify();
+      return;
+    }
+    ctx_.set_deadline(absl::ToChronoTime(deadline));
+    stub->async()->Check(&ctx_, &request_, &response_, [this](grpc::Status s) {
+      status_ = std::move(s);
+      done_.Notify();
+    });
+    started_ = true;
+  }
+  HealthProbe(const HealthProbe&) = delete;
+  HealthProbe& operator=(const HealthProbe&) = delete;
+  ~HealthProbe() { done_.WaitForNotification(); }
+  bool Serving() {
+    done_.WaitForNotification();
+    return started_ && status_.ok() &&
+           response_.status() == grpc::health::v1::HealthCheckResponse::SERVING;
+  }
+
+ private:
+  grpc::ClientContext ctx_;
+  grpc::health::v1::HealthCheckRequest request_;
+  grpc::health::v1::HealthCheckResponse response_;
+  grpc::Status status_;
+  absl::Notification done_;
+  bool started_ = false;
+};
+
 }  // namespace
 
 GatewayServiceImpl::GatewayServiceImpl(GatewayOptions options,
@@ -570,34 +604,9 @@ absl::Status GatewayServiceImpl::DoListModels(absl::Time deadline,
 void GatewayServiceImpl::DoClusterStatus(absl::Time deadline,
                                          v1::ClusterStatusResponse* response) {
   const absl::Time status_deadline = ShardDeadline(deadline, options_.status_timeout);
-  // The descriptor's health check runs while the shards answer.
-  grpc::ClientContext health_ctx;
-  health_ctx.set_deadline(absl::ToChronoTime(status_deadline));
-  grpc::health::v1::HealthCheckRequest health_request;
-  grpc::health::v1::HealthCheckResponse health_response;
-  absl::Notification health_done;
-  grpc::Status health_status;
-  descriptor_health_->async()->Check(&health_ctx, &health_request, &health_response,
-                                     [&](grpc::Status s) {
-                                       health_status = std::move(s);
-                                       health_done.Notify();
-                                     });
-  // And the shape service's, when there is one.
-  grpc::ClientContext shape_ctx;
-  shape_ctx.set_deadline(absl::ToChronoTime(status_deadline));
-  grpc::health::v1::HealthCheckRequest shape_request;
-  grpc::health::v1::HealthCheckResponse shape_response;
-  absl::Notification shape_done;
-  grpc::Status shape_status;
-  if (shape_health_ != nullptr) {
-    shape_health_->async()->Check(&shape_ctx, &shape_request, &shape_response,
-                                  [&](grpc::Status s) {
-                                    shape_status = std::move(s);
-                                    shape_done.Notify();
-                                  });
-  } else {
-    shape_done.Notify();
-  }
+  // The descriptor's (and the shape service's) health checks run while the shards answer.
+  HealthProbe descriptor_probe(descriptor_health_.get(), status_deadline);
+  HealthProbe shape_probe(shape_health_.get(), status_deadline);
   auto stats = CallAll<v1::ShardStatsResponse>(
       shards_.size(), [&](size_t i, Done<v1::ShardStatsResponse> done) {
         shards_[i]->Stats(v1::ShardStatsRequest(), status_deadline, std::move(done));
@@ -619,17 +628,11 @@ void GatewayServiceImpl::DoClusterStatus(absl::Time deadline,
                                      std::string(stats[i].status().message())));
     }
   }
-  health_done.WaitForNotification();
-  shape_done.WaitForNotification();
   response->set_shape_address(options_.shape_address);
-  response->set_shape_up(shape_health_ != nullptr && shape_status.ok() &&
-                         shape_response.status() ==
-                             grpc::health::v1::HealthCheckResponse::SERVING);
+  response->set_shape_up(shape_probe.Serving());
   response->set_model_count(total);
   response->set_descriptor_address(options_.descriptor_address);
-  response->set_descriptor_up(health_status.ok() &&
-                              health_response.status() ==
-                                  grpc::health::v1::HealthCheckResponse::SERVING);
+  response->set_descriptor_up(descriptor_probe.Serving());
 }
 
 // ------------------------------------------------------------------------ gRPC shell
