@@ -35,6 +35,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <mutex>
 #include <numeric>
@@ -69,8 +70,7 @@ using Row = bench::CatalogueRow;
 struct Signature {
   bool ok = false;
   std::string method;  // "rbf" | "dcg" | the error
-  std::array<double, kBins> d2{};
-  std::array<double, kScalars> scalars{};
+  skeleton::SkeletonSignature value;  // d2 and scalars, as the gateway stores them
   int ends = 0, joints = 0, cycles = 0;
   double cpu = 0;
 };
@@ -80,8 +80,7 @@ struct Signature {
 bool Describe(const skeleton::Skeleton& s, const mesh::TriangleMesh& m, Signature* out) {
   absl::StatusOr<skeleton::SkeletonSignature> sig = skeleton::ComputeSignature(s, m);
   if (!sig.ok()) return false;
-  out->d2 = sig->d2;
-  out->scalars = sig->scalars;
+  out->value = *sig;
   out->ends = static_cast<int>(std::lround(std::expm1(sig->scalars[0])));
   out->joints = static_cast<int>(std::lround(std::expm1(sig->scalars[1])));
   out->cycles = static_cast<int>(std::lround(std::expm1(sig->scalars[2])));
@@ -117,8 +116,8 @@ std::string Serialize(const Signature& s) {
   std::ostringstream o;
   o.precision(17);
   o << s.ok << '\t' << s.cpu << '\t' << s.ends << '\t' << s.joints << '\t' << s.cycles;
-  for (double v : s.d2) o << '\t' << v;
-  for (double v : s.scalars) o << '\t' << v;
+  for (double v : s.value.d2) o << '\t' << v;
+  for (double v : s.value.scalars) o << '\t' << v;
   std::string method = s.method;
   std::replace(method.begin(), method.end(), '\t', ' ');
   std::replace(method.begin(), method.end(), '\n', ' ');
@@ -133,8 +132,8 @@ bool Deserialize(const std::vector<std::string>& f, size_t at, Signature* s) {
   s->ends = std::stoi(f[at + 2]);
   s->joints = std::stoi(f[at + 3]);
   s->cycles = std::stoi(f[at + 4]);
-  for (int b = 0; b < kBins; ++b) s->d2[b] = std::stod(f[at + 5 + b]);
-  for (int k = 0; k < kScalars; ++k) s->scalars[k] = std::stod(f[at + 5 + kBins + k]);
+  for (int b = 0; b < kBins; ++b) s->value.d2[b] = std::stod(f[at + 5 + b]);
+  for (int k = 0; k < kScalars; ++k) s->value.scalars[k] = std::stod(f[at + 5 + kBins + k]);
   s->method = f[at + 5 + kBins + kScalars];
   return true;
 }
@@ -247,8 +246,8 @@ int main(int argc, char** argv) {
     int c = 0;
     for (size_t a : idx) {
       if (!sig[a].ok) continue;
-      s += sig[a].scalars[k];
-      s2 += sig[a].scalars[k] * sig[a].scalars[k];
+      s += sig[a].value.scalars[k];
+      s2 += sig[a].value.scalars[k] * sig[a].value.scalars[k];
       ++c;
     }
     const double mean = c ? s / c : 0;
@@ -265,9 +264,9 @@ int main(int argc, char** argv) {
           for (size_t b = a + 1; b < m; ++b) {
             lfd_d[a * m + b] = lfd_d[b * m + a] =
                 lfd::ModelDistance(desc[idx[a]].data(), desc[idx[b]].data());
-            const Signature& x = sig[idx[a]];
-            const Signature& y = sig[idx[b]];
-            if (!x.ok || !y.ok) continue;
+            if (!sig[idx[a]].ok || !sig[idx[b]].ok) continue;
+            const skeleton::SkeletonSignature& x = sig[idx[a]].value;
+            const skeleton::SkeletonSignature& y = sig[idx[b]].value;
             double h = 0, s = 0;
             for (int k = 0; k < kBins; ++k) h += std::abs(x.d2[k] - y.d2[k]);
             for (int k = 0; k < kScalars; ++k) s += std::abs(x.scalars[k] - y.scalars[k]) / sd[k];
@@ -297,28 +296,20 @@ int main(int argc, char** argv) {
     const std::string& cls = rows[idx[q]].cls;
     if (cls != "misc" && class_size[cls] >= 2) queries.push_back(q);
   }
-  // Per-query measures for a weighting (w_lfd, w_hist, w_scal), distances over medians;
-  // a pair without signatures takes each signature term at its median (1).
-  const auto score = [&](double wl, double wh, double ws) {
+  // Per-query measures of the rankings rank(q, &order) puts in `order` (every model but
+  // q), on `threads` workers.
+  const auto score_rankings = [&](const std::function<void(size_t, std::vector<size_t>*)>& rank) {
     std::vector<eval::Measures> out(queries.size());
     std::atomic<size_t> next_q{0};
     std::vector<std::thread> workers;
     for (int t = 0; t < threads; ++t) {
       workers.emplace_back([&] {
-        std::vector<double> d(m);
         std::vector<size_t> order;
         std::vector<bool> rel;
         for (size_t qi = next_q++; qi < queries.size(); qi = next_q++) {
           const size_t q = queries[qi];
-          for (size_t b = 0; b < m; ++b) {
-            const double h = hist_d[q * m + b] >= 0 ? hist_d[q * m + b] / hist_med : 1.0;
-            const double s = scal_d[q * m + b] >= 0 ? scal_d[q * m + b] / scal_med : 1.0;
-            d[b] = wl * lfd_d[q * m + b] / lfd_med + wh * h + ws * s;
-          }
           order.clear();
-          for (size_t b = 0; b < m; ++b)
-            if (b != q) order.push_back(b);
-          std::stable_sort(order.begin(), order.end(), [&](size_t x, size_t y) { return d[x] < d[y]; });
+          rank(q, &order);
           rel.clear();
           for (size_t b : order) rel.push_back(rows[idx[b]].cls == rows[idx[q]].cls);
           out[qi] = eval::ScoreRanking(rel, class_size[rows[idx[q]].cls] - 1);
@@ -327,6 +318,21 @@ int main(int argc, char** argv) {
     }
     for (auto& th : workers) th.join();
     return out;
+  };
+  // Per-query measures for a weighting (w_lfd, w_hist, w_scal), distances over medians;
+  // a pair without signatures takes each signature term at its median (1).
+  const auto score = [&](double wl, double wh, double ws) {
+    return score_rankings([&](size_t q, std::vector<size_t>* order) {
+      std::vector<double> d(m);
+      for (size_t b = 0; b < m; ++b) {
+        const double h = hist_d[q * m + b] >= 0 ? hist_d[q * m + b] / hist_med : 1.0;
+        const double s = scal_d[q * m + b] >= 0 ? scal_d[q * m + b] / scal_med : 1.0;
+        d[b] = wl * lfd_d[q * m + b] / lfd_med + wh * h + ws * s;
+      }
+      for (size_t b = 0; b < m; ++b)
+        if (b != q) order->push_back(b);
+      std::stable_sort(order->begin(), order->end(), [&](size_t x, size_t y) { return d[x] < d[y]; });
+    });
   };
   const auto mean_of = [&](const std::vector<eval::Measures>& v, const std::vector<size_t>& which) {
     std::vector<eval::Measures> sel;
@@ -433,51 +439,30 @@ int main(int argc, char** argv) {
   // and scales come from those hits alone; the rest keep their LightField order. Scored
   // over the same grid and cross-validated the same way.
   {
-    std::vector<skeleton::SkeletonSignature> lib(m);
-    for (size_t a = 0; a < m; ++a) {
-      lib[a].d2 = sig[idx[a]].d2;
-      lib[a].scalars = sig[idx[a]].scalars;
-    }
     const auto rerank_score = [&](size_t depth, double w, double beta) {
-      std::vector<eval::Measures> out(queries.size());
-      std::atomic<size_t> next_q{0};
-      std::vector<std::thread> workers;
-      for (int t = 0; t < threads; ++t) {
-        workers.emplace_back([&] {
-          std::vector<size_t> order;
-          std::vector<bool> rel;
-          std::vector<skeleton::RankCandidate> cand;
-          for (size_t qi = next_q++; qi < queries.size(); qi = next_q++) {
-            const size_t q = queries[qi];
-            order.clear();
-            for (size_t b = 0; b < m; ++b)
-              if (b != q) order.push_back(b);
-            std::stable_sort(order.begin(), order.end(), [&](size_t x, size_t y) {
-              return lfd_d[q * m + x] < lfd_d[q * m + y];
-            });
-            if (sig[idx[q]].ok && w > 0) {
-              const size_t top = std::min(depth, order.size());
-              cand.clear();
-              for (size_t i = 0; i < top; ++i)
-                cand.push_back({lfd_d[q * m + order[i]], sig[idx[order[i]]].ok ? &lib[order[i]] : nullptr});
-              const std::vector<skeleton::CombinedDistance> cd =
-                  skeleton::CombinedDistances(lib[q], cand, {w, beta});
-              std::vector<size_t> pos(top);
-              std::iota(pos.begin(), pos.end(), 0);
-              std::stable_sort(pos.begin(), pos.end(),
-                               [&](size_t x, size_t y) { return cd[x].combined < cd[y].combined; });
-              std::vector<size_t> head(top);
-              for (size_t i = 0; i < top; ++i) head[i] = order[pos[i]];
-              std::copy(head.begin(), head.end(), order.begin());
-            }
-            rel.clear();
-            for (size_t b : order) rel.push_back(rows[idx[b]].cls == rows[idx[q]].cls);
-            out[qi] = eval::ScoreRanking(rel, class_size[rows[idx[q]].cls] - 1);
-          }
+      return score_rankings([&](size_t q, std::vector<size_t>* order) {
+        for (size_t b = 0; b < m; ++b)
+          if (b != q) order->push_back(b);
+        std::stable_sort(order->begin(), order->end(), [&](size_t x, size_t y) {
+          return lfd_d[q * m + x] < lfd_d[q * m + y];
         });
-      }
-      for (auto& th : workers) th.join();
-      return out;
+        if (!sig[idx[q]].ok || !(w > 0)) return;
+        const size_t top = std::min(depth, order->size());
+        std::vector<skeleton::RankCandidate> cand;
+        for (size_t i = 0; i < top; ++i) {
+          const Signature& c = sig[idx[(*order)[i]]];
+          cand.push_back({lfd_d[q * m + (*order)[i]], c.ok ? &c.value : nullptr});
+        }
+        const std::vector<skeleton::CombinedDistance> cd =
+            skeleton::CombinedDistances(sig[idx[q]].value, cand, {w, beta});
+        std::vector<size_t> pos(top);
+        std::iota(pos.begin(), pos.end(), 0);
+        std::stable_sort(pos.begin(), pos.end(),
+                         [&](size_t x, size_t y) { return cd[x].combined < cd[y].combined; });
+        std::vector<size_t> head(top);
+        for (size_t i = 0; i < top; ++i) head[i] = (*order)[pos[i]];
+        std::copy(head.begin(), head.end(), order->begin());
+      });
     };
     for (size_t depth : {20, 50, 100, 200}) {
       std::vector<Config> rc;
