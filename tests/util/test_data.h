@@ -9,6 +9,8 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <string>
 
 namespace lightbone::testing {
@@ -37,6 +39,14 @@ inline std::string FurnitureRoot() { return DataDir() + "/furniture"; }
 inline std::string FurnitureLabels() { return SharedDir() + "/data/furniture-dev.tsv"; }
 
 inline bool Exists(const std::string& path) { return std::filesystem::exists(path); }
+
+// The bytes of a file (empty if it cannot be read).
+inline std::string ReadFileBytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream data;
+  data << in.rdbuf();
+  return data.str();
+}
 
 // The labelled catalogue lives only in the shared folder beside the checkout (CI has
 // it). Tests that need it skip, saying why, on a machine without that folder; any other

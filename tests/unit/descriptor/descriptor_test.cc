@@ -26,17 +26,10 @@
 namespace lightbone::descriptor {
 namespace {
 
-std::string ReadFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream data;
-  data << in.rdbuf();
-  return data.str();
-}
-
 v1::MeshFile MeshFileOf(const std::string& path, const std::string& filename) {
   EXPECT_TRUE(testing::Exists(path)) << testing::MissingDataHint(path);
   v1::MeshFile file;
-  file.set_data(ReadFile(path));
+  file.set_data(testing::ReadFileBytes(path));
   file.set_filename(filename);
   return file;
 }

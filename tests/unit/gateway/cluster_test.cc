@@ -36,13 +36,6 @@ using Clock = std::chrono::steady_clock;
 
 constexpr int kShards = 3;
 
-std::string ReadFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream data;
-  data << in.rdbuf();
-  return data.str();
-}
-
 double MsSince(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
 }
@@ -135,7 +128,7 @@ class ClusterTest : public ::testing::Test {
 
     for (const Model& m : Models()) {
       v1::IngestRequest request;
-      request.mutable_mesh()->set_data(ReadFile(m.path));
+      request.mutable_mesh()->set_data(testing::ReadFileBytes(m.path));
       request.mutable_mesh()->set_filename(fs::path(m.path).filename().string());
       request.set_id(m.id);
       request.add_tags("test");
@@ -179,7 +172,7 @@ class ClusterTest : public ::testing::Test {
 
   static v1::SearchRequest MeshQuery(const std::string& path, uint32_t k) {
     v1::SearchRequest request;
-    request.mutable_mesh()->set_data(ReadFile(path));
+    request.mutable_mesh()->set_data(testing::ReadFileBytes(path));
     request.mutable_mesh()->set_filename(fs::path(path).filename().string());
     request.set_k(k);
     request.set_allow_partial(true);
@@ -294,7 +287,7 @@ TEST_F(ClusterTest, GetModelListAndStatus) {
   EXPECT_EQ(model.meta().id(), "pig");
   EXPECT_EQ(model.meta().name(), "pig");  // name defaults to the id
   EXPECT_EQ(model.meta().filename(), "pig.off");
-  EXPECT_EQ(model.original(), ReadFile(testing::CgalMesh("pig.off")));
+  EXPECT_EQ(model.original(), testing::ReadFileBytes(testing::CgalMesh("pig.off")));
   EXPECT_EQ(model.meta().file_size(), model.original().size());
   EXPECT_EQ(model.meta().shard(), ShardForId("pig", kShards));
   ASSERT_EQ(model.meta().tags_size(), 1);
@@ -345,7 +338,7 @@ TEST_F(ClusterTest, GetModelListAndStatus) {
 TEST_F(ClusterTest, DuplicateOverwriteAndDelete) {
   const std::string path = testing::CgalMesh("cube.off");
   v1::IngestRequest request;
-  request.mutable_mesh()->set_data(ReadFile(path));
+  request.mutable_mesh()->set_data(testing::ReadFileBytes(path));
   request.mutable_mesh()->set_filename("cube.off");
   request.set_id("cube");
   v1::IngestResponse response;
@@ -406,7 +399,7 @@ TEST_F(ClusterTest, StaleDescriptorVersionIsReplacedWithoutOverwrite) {
   ASSERT_TRUE(cluster->shards[owner].state->store->Put(stale, false, nullptr).ok());
 
   v1::IngestRequest request;
-  request.mutable_mesh()->set_data(ReadFile(testing::CgalMesh("cube.off")));
+  request.mutable_mesh()->set_data(testing::ReadFileBytes(testing::CgalMesh("cube.off")));
   request.mutable_mesh()->set_filename("cube.off");
   request.set_id(id);
   v1::IngestResponse response;
@@ -497,7 +490,7 @@ TEST_F(ClusterTest, BadInputsNameTheProblem) {
     EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
     EXPECT_NE(status.error_message().find("empty"), std::string::npos) << status.error_message();
   }
-  ingest.mutable_mesh()->set_data(ReadFile(testing::CgalMesh("cube.off")));
+  ingest.mutable_mesh()->set_data(testing::ReadFileBytes(testing::CgalMesh("cube.off")));
   ingest.set_id(std::string("bad\nid"));
   {
     grpc::ClientContext ctx;

@@ -33,13 +33,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string ReadFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream data;
-  data << in.rdbuf();
-  return data.str();
-}
-
 // Forwards every call to `inner`, keeping the search requests.
 class RecordingShardClient : public ShardClient {
  public:
@@ -136,7 +129,7 @@ TEST(GatewayForwarding, QueryOrientationsAndExhaustiveReachTheShard) {
 
   for (const char* name : {"pig.off", "cow.off", "elephant.off"}) {
     v1::IngestRequest request;
-    request.mutable_mesh()->set_data(ReadFile(testing::CgalMesh(name)));
+    request.mutable_mesh()->set_data(testing::ReadFileBytes(testing::CgalMesh(name)));
     request.mutable_mesh()->set_filename(name);
     v1::IngestResponse response;
     grpc::ClientContext ctx;

@@ -36,13 +36,6 @@ namespace fs = std::filesystem;
 
 constexpr double kWeight = 0.3;
 
-std::string ReadFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream data;
-  data << in.rdbuf();
-  return data.str();
-}
-
 // id -> CGAL mesh; "pig-bare" is the pig again, ingested without a skeleton.
 const std::vector<std::pair<std::string, std::string>>& Models() {
   static const auto* models = new std::vector<std::pair<std::string, std::string>>{
@@ -136,7 +129,7 @@ class SkeletonRerankTest : public ::testing::Test {
     }
     for (const auto& [id, file] : Models()) {
       v1::IngestRequest request;
-      request.mutable_mesh()->set_data(ReadFile(testing::CgalMesh(file)));
+      request.mutable_mesh()->set_data(testing::ReadFileBytes(testing::CgalMesh(file)));
       request.mutable_mesh()->set_filename(file);
       request.set_id(id);
       request.set_skip_skeleton(id == "pig-bare");
@@ -259,7 +252,7 @@ TEST_F(SkeletonRerankTest, ReRankedDistancesFollowTheCombinedFormula) {
 
 TEST_F(SkeletonRerankTest, AMeshQueryGetsItsSkeletonThroughTheShapeService) {
   v1::SearchRequest request;
-  request.mutable_mesh()->set_data(ReadFile(testing::CgalMesh("elephant.off")));
+  request.mutable_mesh()->set_data(testing::ReadFileBytes(testing::CgalMesh("elephant.off")));
   request.mutable_mesh()->set_filename("elephant.off");
   request.set_k(3);
   request.set_skeleton_weight(kWeight);

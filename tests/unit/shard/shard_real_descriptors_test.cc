@@ -27,13 +27,6 @@ namespace fs = std::filesystem;
 const std::vector<std::string> kMeshes = {"pig.off",      "cow.off",  "camel.off",
                                           "elephant.off", "bull.off", "hand.off"};
 
-std::string ReadFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 std::string Describe(const mesh::TriangleMesh& m) {
   auto renderer = render::ThreadRenderer();
   EXPECT_TRUE(renderer.ok()) << renderer.status();
@@ -91,7 +84,7 @@ TEST(ShardRealDescriptorsTest, StoredMeshesAreFoundAgainAfterRestart) {
       put.mutable_meta()->set_name(name);
       put.mutable_meta()->set_filename(name);
       put.mutable_meta()->set_vertex_count(m->vertices.size());
-      put.set_original(ReadFile(path));
+      put.set_original(testing::ReadFileBytes(path));
       put.mutable_lfd()->set_data(descriptors.back());
       put.mutable_lfd()->set_version(lfd::kDescriptorVersion);
       grpc::ClientContext ctx;
@@ -143,7 +136,7 @@ TEST(ShardRealDescriptorsTest, StoredMeshesAreFoundAgainAfterRestart) {
     grpc::ClientContext ctx;
     v1::GetResponse got;
     ASSERT_TRUE(shard.stub->Get(&ctx, get, &got).ok());
-    EXPECT_EQ(got.original(), ReadFile(testing::CgalMesh("pig.off")));
+    EXPECT_EQ(got.original(), testing::ReadFileBytes(testing::CgalMesh("pig.off")));
   }  // the shard (and its RocksDB) closes before its folder goes
   std::error_code ec;
   fs::remove_all(dir, ec);
