@@ -206,4 +206,27 @@ std::vector<CombinedDistance> CombinedDistances(const SkeletonSignature& query,
   return out;
 }
 
+std::vector<CombinedDistance> RerankDistances(const SkeletonSignature& query,
+                                              absl::Span<const RankCandidate> candidates,
+                                              size_t head, const CombinedRankOptions& options) {
+  head = std::min(head, candidates.size());
+  std::vector<CombinedDistance> out =
+      CombinedDistances(query, candidates.subspan(0, head), options);
+  if (head == candidates.size()) return out;
+  std::vector<double> head_lfd;
+  double base = 0;
+  for (size_t i = 0; i < head; ++i) {
+    head_lfd.push_back(candidates[i].lfd);
+    base = std::max(base, out[i].combined);
+  }
+  const double median = PositiveMedian(std::move(head_lfd), 1.0);
+  for (size_t i = head; i < candidates.size(); ++i) {
+    CombinedDistance d;
+    d.combined = base + candidates[i].lfd / median;
+    d.skeleton = 1;  // not measured: the median term
+    out.push_back(d);
+  }
+  return out;
+}
+
 }  // namespace lightbone::skeleton

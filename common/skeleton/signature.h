@@ -85,6 +85,15 @@ std::vector<CombinedDistance> CombinedDistances(const SkeletonSignature& query,
                                                 absl::Span<const RankCandidate> candidates,
                                                 const CombinedRankOptions& options);
 
+// A LightField ranking whose first `head` candidates are re-ranked: CombinedDistances
+// over those (the others do not enter its medians), and each later candidate, kept in its
+// LightField order after them, gets the head's largest combined distance + d_lfd /
+// median(the head's d_lfd), so that the distances still ascend along the final ranking.
+// `candidates` in LightField order (ascending d_lfd); head is clamped to their count.
+std::vector<CombinedDistance> RerankDistances(const SkeletonSignature& query,
+                                              absl::Span<const RankCandidate> candidates,
+                                              size_t head, const CombinedRankOptions& options);
+
 }  // namespace lightbone::skeleton
 
 #endif  // LIGHTBONE_COMMON_SKELETON_SIGNATURE_H_

@@ -455,19 +455,17 @@ bool GatewayServiceImpl::Rerank(const v1::SkeletonSignature& query, double weigh
                                      s.version());
   };
   const size_t head = std::min<size_t>(depth, hits->size());
-  std::vector<std::optional<skeleton::SkeletonSignature>> sigs(head);
-  std::vector<skeleton::RankCandidate> candidates(head);
+  std::vector<std::optional<skeleton::SkeletonSignature>> sigs(hits->size());
+  std::vector<skeleton::RankCandidate> candidates(hits->size());
   size_t with_signature = 0;
   for (size_t i = 0; i < hits->size(); ++i) {
     v1::Hit& hit = (*hits)[i];
-    if (i < head) {
-      candidates[i].lfd = hit.distance();
-      if (hit.has_skeleton()) {
-        if (absl::StatusOr<skeleton::SkeletonSignature> s = decode(hit.skeleton()); s.ok()) {
-          sigs[i] = *s;
-          candidates[i].signature = &*sigs[i];
-          ++with_signature;
-        }
+    candidates[i].lfd = hit.distance();
+    if (i < head && hit.has_skeleton()) {
+      if (absl::StatusOr<skeleton::SkeletonSignature> s = decode(hit.skeleton()); s.ok()) {
+        sigs[i] = *s;
+        candidates[i].signature = &*sigs[i];
+        ++with_signature;
       }
     }
     hit.clear_skeleton();
@@ -483,32 +481,17 @@ bool GatewayServiceImpl::Rerank(const v1::SkeletonSignature& query, double weigh
   options.weight = weight;
   options.scalar_share = options_.skeleton_scalar_share;
   const std::vector<skeleton::CombinedDistance> combined =
-      skeleton::CombinedDistances(*q, candidates, options);
-  std::vector<double> head_lfd;
-  for (size_t i = 0; i < head; ++i) {
+      skeleton::RerankDistances(*q, candidates, head, options);
+  for (size_t i = 0; i < hits->size(); ++i) {
     v1::Hit& hit = (*hits)[i];
-    head_lfd.push_back(hit.distance());
     hit.set_lightfield_distance(hit.distance());
-    hit.set_skeleton_distance(combined[i].skeleton);
+    if (i < head) hit.set_skeleton_distance(combined[i].skeleton);
     hit.set_distance(combined[i].combined);
   }
+  // The head by combined distance (ties by id, as every answer); the rest already ascend.
   std::stable_sort(hits->begin(), hits->begin() + head, [](const v1::Hit& a, const v1::Hit& b) {
     return a.distance() != b.distance() ? a.distance() < b.distance() : a.id() < b.id();
   });
-  // Hits below the head keep their LightField order after it: distance = the head's last
-  // combined distance + d_lfd / median(the head's d_lfd), so distances still ascend.
-  if (head < hits->size()) {
-    std::nth_element(head_lfd.begin(), head_lfd.begin() + head_lfd.size() / 2, head_lfd.end());
-    const double median = !head_lfd.empty() && head_lfd[head_lfd.size() / 2] > 0
-                              ? head_lfd[head_lfd.size() / 2]
-                              : 1.0;
-    const double base = head > 0 ? (*hits)[head - 1].distance() : 0.0;
-    for (size_t i = head; i < hits->size(); ++i) {
-      v1::Hit& hit = (*hits)[i];
-      hit.set_lightfield_distance(hit.distance());
-      hit.set_distance(base + hit.distance() / median);
-    }
-  }
   *note = absl::StrCat("re-ranked the LightField top ", head, " (", with_signature,
                        " with a skeleton signature)");
   if (hits->size() > k) hits->resize(k);

@@ -182,5 +182,33 @@ TEST(SkeletonSignature, CombinedDistancesRankByBothParts) {
   EXPECT_LT(b[2].combined, b[0].combined);
 }
 
+TEST(SkeletonSignature, AShallowReRankKeepsTheRestAfterItInLightFieldOrder) {
+  const mesh::TriangleMesh pig = testing::LoadCgal("pig.off");
+  const mesh::TriangleMesh eight = testing::LoadCgal("eight.off");
+  absl::StatusOr<SkeletonSignature> p = ComputeSignature(Extract(pig), pig);
+  absl::StatusOr<SkeletonSignature> e = ComputeSignature(Extract(eight), eight);
+  ASSERT_TRUE(p.ok() && e.ok());
+  // LightField order; the first three are re-ranked.
+  const std::vector<RankCandidate> cand = {
+      {1000, &*e}, {1100, &*p}, {1200, nullptr}, {1300, &*p}, {1500, &*e}};
+  const CombinedRankOptions o{0.3, 2.0};
+  const std::vector<CombinedDistance> d = RerankDistances(*p, cand, 3, o);
+  ASSERT_EQ(d.size(), cand.size());
+  // The head is exactly CombinedDistances over the head alone.
+  const std::vector<CombinedDistance> h =
+      CombinedDistances(*p, absl::MakeConstSpan(cand).subspan(0, 3), o);
+  for (size_t i = 0; i < 3; ++i) EXPECT_DOUBLE_EQ(d[i].combined, h[i].combined);
+  // The tail: the head's largest combined distance + d_lfd / the head's median d_lfd (1100).
+  const double base = std::max({h[0].combined, h[1].combined, h[2].combined});
+  EXPECT_DOUBLE_EQ(d[3].combined, base + 1300.0 / 1100.0);
+  EXPECT_DOUBLE_EQ(d[4].combined, base + 1500.0 / 1100.0);
+  EXPECT_LT(d[3].combined, d[4].combined);
+  for (size_t i = 0; i < 3; ++i) EXPECT_LT(d[i].combined, d[3].combined) << "the tail comes after";
+  // A head of everything (or more) is CombinedDistances itself.
+  const std::vector<CombinedDistance> all = RerankDistances(*p, cand, 99, o);
+  const std::vector<CombinedDistance> ref = CombinedDistances(*p, cand, o);
+  for (size_t i = 0; i < cand.size(); ++i) EXPECT_DOUBLE_EQ(all[i].combined, ref[i].combined);
+}
+
 }  // namespace
 }  // namespace lightbone::skeleton
